@@ -1,0 +1,60 @@
+"""``make check-generated``: regenerate into a temporary folder and diff with ``generated/``.
+
+Exits with status 1, listing the files, when a committed generated file is stale or missing,
+or when ``generated/`` holds a generated-looking file that the registry no longer produces.
+"""
+
+from __future__ import annotations
+
+import difflib
+import sys
+import tempfile
+from pathlib import Path
+
+from modeling.codegen.driver import DEFAULT_OUTPUT, generate
+
+__all__ = ["main", "stale_files"]
+
+_HAND_WRITTEN = {"__init__.py", "exceptions.py", "_arguments.py", "_loader.py", "build.py"}
+
+
+def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
+    """Relative paths whose committed text differs from a fresh generation."""
+    problems: list[str] = []
+    with tempfile.TemporaryDirectory() as folder:
+        fresh_root = Path(folder)
+        fresh = {path.relative_to(fresh_root) for path in generate(fresh_root)}
+        for relative in sorted(fresh):
+            mine = committed / relative
+            theirs = fresh_root / relative
+            if not mine.exists():
+                problems.append(f"{relative}: missing (run `make codegen` and commit)")
+                continue
+            if mine.read_text() != theirs.read_text():
+                diff = difflib.unified_diff(
+                    mine.read_text().splitlines(), theirs.read_text().splitlines(),
+                    str(mine), "fresh", lineterm="", n=1,
+                )
+                excerpt = "\n".join(list(diff)[:12])
+                problems.append(f"{relative}: stale (run `make codegen` and commit)\n{excerpt}")
+        candidates = [*committed.glob("*.py"), *committed.glob("native/*.py"),
+                      *committed.glob("c/*")]
+        for path in sorted(candidates):
+            relative = path.relative_to(committed)
+            if path.name not in _HAND_WRITTEN and relative not in fresh:
+                problems.append(f"{relative}: no longer generated (delete it)")
+    return problems
+
+
+def main() -> None:
+    """Command-line entry point."""
+    problems = stale_files()
+    for problem in problems:
+        print(problem)
+    if problems:
+        sys.exit(1)
+    print("generated/ is fresh")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,98 @@
+"""``make codegen``: write every registered system's three forms and the manifest.
+
+Usage: ``python -m modeling.codegen [--out DIR] [--no-build]``. With the default ``--out``
+(the ``generated`` package) it also compiles the native libraries. Output is deterministic:
+two runs on the same graphs give byte-identical files, which ``make check-generated`` checks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+from pathlib import Path
+
+import casadi as ca
+
+from modeling.codegen.c_emitter import emit_c_sources
+from modeling.codegen.native_emitter import emit_native_module
+from modeling.codegen.python_emitter import emit_python_module
+from modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
+
+__all__ = ["generate", "generated_files", "main"]
+
+REPOSITORY = Path(__file__).resolve().parents[2]
+DEFAULT_OUTPUT = REPOSITORY / "generated"
+
+
+def _port_entry(port: object) -> dict[str, object]:
+    return {"name": port.name, "shape": list(port.shape), "unit": port.unit,  # type: ignore[attr-defined]
+            "description": port.description}  # type: ignore[attr-defined]
+
+
+def _system_manifest(system: SystemExport) -> tuple[str, dict[str, object]]:
+    functions = {}
+    for exported in system.functions:
+        functions[exported.quantity] = {
+            "name": exported.name,
+            "reference": exported.reference,
+            "inputs": [_port_entry(port) for port in exported.inputs],
+            "outputs": [_port_entry(port) for port in exported.outputs],
+            "graph_hash": exported.graph_hash(),
+            "instructions": exported.casadi_function().n_instructions(),
+        }
+    digest = hashlib.sha256(ca.__version__.encode())
+    for quantity in sorted(functions):
+        digest.update(f"{quantity}:{functions[quantity]['graph_hash']}".encode())
+    stamp = digest.hexdigest()[:32]
+    return stamp, {"stamp": stamp, "functions": functions}
+
+
+def generated_files(output: Path) -> dict[Path, str]:
+    """Every generated file's path under ``output`` and its text."""
+    files: dict[Path, str] = {}
+    manifest: dict[str, object] = {
+        "generator": "haptic-codegen (modeling.codegen)",
+        "casadi_version": ca.__version__,
+        "codegen_options": CODEGEN_OPTIONS,
+        "systems": {},
+    }
+    for system in systems():
+        stamp, entry = _system_manifest(system)
+        manifest["systems"][system.name] = entry  # type: ignore[index]
+        files[output / f"{system.name}.py"] = emit_python_module(system)
+        files[output / "native" / f"{system.name}.py"] = emit_native_module(system, stamp)
+        for name, text in emit_c_sources(system, stamp).items():
+            files[output / "c" / name] = text
+    files[output / "MANIFEST.json"] = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+    return files
+
+
+def generate(output: Path) -> list[Path]:
+    """Write the generated files under ``output``; return their paths."""
+    files = generated_files(output)
+    for path, text in files.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.exists() or path.read_text() != text:
+            path.write_text(text)
+    return sorted(files)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry point of ``make codegen`` and ``make check-generated``."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUTPUT)
+    parser.add_argument("--no-build", action="store_true", help="skip compiling the C")
+    parser.add_argument("--list", action="store_true", help="print the generated paths only")
+    arguments = parser.parse_args(argv)
+    if arguments.list:
+        for path in sorted(generated_files(arguments.out)):
+            print(path.relative_to(arguments.out))
+        return
+    paths = generate(arguments.out)
+    print(f"wrote {len(paths)} generated files under {arguments.out}")
+    if not arguments.no_build and arguments.out.resolve() == DEFAULT_OUTPUT.resolve():
+        from generated.native.build import build_all
+
+        for library in build_all():
+            print(f"built {library}")

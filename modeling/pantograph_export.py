@@ -1,0 +1,155 @@
+"""Registration of the Pantograph's exported functions (SPEC 3) in the codegen choke point."""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from modeling.pantograph import build_pantograph, inverse_kinematics_expression
+from modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
+from modeling.registry import ExportedFunction, Port, SystemExport, register_system
+
+__all__ = ["pantograph_export"]
+
+_THETA = Port("theta", (2,), "rad", "motor angles [theta1, theta5] from +x of the base frame")
+_THETADOT = Port("thetadot", (2,), "rad/s", "motor angular rates")
+_PARAMETERS = Port(
+    "p", (len(PARAMETER_NAMES),), "SI", "parameter vector, order of PARAMETER_NAMES",
+    kind="parameters",
+)
+_ASSEMBLY = (
+    "the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the "
+    "chain cannot be assembled; keep E inside the workspace rectangle (SPEC 1.2) or check theta"
+)
+_SINGULAR = (
+    "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or "
+    "cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, "
+    "y in [39, 101] mm"
+)
+
+
+@register_system("pantograph")
+def pantograph_export() -> SystemExport:
+    """The Pantograph's functions: kinematics, dynamics, task-space M_n and C_n."""
+    model = build_pantograph()
+    theta, thetadot, p = model.theta, model.thetadot, model.parameters
+    position = ca.SX.sym("position", 2)
+
+    def export(
+        quantity: str,
+        summary: str,
+        reference: str,
+        inputs: tuple[tuple[Port, ca.SX], ...],
+        outputs: tuple[tuple[Port, ca.SX], ...],
+        hint: str,
+    ) -> ExportedFunction:
+        return ExportedFunction(
+            system="pantograph",
+            quantity=quantity,
+            summary=summary,
+            reference=reference,
+            inputs=tuple(port for port, _ in inputs),
+            outputs=tuple(port for port, _ in outputs),
+            input_symbols=tuple(symbol for _, symbol in inputs),
+            output_expressions=tuple(expression for _, expression in outputs),
+            domain_hint=hint,
+        )
+
+    configuration = ((_THETA, theta), (_PARAMETERS, p))
+    state = ((_THETA, theta), (_THETADOT, thetadot), (_PARAMETERS, p))
+    functions = (
+        export(
+            "forward_kinematics", "End-effector position E in the base frame.",
+            "SPEC 1.2; eq. 5 of the DOBC paper (circle intersection, l2 != l3 allowed)",
+            configuration,
+            ((Port("position_in_base", (2,), "m", "E = (x, y)"), model.position),), _ASSEMBLY,
+        ),
+        export(
+            "passive_angles", "Absolute angles of the passive links 2 and 3.",
+            "SPEC 1.1: theta2 = arg(E - P2), theta3 = arg(E - P4)", configuration,
+            ((Port("passive_angles", (2,), "rad", "[theta2, theta3] from +x"),
+              model.passive_angles),), _ASSEMBLY,
+        ),
+        export(
+            "jacobian", "Jacobian dE/dtheta of the end effector.",
+            "SPEC 1.2; eq. 6 of the DOBC paper", configuration,
+            ((Port("jacobian", (2, 2), "m/rad", "J = dE/dtheta, base frame"),
+              model.jacobian),), _ASSEMBLY,
+        ),
+        export(
+            "velocity_map", "Map S of motor rates to all joint rates, qdot = S thetadot.",
+            "SPEC 1.2, q = [theta1, theta2, theta3, theta5]", configuration,
+            ((Port("velocity_map", (4, 2), "1", "S = dq/dtheta"), model.velocity_map),),
+            _SINGULAR,
+        ),
+        export(
+            "transmission_angles", "Transmission angles at P2, P4 and E (singularity measure).",
+            "SPEC 1.2: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 is singular",
+            configuration,
+            ((Port("transmission_angles", (3,), "rad", "in [0, pi/2]"),
+              model.transmission_angles),), _ASSEMBLY,
+        ),
+        export(
+            "inverse_kinematics", "Motor angles that put E at a position (elbows out).",
+            "SPEC 1.1 assembly mode; circle intersections about joints 1 and 5",
+            ((Port("position_in_base", (2,), "m", "E = (x, y)"), position), (_PARAMETERS, p)),
+            ((Port("theta", (2,), "rad", "[theta1, theta5]"),
+              inverse_kinematics_expression(position, p)),),
+            "the position is out of reach of one of the two arms; keep E inside the workspace "
+            "rectangle x in [-87, 62] mm, y in [39, 101] mm",
+        ),
+        export(
+            "joint_inertia", "Reduced joint-space inertia I_red = S^T I_n S.",
+            "SPEC 1.3 (eqs. 11-13 of the DOBC paper corrected)", configuration,
+            ((Port("joint_inertia", (2, 2), "kg m^2", "I_red on theta"),
+              model.joint.inertia),), _SINGULAR,
+        ),
+        export(
+            "joint_coriolis", "Christoffel-form Coriolis matrix C_red of I_red.",
+            "SPEC 1.3; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot)", state,
+            ((Port("joint_coriolis", (2, 2), "kg m^2/s", "C_red thetadot in N m"),
+              model.joint.coriolis),), _SINGULAR,
+        ),
+        export(
+            "kinetic_energy", "Kinetic energy of the mechanism and both rotors.",
+            "SPEC 1.3: T = 1/2 thetadot^T I_red thetadot", state,
+            ((Port("kinetic_energy", (), "J", "T"), model.kinetic_energy),), _SINGULAR,
+        ),
+        export(
+            "task_inertia", "Task-space inertia M_n = J^-T I_red J^-1.",
+            "SPEC 1.3; eq. 16 of the DOBC paper with the exact closed-chain I_red",
+            configuration,
+            ((Port("task_inertia", (2, 2), "kg", "M_n, base frame"), model.task_inertia),),
+            _SINGULAR,
+        ),
+        export(
+            "task_coriolis", "Task-space Coriolis matrix C_n (Christoffel-consistent).",
+            "SPEC 1.3: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n skew",
+            state,
+            ((Port("task_coriolis", (2, 2), "kg/s", "C_n, C_n xdot in N"),
+              model.task_coriolis),), _SINGULAR,
+        ),
+        export(
+            "task_inertia_rate", "Time derivative dM_n/dt along the motion.",
+            "SPEC 1.4: the term the corrected observer adds to eq. 22", state,
+            ((Port("task_inertia_rate", (2, 2), "kg/s", "dM_n/dt"),
+              model.task_inertia_rate),), _SINGULAR,
+        ),
+        export(
+            "task_inertia_paper", "Task-space inertia as printed in the DOBC paper.",
+            "eqs. 13, 16, 17 of the DOBC paper as printed: J^-T diag(I11, I44) J^-1",
+            configuration,
+            ((Port("task_inertia_paper", (2, 2), "kg", "paper's M_n"),
+              model.task_inertia_paper),), _SINGULAR,
+        ),
+    )
+    constants: dict[str, tuple[str, ...] | tuple[float, ...]] = {
+        "PARAMETER_NAMES": PARAMETER_NAMES,
+        "DEFAULT_PARAMETERS": tuple(PARAMETER_SETS["default"].as_vector().tolist()),
+        "AS_PRINTED_PARAMETERS": tuple(PARAMETER_SETS["as_printed"].as_vector().tolist()),
+    }
+    return SystemExport(
+        name="pantograph",
+        summary="Generated Pantograph model (SPEC 1.1-1.3): kinematics, M_n, C_n.",
+        functions=functions,
+        constants=constants,
+    )

@@ -1,0 +1,231 @@
+"""The one code-generation choke point: every exported function is registered here.
+
+A system (``pantograph``, later the arms and the robot team) contributes a
+:class:`SystemExport`: its exported functions, each with named inputs and outputs, shapes,
+units, the equation it implements and a domain hint, plus the constants the generated modules
+carry (parameter names, default parameters). ``make codegen`` walks :func:`systems` and writes
+the three forms of each function (CasADi, generated C, generated Python) from this one place.
+
+Naming: the CasADi/C name of a function is ``{system}_{quantity}``; the generated Python
+modules and the native loader expose it as ``quantity`` in the module ``system``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Literal
+
+import casadi as ca
+
+from generated.exceptions import CodegenError
+
+__all__ = [
+    "CODEGEN_OPTIONS",
+    "ExportedFunction",
+    "Port",
+    "SystemExport",
+    "casadi_functions",
+    "register_system",
+    "system",
+    "systems",
+]
+
+PortKind = Literal["state", "parameters"]
+
+#: Options of the CasADi C code generator; they are part of every function's stamp.
+CODEGEN_OPTIONS: dict[str, object] = {
+    "casadi_real": "double",
+    "casadi_int": "long long int",
+    "with_header": True,
+    "with_export": False,
+    "verbose": False,
+    "cpp": False,
+    "main": False,
+}
+
+
+@dataclass(frozen=True)
+class Port:
+    """One named input or output of an exported function.
+
+    Attributes:
+        name: Argument name in every form (CasADi, C, Python).
+        shape: Shape of the numpy array: () for a scalar, (n,) or (rows, cols).
+        unit: SI unit of the entries, e.g. ``"m"``, ``"kg"``, ``"rad/s"``.
+        description: One line: what the value is and its frame.
+        kind: ``"parameters"`` for a model's parameter vector (its wrong length raises
+            ``ParameterError``), else ``"state"``.
+    """
+
+    name: str
+    shape: tuple[int, ...]
+    unit: str
+    description: str
+    kind: PortKind = "state"
+
+    @property
+    def numel(self) -> int:
+        """Number of entries."""
+        count = 1
+        for extent in self.shape:
+            count *= extent
+        return count
+
+    @property
+    def matrix_shape(self) -> tuple[int, int]:
+        """Shape of the CasADi matrix holding the port (column vectors for 0-D and 1-D)."""
+        if len(self.shape) == 2:
+            return self.shape[0], self.shape[1]
+        return self.numel, 1
+
+
+@dataclass(frozen=True)
+class ExportedFunction:
+    """A function exported in three forms with one name and signature.
+
+    Attributes:
+        system: System (module) name, e.g. ``"pantograph"``.
+        quantity: Function name inside the module, e.g. ``"task_inertia"``.
+        summary: First docstring line.
+        reference: The equation or section it implements.
+        inputs: Input ports, in call order (parameters last).
+        outputs: Output ports.
+        input_symbols: Purely symbolic SX matrices matching ``inputs``.
+        output_expressions: SX expressions matching ``outputs``.
+        domain_hint: What to do when the result is not finite for finite inputs.
+    """
+
+    system: str
+    quantity: str
+    summary: str
+    reference: str
+    inputs: tuple[Port, ...]
+    outputs: tuple[Port, ...]
+    input_symbols: tuple[ca.SX, ...] = field(repr=False)
+    output_expressions: tuple[ca.SX, ...] = field(repr=False)
+    domain_hint: str = "the inputs are outside the model's domain"
+
+    def __post_init__(self) -> None:
+        """Check that the symbols match the declared ports."""
+        for port, symbol in zip(self.inputs, self.input_symbols, strict=True):
+            if not symbol.is_valid_input() or symbol.shape != port.matrix_shape:
+                raise CodegenError(
+                    f"{self.name}: input '{port.name}' must be a purely symbolic SX of shape "
+                    f"{port.matrix_shape}, got {symbol.shape}"
+                )
+        for port, expression in zip(self.outputs, self.output_expressions, strict=True):
+            if expression.shape != port.matrix_shape:
+                raise CodegenError(
+                    f"{self.name}: output '{port.name}' declared {port.shape}, expression is "
+                    f"{expression.shape}"
+                )
+
+    @property
+    def name(self) -> str:
+        """CasADi and C name, ``{system}_{quantity}``."""
+        return f"{self.system}_{self.quantity}"
+
+    def casadi_function(self) -> ca.Function:
+        """The CasADi Function (dense outputs, common subexpressions eliminated)."""
+        return _build_function(self)
+
+    def graph_hash(self) -> str:
+        """SHA-256 of the instruction list, the ports and the codegen options."""
+        function = self.casadi_function()
+        digest = hashlib.sha256()
+        digest.update(repr(sorted(CODEGEN_OPTIONS.items())).encode())
+        digest.update(repr([(p.name, p.shape, p.unit) for p in self.inputs + self.outputs]).encode())
+        for k in range(function.n_instructions()):
+            op = function.instruction_id(k)
+            digest.update(repr((op, function.instruction_input(k),
+                                function.instruction_output(k))).encode())
+            if op == ca.OP_CONST:
+                digest.update(float(function.instruction_constant(k)).hex().encode())
+        return digest.hexdigest()
+
+
+_FUNCTION_CACHE: dict[str, ca.Function] = {}
+
+
+def _build_function(exported: ExportedFunction) -> ca.Function:
+    cached = _FUNCTION_CACHE.get(exported.name)
+    if cached is not None:
+        return cached
+    outputs = [ca.densify(expression) for expression in exported.output_expressions]
+    outputs = ca.cse(outputs)
+    function = ca.Function(
+        exported.name,
+        list(exported.input_symbols),
+        outputs,
+        [port.name for port in exported.inputs],
+        [port.name for port in exported.outputs],
+    )
+    if function.has_free():
+        raise CodegenError(f"{exported.name}: free symbols {function.get_free()}")
+    _FUNCTION_CACHE[exported.name] = function
+    return function
+
+
+@dataclass(frozen=True)
+class SystemExport:
+    """Everything a generated module ``system`` contains.
+
+    Attributes:
+        name: Module name.
+        summary: Module docstring's first line.
+        functions: Exported functions.
+        constants: Module-level constants: name -> tuple of str or tuple of float.
+    """
+
+    name: str
+    summary: str
+    functions: tuple[ExportedFunction, ...]
+    constants: dict[str, tuple[str, ...] | tuple[float, ...]]
+
+    def function(self, quantity: str) -> ExportedFunction:
+        """The exported function ``quantity``."""
+        for exported in self.functions:
+            if exported.quantity == quantity:
+                return exported
+        raise KeyError(f"{self.name} exports no '{quantity}'")
+
+
+_BUILDERS: dict[str, Callable[[], SystemExport]] = {}
+
+
+def register_system(name: str) -> Callable[[Callable[[], SystemExport]], Callable[[], SystemExport]]:
+    """Decorator registering a builder of a :class:`SystemExport` under ``name``."""
+
+    def decorate(builder: Callable[[], SystemExport]) -> Callable[[], SystemExport]:
+        _BUILDERS[name] = builder
+        return builder
+
+    return decorate
+
+
+@cache
+def system(name: str) -> SystemExport:
+    """The export of one system, built once per process."""
+    _import_exports()
+    if name not in _BUILDERS:
+        raise KeyError(f"no system '{name}'; registered: {sorted(_BUILDERS)}")
+    return _BUILDERS[name]()
+
+
+def systems() -> Sequence[SystemExport]:
+    """Every registered system, sorted by name."""
+    _import_exports()
+    return [system(name) for name in sorted(_BUILDERS)]
+
+
+def casadi_functions(name: str) -> dict[str, ca.Function]:
+    """The CasADi Functions of one system, by quantity (the reference form of every test)."""
+    return {f.quantity: f.casadi_function() for f in system(name).functions}
+
+
+def _import_exports() -> None:
+    # The export modules register themselves on import.
+    from modeling import pantograph_export  # noqa: F401

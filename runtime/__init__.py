@@ -1,0 +1,4 @@
+"""Thin runtime: observers, controllers, allocator, simulated hardware, experiments, CLI.
+
+Hot paths call the generated functions (``generated.native``), never CasADi graphs.
+"""
