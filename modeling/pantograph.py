@@ -41,8 +41,10 @@ def _circle_intersection(
     """The intersection of two circles on the chosen side of the line from a to b.
 
     Args:
-        centre_a, centre_b: Circle centres, SX (2,) [m].
-        radius_a, radius_b: Radii, SX scalars [m].
+        centre_a: Centre of the first circle, SX (2,) [m].
+        radius_a: Its radius, SX scalar [m].
+        centre_b: Centre of the second circle, SX (2,) [m].
+        radius_b: Its radius, SX scalar [m].
         clockwise: Take the point on the clockwise normal of a->b (True) or the other one.
 
     Returns:
@@ -202,7 +204,7 @@ def inverse_kinematics_expression(position: ca.SX, p: ca.SX) -> ca.SX:
         theta = [theta1, theta5], SX (2, 1) [rad]; NaN outside the reachable set.
     """
     k = _named(p)
-    origin1 = ca.vertcat(0.0, 0.0)
+    origin1 = ca.SX.zeros(2, 1)
     origin5 = ca.vertcat(-k["l5"], 0.0)
     joint2 = _circle_intersection(origin1, k["l1"], position, k["l2"], clockwise=True)
     joint4 = _circle_intersection(origin5, k["l4"], position, k["l3"], clockwise=False)

@@ -55,11 +55,11 @@ class PantographParameters:
     c2: float  # [m]
     c3: float  # [m]
     c4: float  # [m]
-    Ic1: float  # [kg m^2] about the centre of mass  # noqa: N815 (paper symbol)
-    Ic2: float  # [kg m^2]  # noqa: N815
-    Ic3: float  # [kg m^2]  # noqa: N815
-    Ic4: float  # [kg m^2]  # noqa: N815
-    I_motor: float  # [kg m^2] rotor inertia of each motor (Maxon RE 25)  # noqa: N815
+    Ic1: float  # [kg m^2] about the centre of mass
+    Ic2: float  # [kg m^2]
+    Ic3: float  # [kg m^2]
+    Ic4: float  # [kg m^2]
+    I_motor: float  # [kg m^2] rotor inertia of each motor (Maxon RE 25)
 
     def __post_init__(self) -> None:
         """Reject non-finite, non-positive or inconsistent values, naming the field."""
@@ -126,7 +126,7 @@ class PantographParameters:
                 table_inertias, masses, centres, about_joint, strict=True
             )
         ]
-        return cls(*lengths, *masses, *centres, *centroidal, 9.11 * _G_CM2)
+        return cls(*lengths, *masses, *centres, *centroidal, 9.11 * _G_CM2)  # type: ignore[call-arg]
 
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(field.name for field in fields(PantographParameters))

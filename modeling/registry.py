@@ -137,7 +137,8 @@ class ExportedFunction:
         function = self.casadi_function()
         digest = hashlib.sha256()
         digest.update(repr(sorted(CODEGEN_OPTIONS.items())).encode())
-        digest.update(repr([(p.name, p.shape, p.unit) for p in self.inputs + self.outputs]).encode())
+        ports = [(port.name, port.shape, port.unit) for port in self.inputs + self.outputs]
+        digest.update(repr(ports).encode())
         for k in range(function.n_instructions()):
             op = function.instruction_id(k)
             digest.update(repr((op, function.instruction_input(k),
@@ -196,10 +197,13 @@ class SystemExport:
 _BUILDERS: dict[str, Callable[[], SystemExport]] = {}
 
 
-def register_system(name: str) -> Callable[[Callable[[], SystemExport]], Callable[[], SystemExport]]:
+Builder = Callable[[], SystemExport]
+
+
+def register_system(name: str) -> Callable[[Builder], Builder]:
     """Decorator registering a builder of a :class:`SystemExport` under ``name``."""
 
-    def decorate(builder: Callable[[], SystemExport]) -> Callable[[], SystemExport]:
+    def decorate(builder: Builder) -> Builder:
         _BUILDERS[name] = builder
         return builder
 

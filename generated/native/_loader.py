@@ -27,8 +27,8 @@ from generated.exceptions import (
 __all__ = [
     "STATUS_KERNEL_FAILED",
     "STATUS_NONFINITE_OUTPUT",
-    "build_directory",
     "buffer_view",
+    "build_directory",
     "library_path",
     "load_library",
     "manifest",

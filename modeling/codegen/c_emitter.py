@@ -142,7 +142,7 @@ def emit_c_sources(system: SystemExport, stamp: str) -> dict[str, str]:
     Returns:
         ``{"<s>.c": ..., "<s>.h": ..., "<s>_api.c": ..., "<s>_api.h": ...}``.
     """
-    generator = ca.CodeGenerator(f"{system.name}.c", dict(CODEGEN_OPTIONS))
+    generator = ca.CodeGenerator(f"{system.name}.c", dict(CODEGEN_OPTIONS))  # type: ignore[arg-type]
     for exported in system.functions:
         generator.add(exported.casadi_function())
     with tempfile.TemporaryDirectory() as folder:

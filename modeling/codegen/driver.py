@@ -19,7 +19,9 @@ from modeling.codegen.native_emitter import emit_native_module
 from modeling.codegen.python_emitter import emit_python_module
 from modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
 
-__all__ = ["generate", "generated_files", "main"]
+__all__ = ["CASADI_VERSION", "generate", "generated_files", "main"]
+
+CASADI_VERSION: str = getattr(ca, "__version__", "unknown")
 
 REPOSITORY = Path(__file__).resolve().parents[2]
 DEFAULT_OUTPUT = REPOSITORY / "generated"
@@ -41,7 +43,7 @@ def _system_manifest(system: SystemExport) -> tuple[str, dict[str, object]]:
             "graph_hash": exported.graph_hash(),
             "instructions": exported.casadi_function().n_instructions(),
         }
-    digest = hashlib.sha256(ca.__version__.encode())
+    digest = hashlib.sha256(CASADI_VERSION.encode())
     for quantity in sorted(functions):
         digest.update(f"{quantity}:{functions[quantity]['graph_hash']}".encode())
     stamp = digest.hexdigest()[:32]
@@ -53,7 +55,7 @@ def generated_files(output: Path) -> dict[Path, str]:
     files: dict[Path, str] = {}
     manifest: dict[str, object] = {
         "generator": "haptic-codegen (modeling.codegen)",
-        "casadi_version": ca.__version__,
+        "casadi_version": CASADI_VERSION,
         "codegen_options": CODEGEN_OPTIONS,
         "systems": {},
     }

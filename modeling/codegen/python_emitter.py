@@ -111,15 +111,19 @@ def _return_annotation(port: Port) -> str:
     return "float" if port.shape == () else "np.ndarray"
 
 
+def _describe(port: Port) -> str:
+    return f"{port.name}: {port.description}, shape {port.shape} [{port.unit}]."
+
+
 def docstring(exported: ExportedFunction, indent: str = "    ") -> str:
     """Google-style docstring of an exported function: shapes, units, reference."""
     lines = [f'{indent}"""{exported.summary}', "", f"{indent}Implements {exported.reference}.", ""]
     lines.append(f"{indent}Args:")
     for port in exported.inputs:
-        lines.append(f"{indent}    {port.name}: {port.description}, shape {port.shape} [{port.unit}].")
+        lines.append(f"{indent}    {_describe(port)}")
     lines += ["", f"{indent}Returns:"]
     for port in exported.outputs:
-        lines.append(f"{indent}    {port.name}: {port.description}, shape {port.shape} [{port.unit}].")
+        lines.append(f"{indent}    {_describe(port)}")
     lines += ["", f"{indent}Raises:",
               f"{indent}    InputShapeError, ParameterError: an argument of the wrong shape.",
               f"{indent}    NonFiniteInputError: an argument holding NaN or inf.",

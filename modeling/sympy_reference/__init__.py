@@ -1,1 +1,1 @@
-"""Independent sympy/mpmath reference derivations used by the tests to cross-check the CasADi models."""
+"""Independent sympy/mpmath derivations used by the tests to cross-check the CasADi models."""

@@ -204,7 +204,9 @@ def _kernels() -> _Kernels:
             acc = sp.Integer(0)
             for i in range(n):
                 gamma = sp.Rational(1, 2) * (
-                    sp.diff(mass[k, j], q[i]) + sp.diff(mass[k, i], q[j]) - sp.diff(mass[i, j], q[k])
+                    sp.diff(mass[k, j], q[i])
+                    + sp.diff(mass[k, i], q[j])
+                    - sp.diff(mass[i, j], q[k])
                 )
                 acc += gamma * qd[i]
             coriolis[k, j] = sp.simplify(acc)

@@ -1,0 +1,1 @@
+"""Benchmarks (``make bench``): timings and ratios measured side by side in one run."""

@@ -1,0 +1,27 @@
+"""``make bench``: run every benchmark and print one markdown table per benchmark."""
+
+from __future__ import annotations
+
+import json
+import platform
+from pathlib import Path
+
+from bench import model_calls
+
+
+def main() -> None:
+    """Run the benchmarks, print markdown tables, write bench/results.json."""
+    results = {"machine": platform.processor() or platform.machine(),
+               "model_calls": model_calls.measure()}
+    print("| function | form | time per call | speed-up vs CasADi call |")
+    print("|---|---|---:|---:|")
+    for row in results["model_calls"]:
+        ns = float(row["ns_per_call"])  # type: ignore[arg-type]
+        shown = f"{ns / 1000:.2f} us" if ns >= 1000 else f"{ns:.0f} ns"
+        print(f"| {row['function']} | {row['form']} | {shown} | "
+              f"{float(row['speedup_vs_casadi']):.1f}x |")  # type: ignore[arg-type]
+    Path(__file__).with_name("results.json").write_text(json.dumps(results, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
