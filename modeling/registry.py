@@ -13,6 +13,7 @@ modules and the native loader expose it as ``quantity`` in the module ``system``
 from __future__ import annotations
 
 import hashlib
+import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -230,6 +231,12 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
     return {f.quantity: f.casadi_function() for f in system(name).functions}
 
 
+#: Modules whose import registers a system (each ends with a ``@register_system`` builder).
+EXPORT_MODULES: tuple[str, ...] = (
+    "modeling.pantograph_export",
+)
+
+
 def _import_exports() -> None:
-    # The export modules register themselves on import.
-    from modeling import pantograph_export  # noqa: F401
+    for module in EXPORT_MODULES:
+        importlib.import_module(module)
