@@ -234,6 +234,7 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
 #: Modules whose import registers a system (each ends with a ``@register_system`` builder).
 EXPORT_MODULES: tuple[str, ...] = (
     "modeling.pantograph_export",
+    "modeling.lwr4_export",
 )
 
 

@@ -42,3 +42,34 @@ def assert_close(actual: np.ndarray, expected: np.ndarray, rtol: float, label: s
     error = np.linalg.norm(actual - expected)
     scale = np.linalg.norm(expected)
     assert error <= rtol * scale, f"{label}: |error| = {error:.3e} > {rtol:.0e} x {scale:.3e}"
+
+
+def assert_forms_agree(system_name: str, quantity: str, arguments: list[np.ndarray],
+                       rtol: float = 1e-12) -> None:
+    """Generated Python and native C of ``system.quantity`` equal the CasADi Function.
+
+    Args:
+        system_name: Registered system, e.g. ``"lwr4"``.
+        quantity: Exported function name in the module.
+        arguments: Its inputs, in order.
+        rtol: Norm-relative tolerance (rounding-level agreement; see assert_close).
+    """
+    import importlib
+
+    from modeling.registry import system
+
+    exported = system(system_name).function(quantity)
+    values = exported.casadi_function()(*arguments)
+    values = values if isinstance(values, tuple | list) else [values]
+    in_python = importlib.import_module(f"generated.{system_name}")
+    in_native = importlib.import_module(f"generated.native.{system_name}")
+    results_python = getattr(in_python, quantity)(*arguments)
+    results_native = getattr(in_native, quantity)(*arguments)
+    if len(exported.outputs) == 1:
+        results_python, results_native = [results_python], [results_native]
+    for port, value, from_python, from_native in zip(
+        exported.outputs, values, results_python, results_native, strict=True
+    ):
+        expected = np.asarray(value.full()).reshape(port.shape or (), order="F")
+        assert_close(np.asarray(from_python), expected, rtol, f"python {quantity}.{port.name}")
+        assert_close(np.asarray(from_native), expected, rtol, f"native {quantity}.{port.name}")
