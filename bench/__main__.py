@@ -6,7 +6,7 @@ import json
 import platform
 from pathlib import Path
 
-from bench import model_calls
+from bench import arm_calls, model_calls
 
 
 def main() -> None:
@@ -20,6 +20,12 @@ def main() -> None:
         shown = f"{ns / 1000:.2f} us" if ns >= 1000 else f"{ns:.0f} ns"
         print(f"| {row['function']} | {row['form']} | {shown} | "
               f"{float(row['speedup_vs_casadi']):.1f}x |")  # type: ignore[arg-type]
+    results["arm_calls"] = arm_calls.measure()
+    print("\n| operation | implementation | time per call |")
+    print("|---|---|---:|")
+    for row in results["arm_calls"]:
+        print(f"| {row['operation']} | {row['implementation']} | "
+              f"{float(row['ns_per_call']) / 1000:.2f} us |")  # type: ignore[arg-type]
     Path(__file__).with_name("results.json").write_text(json.dumps(results, indent=2) + "\n")
 
 
