@@ -1,0 +1,55 @@
+"""Runtime of the Pantograph haptic interface (SPEC 1): simulated hardware and its faults.
+
+``faults`` holds the fault injection shared by every device (SPEC 5); ``hardware`` the
+simulated devices of paper P section IV-A and the operator's hand (SPEC 1.5).
+"""
+
+from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule, Sample, SampleStream
+from runtime.pantograph.hand import (
+    HandConfig,
+    HandState,
+    HandTrajectory,
+    HumanHand,
+    Sinusoid,
+    Stationary,
+    Sweep,
+)
+from runtime.pantograph.hardware import (
+    CurrentAmplifier,
+    CurrentAmplifierConfig,
+    Dac,
+    DacConfig,
+    Encoder,
+    EncoderConfig,
+    ForceSensor,
+    ForceSensorConfig,
+    Motor,
+    MotorConfig,
+    counts_to_angle,
+)
+
+__all__ = [
+    "CurrentAmplifier",
+    "CurrentAmplifierConfig",
+    "Dac",
+    "DacConfig",
+    "Encoder",
+    "EncoderConfig",
+    "Fault",
+    "FaultKind",
+    "FaultSchedule",
+    "ForceSensor",
+    "ForceSensorConfig",
+    "HandConfig",
+    "HandState",
+    "HandTrajectory",
+    "HumanHand",
+    "Motor",
+    "MotorConfig",
+    "Sample",
+    "SampleStream",
+    "Sinusoid",
+    "Stationary",
+    "Sweep",
+    "counts_to_angle",
+]

@@ -1,0 +1,441 @@
+"""Simulated hardware of the Pantograph haptic interface (SPEC 1.5, paper P section IV-A).
+
+Each device has the interface of its driver (``read`` for a sensor, ``write`` for an actuator)
+and returns a :class:`~runtime.pantograph.faults.Sample`; each is configured by a frozen,
+validated dataclass and takes an optional :class:`~runtime.pantograph.faults.FaultSchedule`.
+The signal chain of one joint is DAC (V) -> linear current amplifier (A) -> Maxon RE 25 (N m);
+the encoders read the joint angles and the Nano17 the force at the handle point E. The
+operator's hand and its trajectories are in :mod:`runtime.pantograph.hand`.
+
+Everything is SI at the interfaces: V, A, N m, rad, m, N, s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from generated.exceptions import ConfigurationError, InputShapeError, NonFiniteInputError
+from runtime.pantograph.faults import FaultSchedule, Sample, SampleStream
+
+__all__ = [
+    "CurrentAmplifier",
+    "CurrentAmplifierConfig",
+    "Dac",
+    "DacConfig",
+    "Encoder",
+    "EncoderConfig",
+    "ForceSensor",
+    "ForceSensorConfig",
+    "Motor",
+    "MotorConfig",
+    "counts_to_angle",
+]
+
+
+def _require(name: str, value: float, ok: bool, expected: str) -> None:
+    """Raise ConfigurationError naming ``name`` unless ``value`` is finite and ``ok``."""
+    if not (math.isfinite(value) and ok):
+        raise ConfigurationError(name, value, expected)
+
+
+def _require_int(name: str, value: object, low: int, high: int) -> None:
+    """Raise ConfigurationError naming ``name`` unless ``value`` is an int in [low, high]."""
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise ConfigurationError(name, value, f"an integer in [{low}, {high}]")
+
+
+def _finite(function: str, argument: str, value: float) -> float:
+    """``value`` as a float; raise NonFiniteInputError if it is NaN or infinite."""
+    number = float(value)
+    if not math.isfinite(number):
+        raise NonFiniteInputError(function, argument, value)
+    return number
+
+
+def _vector2(function: str, argument: str, value: object) -> np.ndarray:
+    """``value`` as a finite (2,) float64 array, or InputShapeError / NonFiniteInputError."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != (2,):
+        raise InputShapeError(function, argument, array.shape, (2,))
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteInputError(function, argument, array)
+    return array
+
+
+class _ScalarDevice:
+    """Shared plumbing of the one-channel devices: the sample stream and its accessors."""
+
+    def __init__(self, schedule: FaultSchedule | None) -> None:
+        self._stream: SampleStream[float] = SampleStream(schedule, channels=1)
+
+    @property
+    def last_sample(self) -> Sample[float] | None:
+        """The latest sample the device returned, or None."""
+        return self._stream.last
+
+    def reset(self) -> None:
+        """Forget the previous sample (the next fresh one has sequence 1)."""
+        self._stream.reset()
+
+
+# ---------------------------------------------------------------------------------- encoder
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    """Incremental optical encoder of one joint (MicroE, TABLE I of paper P; SPEC 1.5)."""
+
+    counts_per_revolution: int = 100_000  # [counts/rev] MicroE, TABLE I of the DOBC paper
+    quadrature_x4: bool = False  # x4 quadrature decoding: 4 x counts_per_revolution (SPEC 1.5)
+    offset_rad: float = 0.0  # [rad] joint angle at which the counter reads 0 (index/homing)
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        _require_int("counts_per_revolution", self.counts_per_revolution, 1, 2**31 - 1)
+        if not isinstance(self.quadrature_x4, bool):
+            raise ConfigurationError("quadrature_x4", self.quadrature_x4, "True or False")
+        _require("offset_rad", self.offset_rad, True, "a finite angle in rad")
+
+    @property
+    def counts_per_turn(self) -> int:
+        """Decoded counts per revolution: 4 x counts_per_revolution under x4 quadrature."""
+        return self.counts_per_revolution * (4 if self.quadrature_x4 else 1)
+
+
+def counts_to_angle(counts: float, config: EncoderConfig) -> float:
+    """Joint angle at the centre of the count's interval, so |error| <= half a count.
+
+    theta = offset + (counts + 1/2) 2 pi / N, the inverse of :meth:`Encoder.counts`.
+
+    Args:
+        counts: Counter value [counts] (a float, as in :attr:`Sample.value`; NaN -> NaN).
+        config: The encoder's configuration (N = ``config.counts_per_turn``).
+
+    Returns:
+        The joint angle [rad].
+    """
+    return config.offset_rad + (counts + 0.5) * 2.0 * math.pi / config.counts_per_turn
+
+
+class Encoder(_ScalarDevice):
+    """One joint encoder read through the DS3001 interface (paper P section IV-A).
+
+    Args:
+        config: The encoder; default 100 000 CPR without quadrature.
+        schedule: Faults injected into the reading [counts], or None.
+    """
+
+    def __init__(self, config: EncoderConfig | None = None,
+                 schedule: FaultSchedule | None = None) -> None:
+        self.config = config if config is not None else EncoderConfig()
+        super().__init__(schedule)
+
+    def counts(self, angle_rad: float) -> int:
+        """Fault-free counter value floor((theta - offset) / (2 pi) N) [counts].
+
+        Args:
+            angle_rad: True joint angle theta [rad] (multi-turn: the counter does not wrap).
+        """
+        angle = _finite("Encoder.counts", "angle_rad", angle_rad) - self.config.offset_rad
+        return math.floor(angle / (2.0 * math.pi) * self.config.counts_per_turn)
+
+    def read(self, angle_rad: float, time_s: float) -> Sample[float]:
+        """Read the counter at ``time_s`` [s] for the true joint angle ``angle_rad`` [rad].
+
+        Returns:
+            A sample whose value is the counter [counts], as a float so a NAN fault can be
+            represented; convert it with :func:`counts_to_angle`.
+        """
+        return self._stream.publish(float(self.counts(angle_rad)), time_s)
+
+
+# -------------------------------------------------------------------------------------- DAC
+
+
+@dataclass(frozen=True)
+class DacConfig:
+    """Digital-to-analog converter channel (dSPACE DS2102, paper P section IV-A; SPEC 1.5)."""
+
+    bits: int = 16  # [bit] DS2102 resolution, SPEC 1.5
+    full_scale_v: float = 10.0  # [V] output range +-full_scale_v, DS2102 via SPEC 1.5
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        _require_int("bits", self.bits, 1, 32)
+        _require("full_scale_v", self.full_scale_v, self.full_scale_v > 0.0, "> 0 V")
+
+    @property
+    def step_v(self) -> float:
+        """Quantisation step 2 full_scale / 2^bits [V] (20/65536 V for the DS2102)."""
+        return 2.0 * self.full_scale_v / 2**self.bits
+
+
+class Dac(_ScalarDevice):
+    """One DAC output channel: two's-complement codes -2^(bits-1) .. 2^(bits-1) - 1.
+
+    Args:
+        config: The converter; default 16 bit, +-10 V.
+        schedule: Faults injected into the output [V], or None.
+    """
+
+    def __init__(self, config: DacConfig | None = None,
+                 schedule: FaultSchedule | None = None) -> None:
+        self.config = config if config is not None else DacConfig()
+        super().__init__(schedule)
+
+    def quantise(self, volts: float) -> tuple[float, bool]:
+        """Fault-free output: the nearest code, clipped to the code range.
+
+        Args:
+            volts: Commanded voltage [V].
+
+        Returns:
+            (output voltage [V], whether the command was clipped to the code range).
+
+        Raises:
+            NonFiniteInputError: ``volts`` is NaN or infinite (a controller bug).
+        """
+        command = _finite("Dac.write", "volts", volts)
+        half = 2 ** (self.config.bits - 1)
+        code = round(command / self.config.step_v)
+        clipped_code = min(max(code, -half), half - 1)
+        return clipped_code * self.config.step_v, clipped_code != code
+
+    def write(self, volts: float, time_s: float) -> Sample[float]:
+        """Write ``volts`` [V] at ``time_s`` [s].
+
+        Returns:
+            The output that reaches the amplifier [V]; ``clipped`` reports the range clip.
+            Under STALE or DROPOUT the output holds the previous value.
+        """
+        output, clipped = self.quantise(volts)
+        return self._stream.publish(output, time_s, clipped)
+
+
+# -------------------------------------------------------------------------------- amplifier
+
+
+@dataclass(frozen=True)
+class CurrentAmplifierConfig:
+    """Linear current amplifier I = alpha V (Quanser LCA, paper P section IV-A; SPEC 1.5)."""
+
+    gain_a_per_v: float = 0.5  # [A/V] alpha, "e.g. 0.5 A/V" in SPEC 1.5
+    current_limit_a: float = 1.5  # [A] continuous current limit of the Maxon RE 25, SPEC 1.5
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        _require("gain_a_per_v", self.gain_a_per_v, self.gain_a_per_v > 0.0, "> 0 A/V")
+        _require("current_limit_a", self.current_limit_a, self.current_limit_a > 0.0, "> 0 A")
+
+
+class CurrentAmplifier(_ScalarDevice):
+    """One amplifier channel: I = clip(alpha V, -I_max, I_max).
+
+    A NaN input (only an injected DAC fault produces one) propagates as a NaN current.
+
+    Args:
+        config: The amplifier; default alpha = 0.5 A/V, I_max = 1.5 A.
+        schedule: Faults injected into the output current [A], or None.
+    """
+
+    def __init__(self, config: CurrentAmplifierConfig | None = None,
+                 schedule: FaultSchedule | None = None) -> None:
+        self.config = config if config is not None else CurrentAmplifierConfig()
+        super().__init__(schedule)
+
+    def current(self, volts: float) -> tuple[float, bool]:
+        """Fault-free output current.
+
+        Args:
+            volts: Input voltage V [V].
+
+        Returns:
+            (current I [A], whether the current limit clipped it).
+        """
+        demanded = self.config.gain_a_per_v * float(volts)
+        limit = self.config.current_limit_a
+        return float(np.clip(demanded, -limit, limit)), abs(demanded) > limit
+
+    def write(self, volts: float, time_s: float) -> Sample[float]:
+        """Apply the input voltage ``volts`` [V] at ``time_s`` [s]; the sample is in A."""
+        current, clipped = self.current(volts)
+        return self._stream.publish(current, time_s, clipped)
+
+
+# ------------------------------------------------------------------------------------ motor
+
+
+@dataclass(frozen=True)
+class MotorConfig:
+    """Maxon RE 25 and its joint friction (TABLE I of paper P via SPEC 1.5).
+
+    Kt x I_cont = 24.15 mN m, the datasheet's nominal torque to 0.2 %.
+    """
+
+    torque_constant_nm_per_a: float = 16.1e-3  # [N m/A] Maxon RE 25 datasheet via SPEC 1.5
+    nominal_torque_nm: float = 24.2e-3  # [N m] RE 25 datasheet via SPEC 1.5 (stated only)
+    continuous_current_a: float = 1.5  # [A] RE 25 continuous limit, SPEC 1.5 (stated only)
+    # [kg m^2] 9.11 g cm^2, RE 25 datasheet via SPEC 1.5. Stated only: the dynamics model
+    # already holds it (parameter I_motor), so Motor does not add it.
+    rotor_inertia_kg_m2: float = 9.11e-7
+    viscous_friction_nm_s_per_rad: float = 0.0  # [N m s/rad] b, SPEC 1.5 "default 0"
+    coulomb_friction_nm: float = 0.0  # [N m] tau_c, SPEC 1.5 "default 0"
+    friction_velocity_scale_rad_s: float = 1e-2  # [rad/s] w_eps of tanh(w / w_eps)
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        for name in ("torque_constant_nm_per_a", "nominal_torque_nm", "continuous_current_a",
+                     "friction_velocity_scale_rad_s"):
+            value = getattr(self, name)
+            _require(name, value, value > 0.0, "> 0 (SI units)")
+        for name in ("rotor_inertia_kg_m2", "viscous_friction_nm_s_per_rad",
+                     "coulomb_friction_nm"):
+            value = getattr(self, name)
+            _require(name, value, value >= 0.0, ">= 0 (SI units)")
+
+
+class Motor(_ScalarDevice):
+    """One Maxon RE 25 on its joint: tau = Kt I, plus a joint friction model.
+
+    Args:
+        config: The motor and friction; default RE 25 without friction.
+        schedule: Faults injected into the produced torque [N m], or None.
+    """
+
+    def __init__(self, config: MotorConfig | None = None,
+                 schedule: FaultSchedule | None = None) -> None:
+        self.config = config if config is not None else MotorConfig()
+        super().__init__(schedule)
+
+    def torque(self, current_a: float) -> float:
+        """Electromagnetic torque tau = Kt I [N m] for the winding current ``current_a`` [A]."""
+        return self.config.torque_constant_nm_per_a * float(current_a)
+
+    def friction_torque(self, joint_velocity_rad_s: float) -> float:
+        """Torque the friction applies to the joint, opposing its motion [N m].
+
+        tau_f = -(b w + tau_c tanh(w / w_eps)) (smooth Coulomb transition, SPEC 1.5).
+
+        Args:
+            joint_velocity_rad_s: Joint velocity w [rad/s].
+        """
+        w, c = float(joint_velocity_rad_s), self.config
+        return -(c.viscous_friction_nm_s_per_rad * w
+                 + c.coulomb_friction_nm * math.tanh(w / c.friction_velocity_scale_rad_s))
+
+    def write(self, current_a: float, time_s: float) -> Sample[float]:
+        """Drive the winding with ``current_a`` [A] at ``time_s`` [s]; the sample is Kt I [N m].
+
+        Friction is not included (it depends on the joint velocity at every integration
+        stage): add :meth:`friction_torque` in the plant's derivative.
+        """
+        return self._stream.publish(self.torque(current_a), time_s)
+
+
+# ----------------------------------------------------------------------------- force sensor
+
+
+@dataclass(frozen=True)
+class ForceSensorConfig:
+    """ATI Nano17-like force sensor at the handle point E (paper P section V-A; SPEC 1.5).
+
+    The sensor is a stiff spring-damper between E and the point it touches (clamped: it pulls
+    as well as pushes); its reading is the force E exerts on that point, in the base frame.
+    """
+
+    stiffness_n_per_m: float = 1e4  # [N/m] "a stiff spring (~1e4 N/m)", SPEC 1.5
+    damping_n_s_per_m: float = 2.0  # [N s/m] "light damping", SPEC 1.5
+    resolution_n: float = 1.0 / 320.0  # [N] Nano17 Fx, Fy resolution, SPEC 1.5
+    range_n: float = 12.0  # [N] Fx, Fy range of the Nano17 SI-12-0.12 calibration (ATI)
+    noise_std_n: float = 0.0  # [N] std of Gaussian noise per axis, before quantisation
+    noise_seed: int = 0  # seed of the noise's numpy Generator (reseeded by reset())
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        for name in ("stiffness_n_per_m", "resolution_n", "range_n"):
+            value = getattr(self, name)
+            _require(name, value, value > 0.0, "> 0 (SI units)")
+        for name in ("damping_n_s_per_m", "noise_std_n"):
+            value = getattr(self, name)
+            _require(name, value, value >= 0.0, ">= 0 (SI units)")
+        _require_int("noise_seed", self.noise_seed, 0, 2**63 - 1)
+
+
+class ForceSensor:
+    """Two-axis (Fx, Fy) force sensor between the handle point E and a contact point.
+
+    Args:
+        config: The sensor; default Nano17-like, noise-free.
+        schedule: Faults injected into the reading [N]; channel 0 = Fx, 1 = Fy.
+    """
+
+    def __init__(self, config: ForceSensorConfig | None = None,
+                 schedule: FaultSchedule | None = None) -> None:
+        self.config = config if config is not None else ForceSensorConfig()
+        self._stream: SampleStream[np.ndarray] = SampleStream(schedule, channels=2)
+        self._rng = np.random.default_rng(self.config.noise_seed)
+
+    def contact_force(self, handle_position: np.ndarray, handle_velocity: np.ndarray,
+                      contact_position: np.ndarray, contact_velocity: np.ndarray) -> np.ndarray:
+        """True force the handle exerts on the contact point (F_h of SPEC 1.4) [N].
+
+        F = k (p_E - p_c) + b (v_E - v_c); the handle receives -F.
+
+        Args:
+            handle_position: p_E, (2,) base frame [m].
+            handle_velocity: v_E, (2,) [m/s].
+            contact_position: p_c, (2,) the touched point where F = 0 at rest [m].
+            contact_velocity: v_c, (2,) [m/s] (zeros for a sensor fixed to the base).
+
+        Returns:
+            (2,) force in the base frame [N].
+        """
+        name = "ForceSensor.contact_force"
+        dp = _vector2(name, "handle_position", handle_position) - _vector2(
+            name, "contact_position", contact_position)
+        dv = _vector2(name, "handle_velocity", handle_velocity) - _vector2(
+            name, "contact_velocity", contact_velocity)
+        return self.config.stiffness_n_per_m * dp + self.config.damping_n_s_per_m * dv
+
+    def measure(self, force_n: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Fault-free reading of a true force: noise, range clip, quantisation.
+
+        Args:
+            force_n: (2,) true force [N].
+
+        Returns:
+            ((2,) reading, a multiple of ``resolution_n`` [N], whether the range clipped it).
+        """
+        c = self.config
+        force = _vector2("ForceSensor.measure", "force_n", force_n)
+        if c.noise_std_n > 0.0:
+            force = force + self._rng.normal(0.0, c.noise_std_n, size=2)
+        clipped = bool(np.any(np.abs(force) > c.range_n))
+        force = np.clip(force, -c.range_n, c.range_n)
+        return np.round(force / c.resolution_n) * c.resolution_n, clipped
+
+    def read(self, handle_position: np.ndarray, handle_velocity: np.ndarray,
+             contact_position: np.ndarray, contact_velocity: np.ndarray,
+             time_s: float) -> Sample[np.ndarray]:
+        """Read the sensor at ``time_s`` [s] (arguments as in :meth:`contact_force`).
+
+        Returns:
+            A sample whose value is the (2,) reading [Fx, Fy] in the base frame [N].
+        """
+        force = self.contact_force(handle_position, handle_velocity, contact_position,
+                                   contact_velocity)
+        reading, clipped = self.measure(force)
+        return self._stream.publish(reading, time_s, clipped)
+
+    @property
+    def last_sample(self) -> Sample[np.ndarray] | None:
+        """The latest sample returned by :meth:`read`, or None."""
+        return self._stream.last
+
+    def reset(self) -> None:
+        """Forget the previous sample and reseed the noise generator."""
+        self._stream.reset()
+        self._rng = np.random.default_rng(self.config.noise_seed)
