@@ -11,13 +11,21 @@ import math
 import numpy as np
 
 from generated.exceptions import (
+    ArgumentRangeError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
     ParameterError,
 )
 
-__all__ = ["domain_error", "read_input", "shape_output", "store_input"]
+__all__ = ["check_count", "domain_error", "read_input", "shape_output", "store_input"]
+
+
+def check_count(count: object, function: str) -> int:
+    """The repeat count of a ``*_repeat`` function, an integer >= 1."""
+    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
+        raise ArgumentRangeError(function, "count", count, "an integer >= 1")
+    return int(count)
 
 
 def _as_array(value: object, shape: tuple[int, ...], function: str, argument: str,

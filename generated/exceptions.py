@@ -9,6 +9,7 @@ fix it. ``runtime.exceptions`` re-exports them and adds the runtime's own.
 from __future__ import annotations
 
 __all__ = [
+    "ArgumentRangeError",
     "CodegenError",
     "ConfigurationError",
     "DomainError",
@@ -46,6 +47,19 @@ class InputShapeError(HapticCodegenError, ValueError):
 
 class ParameterError(InputShapeError):
     """A parameter vector has the wrong length (a special case of a wrong shape)."""
+
+
+class ArgumentRangeError(HapticCodegenError, ValueError):
+    """A scalar argument is outside its allowed range.
+
+    Attributes:
+        argument: Name of the offending argument.
+        value: Its value.
+    """
+
+    def __init__(self, function: str, argument: str, value: object, expected: str) -> None:
+        self.argument, self.value = argument, value
+        super().__init__(f"{function}: argument '{argument}' = {value!r}, expected {expected}")
 
 
 class NonFiniteInputError(HapticCodegenError, ValueError):

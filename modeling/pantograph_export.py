@@ -5,7 +5,17 @@ from __future__ import annotations
 import casadi as ca
 
 from modeling.pantograph import build_pantograph, inverse_kinematics_expression
+from modeling.pantograph_control import (
+    GAIN_NAMES,
+    LAWS,
+    OBSERVERS,
+    STATE_SIZE,
+    LawName,
+    ObserverName,
+    build_control_tick,
+)
 from modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
+from modeling.pantograph_plant import ENVIRONMENT_NAMES, build_plant_step
 from modeling.registry import ExportedFunction, Port, SystemExport, register_system
 
 __all__ = ["pantograph_export"]
@@ -27,6 +37,36 @@ _SINGULAR = (
 )
 
 
+def _control_ticks(model: object, export: object) -> tuple[ExportedFunction, ...]:
+    """The fused control tick for the default law and observer, and one per combination."""
+    combinations: list[tuple[str, LawName, ObserverName]] = [("control_tick", "inertia",
+                                                              "corrected")]
+    combinations += [(f"control_tick_{law}_{observer}", law, observer)
+                     for law in LAWS for observer in OBSERVERS]
+    ticks = []
+    for quantity, law, observer in combinations:
+        tick = build_control_tick(model, law, observer)  # type: ignore[arg-type]
+        ticks.append(export(  # type: ignore[operator]
+            quantity,
+            f"One fused DOBC control tick: law '{law}', observer '{observer}'.",
+            "SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control",
+            ((Port("theta", (2,), "rad", "measured motor angles"), tick.theta),
+             (Port("state", (STATE_SIZE,), "SI", "controller state, STATE_LAYOUT"), tick.state),
+             (Port("force_reference", (2,), "N", "F_ref, base frame"), tick.force_reference),
+             (Port("gains", (len(GAIN_NAMES),), "SI", "order CONTROL_GAIN_NAMES"), tick.gains),
+             (_PARAMETERS, tick.parameters)),
+            ((Port("currents", (2,), "A", "motor currents after saturation"), tick.currents),
+             (Port("next_state", (STATE_SIZE,), "SI", "controller state"), tick.next_state),
+             (Port("force_estimate", (2,), "N", "F_hat_h"), tick.force_estimate),
+             (Port("inertia_force", (2,), "N", "F_inertia"), tick.inertia_force),
+             (Port("motor_force", (2,), "N", "F_m before saturation"), tick.motor_force),
+             (Port("saturation_scale", (), "1", "min(1, I_max / max|I|)"),
+              tick.saturation_scale)),
+            _SINGULAR,
+        ))
+    return tuple(ticks)
+
+
 @register_system("pantograph")
 def pantograph_export() -> SystemExport:
     """The Pantograph's functions: kinematics, dynamics, task-space M_n and C_n."""
@@ -41,8 +81,10 @@ def pantograph_export() -> SystemExport:
         inputs: tuple[tuple[Port, ca.SX], ...],
         outputs: tuple[tuple[Port, ca.SX], ...],
         hint: str,
+        repeatable: bool = False,
     ) -> ExportedFunction:
         return ExportedFunction(
+            repeatable=repeatable,
             system="pantograph",
             quantity=quantity,
             summary=summary,
@@ -56,7 +98,7 @@ def pantograph_export() -> SystemExport:
 
     configuration = ((_THETA, theta), (_PARAMETERS, p))
     state = ((_THETA, theta), (_THETADOT, thetadot), (_PARAMETERS, p))
-    functions = (
+    functions: tuple[ExportedFunction, ...] = (
         export(
             "forward_kinematics", "End-effector position E in the base frame.",
             "SPEC 1.2; eq. 5 of the DOBC paper (circle intersection, l2 != l3 allowed)",
@@ -142,10 +184,33 @@ def pantograph_export() -> SystemExport:
               model.task_inertia_paper),), _SINGULAR,
         ),
     )
+    functions += _control_ticks(model, export)
+    plant = build_plant_step(model)
+    functions += (export(
+        "plant_step", "One RK4 step of the simulated device and the operator's hand.",
+        "SPEC 1.3 and 1.5; modeling.pantograph_plant",
+        ((Port("state", (8,), "rad, rad/s, m, m/s", "[theta, thetadot, hand pos, hand vel]"),
+          plant.state),
+         (Port("motor_torque", (2,), "N m", "held over the step"), plant.motor_torque),
+         (Port("hand_reference", (4,), "m, m/s", "[r, rdot] of the hand, base frame"),
+          plant.hand_reference),
+         (Port("environment", (len(ENVIRONMENT_NAMES),), "SI", "order ENVIRONMENT_NAMES"),
+          plant.environment),
+         (Port("step", (), "s", "RK4 step"), plant.step), (_PARAMETERS, p)),
+        ((Port("next_state", (8,), "rad, rad/s, m, m/s", "state after the step"),
+          plant.next_state),
+         (Port("hand_force", (2,), "N", "F_h, handle on the hand"), plant.hand_force),
+         (Port("sensor_force", (2,), "N", "Nano17 on the handle"), plant.sensor_force)),
+        _SINGULAR, repeatable=True,
+    ),)
     constants: dict[str, tuple[str, ...] | tuple[float, ...]] = {
         "PARAMETER_NAMES": PARAMETER_NAMES,
         "DEFAULT_PARAMETERS": tuple(PARAMETER_SETS["default"].as_vector().tolist()),
         "AS_PRINTED_PARAMETERS": tuple(PARAMETER_SETS["as_printed"].as_vector().tolist()),
+        "CONTROL_GAIN_NAMES": GAIN_NAMES,
+        "CONTROL_LAWS": LAWS,
+        "CONTROL_OBSERVERS": OBSERVERS,
+        "PLANT_ENVIRONMENT_NAMES": ENVIRONMENT_NAMES,
     }
     return SystemExport(
         name="pantograph",

@@ -97,6 +97,9 @@ class ExportedFunction:
         input_symbols: Purely symbolic SX matrices matching ``inputs``.
         output_expressions: SX expressions matching ``outputs``.
         domain_hint: What to do when the result is not finite for finite inputs.
+        repeatable: Also export ``<quantity>_repeat(count, ...)``, which feeds the first
+            output (a state) back into the first input ``count`` times in one call (an
+            integrator's substeps); the other outputs are those of the last call.
     """
 
     system: str
@@ -108,9 +111,13 @@ class ExportedFunction:
     input_symbols: tuple[ca.SX, ...] = field(repr=False)
     output_expressions: tuple[ca.SX, ...] = field(repr=False)
     domain_hint: str = "the inputs are outside the model's domain"
+    repeatable: bool = False
 
     def __post_init__(self) -> None:
         """Check that the symbols match the declared ports."""
+        if self.repeatable and self.inputs[0].shape != self.outputs[0].shape:
+            raise CodegenError(f"{self.name}: a repeatable function maps its first input "
+                               f"(the state) to its first output of the same shape")
         for port, symbol in zip(self.inputs, self.input_symbols, strict=True):
             if not symbol.is_valid_input() or symbol.shape != port.matrix_shape:
                 raise CodegenError(
@@ -235,6 +242,8 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
 EXPORT_MODULES: tuple[str, ...] = (
     "modeling.pantograph_export",
     "modeling.lwr4_export",
+    "modeling.team_export",
+    "modeling.thimble_export",
 )
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import assert_close, workspace_configurations
+from helpers import assert_close, assert_forms_agree, workspace_configurations
 
 import generated.pantograph as generated_python
 from generated.native import pantograph as native
@@ -27,12 +27,26 @@ CONFIGURATIONS = workspace_configurations(30, seed=5)
 RTOL_FORMS = 1e-12
 
 
+ENVIRONMENT = np.array([1.0, 0.2, 200.0, 3.5, 2000.0, 10.0, 1.0, 1e4, 2.0, -0.0125, 0.08,
+                        1e-3, 2e-3, 1e-2])  # order PLANT_ENVIRONMENT_NAMES
+
+
 def _arguments(quantity: str, index: int, p: np.ndarray) -> list[np.ndarray]:
     rng = np.random.default_rng(index)
     theta = CONFIGURATIONS[index]
-    values = {"theta": theta, "thetadot": rng.uniform(-5, 5, 2), "p": p,
-              "position_in_base": native.forward_kinematics(theta, p)}
-    return [values[port.name] for port in PANTOGRAPH.function(quantity).inputs]
+    position = native.forward_kinematics(theta, p)
+    tick_state = np.concatenate([theta + rng.normal(0, 1e-4, 2), rng.normal(0, 0.3, 14)])
+    plant_state = np.concatenate([theta, rng.uniform(-3, 3, 2), position + 1e-3, [0.01, 0.0]])
+    values = {
+        "theta": theta, "thetadot": rng.uniform(-5, 5, 2), "p": p, "position_in_base": position,
+        "force_reference": rng.normal(0, 0.1, 2), "gains": np.array([1e-3, 23, 60, 25, 16.1e-3,
+                                                                     1.5]),
+        "motor_torque": rng.normal(0, 0.01, 2), "environment": ENVIRONMENT, "step": 5e-5,
+        "hand_reference": np.concatenate([position, [0.05, 0.0]]),
+    }
+    shapes = {16: tick_state, 8: plant_state}
+    return [shapes[port.shape[0]] if port.name == "state" else values[port.name]
+            for port in PANTOGRAPH.function(quantity).inputs]
 
 
 @pytest.mark.parametrize("quantity", [f.quantity for f in PANTOGRAPH.functions])
@@ -40,16 +54,28 @@ def test_generated_python_and_native_equal_casadi(
     quantity: str, parameter_set: tuple[str, np.ndarray]
 ) -> None:
     _, p = parameter_set
-    function = PANTOGRAPH.function(quantity).casadi_function()
     for index in range(len(CONFIGURATIONS)):
-        arguments = _arguments(quantity, index, p)
-        expected = np.asarray(function(*arguments).full())
-        shape = PANTOGRAPH.function(quantity).outputs[0].shape
-        expected = expected.reshape(shape, order="F") if shape else expected.reshape(())
-        from_python = np.asarray(getattr(generated_python, quantity)(*arguments))
-        from_native = np.asarray(getattr(native, quantity)(*arguments))
-        assert_close(from_python, expected, RTOL_FORMS, f"python {quantity}")
-        assert_close(from_native, expected, RTOL_FORMS, f"native {quantity}")
+        assert_forms_agree("pantograph", quantity, _arguments(quantity, index, p), RTOL_FORMS)
+
+
+def test_repeat_variants_feed_the_state_back() -> None:
+    p = native.DEFAULT_PARAMETERS
+    arguments = _arguments("plant_step", 0, p)
+    state = arguments[0]
+    function = PANTOGRAPH.function("plant_step").casadi_function()
+    for _ in range(20):
+        outputs = function(state, *arguments[1:])
+        state = np.asarray(outputs[0].full()).ravel()
+    expected = [state] + [np.asarray(o.full()).ravel() for o in outputs[1:]]
+    for module in (generated_python, native):
+        results = module.plant_step_repeat(20, *arguments)
+        for value, reference in zip(results, expected, strict=True):
+            assert_close(value, reference, RTOL_FORMS, "plant_step_repeat")
+    from generated.exceptions import ArgumentRangeError
+
+    for count in (0, -1, 2.0):
+        with pytest.raises(ArgumentRangeError, match="'count'"):
+            native.plant_step_repeat(count, *arguments)  # type: ignore[arg-type]
 
 
 def test_constants_are_shared_by_both_forms() -> None:

@@ -12,6 +12,7 @@ extern "C" {
 #define HC_STATUS_OK 0
 #define HC_STATUS_NONFINITE_OUTPUT (1 << 20)
 #define HC_STATUS_KERNEL_FAILED (1 << 21)
+#define HC_STATUS_BAD_COUNT (1 << 22)
 #endif
 
 /* Stamp of the sources, equal to the "stamp" of the system in MANIFEST.json. */

@@ -251,6 +251,258 @@ int pantograph_task_inertia_paper_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define pantograph_task_inertia_paper_SZ_RES 1
 #define pantograph_task_inertia_paper_SZ_IW 0
 #define pantograph_task_inertia_paper_SZ_W 0
+int pantograph_control_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_checkout(void);
+void pantograph_control_tick_release(int mem);
+void pantograph_control_tick_incref(void);
+void pantograph_control_tick_decref(void);
+casadi_int pantograph_control_tick_n_in(void);
+casadi_int pantograph_control_tick_n_out(void);
+casadi_real pantograph_control_tick_default_in(casadi_int i);
+const char* pantograph_control_tick_name_in(casadi_int i);
+const char* pantograph_control_tick_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_sparsity_out(casadi_int i);
+int pantograph_control_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_SZ_ARG 5
+#define pantograph_control_tick_SZ_RES 6
+#define pantograph_control_tick_SZ_IW 0
+#define pantograph_control_tick_SZ_W 0
+int pantograph_control_tick_none_printed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_none_printed_checkout(void);
+void pantograph_control_tick_none_printed_release(int mem);
+void pantograph_control_tick_none_printed_incref(void);
+void pantograph_control_tick_none_printed_decref(void);
+casadi_int pantograph_control_tick_none_printed_n_in(void);
+casadi_int pantograph_control_tick_none_printed_n_out(void);
+casadi_real pantograph_control_tick_none_printed_default_in(casadi_int i);
+const char* pantograph_control_tick_none_printed_name_in(casadi_int i);
+const char* pantograph_control_tick_none_printed_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_none_printed_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_none_printed_sparsity_out(casadi_int i);
+int pantograph_control_tick_none_printed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_none_printed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_none_printed_SZ_ARG 5
+#define pantograph_control_tick_none_printed_SZ_RES 6
+#define pantograph_control_tick_none_printed_SZ_IW 0
+#define pantograph_control_tick_none_printed_SZ_W 0
+int pantograph_control_tick_none_corrected(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_none_corrected_checkout(void);
+void pantograph_control_tick_none_corrected_release(int mem);
+void pantograph_control_tick_none_corrected_incref(void);
+void pantograph_control_tick_none_corrected_decref(void);
+casadi_int pantograph_control_tick_none_corrected_n_in(void);
+casadi_int pantograph_control_tick_none_corrected_n_out(void);
+casadi_real pantograph_control_tick_none_corrected_default_in(casadi_int i);
+const char* pantograph_control_tick_none_corrected_name_in(casadi_int i);
+const char* pantograph_control_tick_none_corrected_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_none_corrected_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_none_corrected_sparsity_out(casadi_int i);
+int pantograph_control_tick_none_corrected_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_none_corrected_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_none_corrected_SZ_ARG 5
+#define pantograph_control_tick_none_corrected_SZ_RES 6
+#define pantograph_control_tick_none_corrected_SZ_IW 0
+#define pantograph_control_tick_none_corrected_SZ_W 0
+int pantograph_control_tick_none_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_none_momentum_checkout(void);
+void pantograph_control_tick_none_momentum_release(int mem);
+void pantograph_control_tick_none_momentum_incref(void);
+void pantograph_control_tick_none_momentum_decref(void);
+casadi_int pantograph_control_tick_none_momentum_n_in(void);
+casadi_int pantograph_control_tick_none_momentum_n_out(void);
+casadi_real pantograph_control_tick_none_momentum_default_in(casadi_int i);
+const char* pantograph_control_tick_none_momentum_name_in(casadi_int i);
+const char* pantograph_control_tick_none_momentum_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_none_momentum_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_none_momentum_sparsity_out(casadi_int i);
+int pantograph_control_tick_none_momentum_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_none_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_none_momentum_SZ_ARG 5
+#define pantograph_control_tick_none_momentum_SZ_RES 6
+#define pantograph_control_tick_none_momentum_SZ_IW 0
+#define pantograph_control_tick_none_momentum_SZ_W 0
+int pantograph_control_tick_coriolis_printed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_coriolis_printed_checkout(void);
+void pantograph_control_tick_coriolis_printed_release(int mem);
+void pantograph_control_tick_coriolis_printed_incref(void);
+void pantograph_control_tick_coriolis_printed_decref(void);
+casadi_int pantograph_control_tick_coriolis_printed_n_in(void);
+casadi_int pantograph_control_tick_coriolis_printed_n_out(void);
+casadi_real pantograph_control_tick_coriolis_printed_default_in(casadi_int i);
+const char* pantograph_control_tick_coriolis_printed_name_in(casadi_int i);
+const char* pantograph_control_tick_coriolis_printed_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_coriolis_printed_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_coriolis_printed_sparsity_out(casadi_int i);
+int pantograph_control_tick_coriolis_printed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_coriolis_printed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_coriolis_printed_SZ_ARG 5
+#define pantograph_control_tick_coriolis_printed_SZ_RES 6
+#define pantograph_control_tick_coriolis_printed_SZ_IW 0
+#define pantograph_control_tick_coriolis_printed_SZ_W 0
+int pantograph_control_tick_coriolis_corrected(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_coriolis_corrected_checkout(void);
+void pantograph_control_tick_coriolis_corrected_release(int mem);
+void pantograph_control_tick_coriolis_corrected_incref(void);
+void pantograph_control_tick_coriolis_corrected_decref(void);
+casadi_int pantograph_control_tick_coriolis_corrected_n_in(void);
+casadi_int pantograph_control_tick_coriolis_corrected_n_out(void);
+casadi_real pantograph_control_tick_coriolis_corrected_default_in(casadi_int i);
+const char* pantograph_control_tick_coriolis_corrected_name_in(casadi_int i);
+const char* pantograph_control_tick_coriolis_corrected_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_coriolis_corrected_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_coriolis_corrected_sparsity_out(casadi_int i);
+int pantograph_control_tick_coriolis_corrected_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_coriolis_corrected_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_coriolis_corrected_SZ_ARG 5
+#define pantograph_control_tick_coriolis_corrected_SZ_RES 6
+#define pantograph_control_tick_coriolis_corrected_SZ_IW 0
+#define pantograph_control_tick_coriolis_corrected_SZ_W 0
+int pantograph_control_tick_coriolis_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_coriolis_momentum_checkout(void);
+void pantograph_control_tick_coriolis_momentum_release(int mem);
+void pantograph_control_tick_coriolis_momentum_incref(void);
+void pantograph_control_tick_coriolis_momentum_decref(void);
+casadi_int pantograph_control_tick_coriolis_momentum_n_in(void);
+casadi_int pantograph_control_tick_coriolis_momentum_n_out(void);
+casadi_real pantograph_control_tick_coriolis_momentum_default_in(casadi_int i);
+const char* pantograph_control_tick_coriolis_momentum_name_in(casadi_int i);
+const char* pantograph_control_tick_coriolis_momentum_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_coriolis_momentum_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_coriolis_momentum_sparsity_out(casadi_int i);
+int pantograph_control_tick_coriolis_momentum_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_coriolis_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_coriolis_momentum_SZ_ARG 5
+#define pantograph_control_tick_coriolis_momentum_SZ_RES 6
+#define pantograph_control_tick_coriolis_momentum_SZ_IW 0
+#define pantograph_control_tick_coriolis_momentum_SZ_W 0
+int pantograph_control_tick_literal_printed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_literal_printed_checkout(void);
+void pantograph_control_tick_literal_printed_release(int mem);
+void pantograph_control_tick_literal_printed_incref(void);
+void pantograph_control_tick_literal_printed_decref(void);
+casadi_int pantograph_control_tick_literal_printed_n_in(void);
+casadi_int pantograph_control_tick_literal_printed_n_out(void);
+casadi_real pantograph_control_tick_literal_printed_default_in(casadi_int i);
+const char* pantograph_control_tick_literal_printed_name_in(casadi_int i);
+const char* pantograph_control_tick_literal_printed_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_literal_printed_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_literal_printed_sparsity_out(casadi_int i);
+int pantograph_control_tick_literal_printed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_literal_printed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_literal_printed_SZ_ARG 5
+#define pantograph_control_tick_literal_printed_SZ_RES 6
+#define pantograph_control_tick_literal_printed_SZ_IW 0
+#define pantograph_control_tick_literal_printed_SZ_W 0
+int pantograph_control_tick_literal_corrected(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_literal_corrected_checkout(void);
+void pantograph_control_tick_literal_corrected_release(int mem);
+void pantograph_control_tick_literal_corrected_incref(void);
+void pantograph_control_tick_literal_corrected_decref(void);
+casadi_int pantograph_control_tick_literal_corrected_n_in(void);
+casadi_int pantograph_control_tick_literal_corrected_n_out(void);
+casadi_real pantograph_control_tick_literal_corrected_default_in(casadi_int i);
+const char* pantograph_control_tick_literal_corrected_name_in(casadi_int i);
+const char* pantograph_control_tick_literal_corrected_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_literal_corrected_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_literal_corrected_sparsity_out(casadi_int i);
+int pantograph_control_tick_literal_corrected_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_literal_corrected_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_literal_corrected_SZ_ARG 5
+#define pantograph_control_tick_literal_corrected_SZ_RES 6
+#define pantograph_control_tick_literal_corrected_SZ_IW 0
+#define pantograph_control_tick_literal_corrected_SZ_W 0
+int pantograph_control_tick_literal_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_literal_momentum_checkout(void);
+void pantograph_control_tick_literal_momentum_release(int mem);
+void pantograph_control_tick_literal_momentum_incref(void);
+void pantograph_control_tick_literal_momentum_decref(void);
+casadi_int pantograph_control_tick_literal_momentum_n_in(void);
+casadi_int pantograph_control_tick_literal_momentum_n_out(void);
+casadi_real pantograph_control_tick_literal_momentum_default_in(casadi_int i);
+const char* pantograph_control_tick_literal_momentum_name_in(casadi_int i);
+const char* pantograph_control_tick_literal_momentum_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_literal_momentum_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_literal_momentum_sparsity_out(casadi_int i);
+int pantograph_control_tick_literal_momentum_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_literal_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_literal_momentum_SZ_ARG 5
+#define pantograph_control_tick_literal_momentum_SZ_RES 6
+#define pantograph_control_tick_literal_momentum_SZ_IW 0
+#define pantograph_control_tick_literal_momentum_SZ_W 0
+int pantograph_control_tick_inertia_printed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_inertia_printed_checkout(void);
+void pantograph_control_tick_inertia_printed_release(int mem);
+void pantograph_control_tick_inertia_printed_incref(void);
+void pantograph_control_tick_inertia_printed_decref(void);
+casadi_int pantograph_control_tick_inertia_printed_n_in(void);
+casadi_int pantograph_control_tick_inertia_printed_n_out(void);
+casadi_real pantograph_control_tick_inertia_printed_default_in(casadi_int i);
+const char* pantograph_control_tick_inertia_printed_name_in(casadi_int i);
+const char* pantograph_control_tick_inertia_printed_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_inertia_printed_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_inertia_printed_sparsity_out(casadi_int i);
+int pantograph_control_tick_inertia_printed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_inertia_printed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_inertia_printed_SZ_ARG 5
+#define pantograph_control_tick_inertia_printed_SZ_RES 6
+#define pantograph_control_tick_inertia_printed_SZ_IW 0
+#define pantograph_control_tick_inertia_printed_SZ_W 0
+int pantograph_control_tick_inertia_corrected(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_inertia_corrected_checkout(void);
+void pantograph_control_tick_inertia_corrected_release(int mem);
+void pantograph_control_tick_inertia_corrected_incref(void);
+void pantograph_control_tick_inertia_corrected_decref(void);
+casadi_int pantograph_control_tick_inertia_corrected_n_in(void);
+casadi_int pantograph_control_tick_inertia_corrected_n_out(void);
+casadi_real pantograph_control_tick_inertia_corrected_default_in(casadi_int i);
+const char* pantograph_control_tick_inertia_corrected_name_in(casadi_int i);
+const char* pantograph_control_tick_inertia_corrected_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_inertia_corrected_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_inertia_corrected_sparsity_out(casadi_int i);
+int pantograph_control_tick_inertia_corrected_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_inertia_corrected_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_inertia_corrected_SZ_ARG 5
+#define pantograph_control_tick_inertia_corrected_SZ_RES 6
+#define pantograph_control_tick_inertia_corrected_SZ_IW 0
+#define pantograph_control_tick_inertia_corrected_SZ_W 0
+int pantograph_control_tick_inertia_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_control_tick_inertia_momentum_checkout(void);
+void pantograph_control_tick_inertia_momentum_release(int mem);
+void pantograph_control_tick_inertia_momentum_incref(void);
+void pantograph_control_tick_inertia_momentum_decref(void);
+casadi_int pantograph_control_tick_inertia_momentum_n_in(void);
+casadi_int pantograph_control_tick_inertia_momentum_n_out(void);
+casadi_real pantograph_control_tick_inertia_momentum_default_in(casadi_int i);
+const char* pantograph_control_tick_inertia_momentum_name_in(casadi_int i);
+const char* pantograph_control_tick_inertia_momentum_name_out(casadi_int i);
+const casadi_int* pantograph_control_tick_inertia_momentum_sparsity_in(casadi_int i);
+const casadi_int* pantograph_control_tick_inertia_momentum_sparsity_out(casadi_int i);
+int pantograph_control_tick_inertia_momentum_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_control_tick_inertia_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_control_tick_inertia_momentum_SZ_ARG 5
+#define pantograph_control_tick_inertia_momentum_SZ_RES 6
+#define pantograph_control_tick_inertia_momentum_SZ_IW 0
+#define pantograph_control_tick_inertia_momentum_SZ_W 0
+int pantograph_plant_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_plant_step_checkout(void);
+void pantograph_plant_step_release(int mem);
+void pantograph_plant_step_incref(void);
+void pantograph_plant_step_decref(void);
+casadi_int pantograph_plant_step_n_in(void);
+casadi_int pantograph_plant_step_n_out(void);
+casadi_real pantograph_plant_step_default_in(casadi_int i);
+const char* pantograph_plant_step_name_in(casadi_int i);
+const char* pantograph_plant_step_name_out(casadi_int i);
+const casadi_int* pantograph_plant_step_sparsity_in(casadi_int i);
+const casadi_int* pantograph_plant_step_sparsity_out(casadi_int i);
+int pantograph_plant_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_plant_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_plant_step_SZ_ARG 6
+#define pantograph_plant_step_SZ_RES 3
+#define pantograph_plant_step_SZ_IW 0
+#define pantograph_plant_step_SZ_W 0
 void pantograph_casadi_version(int* major, int* minor, int* patch);
 int pantograph_casadi_int_size(void);
 int pantograph_casadi_real_size(void);

@@ -13,7 +13,7 @@ static int hc_all_finite(const double *values, int count) {
   return 1;
 }
 
-const char *hc_pantograph_stamp(void) { return "3ee0e2ad922a9e53549c0a16a8e7d8de"; }
+const char *hc_pantograph_stamp(void) { return "953fb3af6b90f279de874dfd71fe0c33"; }
 
 /* End-effector position E in the base frame. (SPEC 1.2; eq. 5 of the DOBC paper (circle intersection, l2 != l3 allowed)) */
 int hc_pantograph_forward_kinematics(const double *theta, const double *p, double *position_in_base_out) {
@@ -254,5 +254,445 @@ int hc_pantograph_task_inertia_paper(const double *theta, const double *p, doubl
   res[0] = task_inertia_paper_out;
   if (pantograph_task_inertia_paper(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
   if (!hc_all_finite(task_inertia_paper_out, 4)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[174];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'none', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_none_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[169];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_none_printed(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'none', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_none_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[171];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_none_corrected(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'none', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_none_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[167];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_none_momentum(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_coriolis_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[161];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_coriolis_printed(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[163];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_coriolis_corrected(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[161];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_coriolis_momentum(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'literal', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_literal_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[169];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_literal_printed(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'literal', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_literal_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[166];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_literal_corrected(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'literal', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_literal_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[167];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_literal_momentum(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'inertia', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_inertia_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[168];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_inertia_printed(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_inertia_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[174];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_inertia_corrected(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+int hc_pantograph_control_tick_inertia_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
+  const casadi_real *arg[5];
+  casadi_real *res[6];
+  casadi_int iw[1];
+  casadi_real w[168];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(theta, 2)) status |= 1 << 0;
+  if (!hc_all_finite(state, 16)) status |= 1 << 1;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 2;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 3;
+  if (!hc_all_finite(p, 18)) status |= 1 << 4;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = theta;
+  arg[1] = state;
+  arg[2] = force_reference;
+  arg[3] = gains;
+  arg[4] = p;
+  res[0] = currents_out;
+  res[1] = next_state_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = motor_force_out;
+  res[5] = saturation_scale_out;
+  if (pantograph_control_tick_inertia_momentum(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(currents_out, 2) || !hc_all_finite(next_state_out, 16) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(motor_force_out, 2) || !hc_all_finite(saturation_scale_out, 1)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One RK4 step of the simulated device and the operator's hand. (SPEC 1.3 and 1.5; modeling.pantograph_plant) */
+int hc_pantograph_plant_step(const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out) {
+  const casadi_real *arg[6];
+  casadi_real *res[3];
+  casadi_int iw[1];
+  casadi_real w[206];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(state, 8)) status |= 1 << 0;
+  if (!hc_all_finite(motor_torque, 2)) status |= 1 << 1;
+  if (!hc_all_finite(hand_reference, 4)) status |= 1 << 2;
+  if (!hc_all_finite(environment, 14)) status |= 1 << 3;
+  if (!hc_all_finite(step, 1)) status |= 1 << 4;
+  if (!hc_all_finite(p, 18)) status |= 1 << 5;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = state;
+  arg[1] = motor_torque;
+  arg[2] = hand_reference;
+  arg[3] = environment;
+  arg[4] = step;
+  arg[5] = p;
+  res[0] = next_state_out;
+  res[1] = hand_force_out;
+  res[2] = sensor_force_out;
+  if (pantograph_plant_step(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(next_state_out, 8) || !hc_all_finite(hand_force_out, 2) || !hc_all_finite(sensor_force_out, 2)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One RK4 step of the simulated device and the operator's hand. Repeated `count` >= 1 times, the state fed back. */
+int hc_pantograph_plant_step_repeat(long count, const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out) {
+  const casadi_real *arg[6];
+  casadi_real *res[3];
+  casadi_int iw[1];
+  casadi_real w[206];
+  double current[8];
+  long k;
+  int i, status = HC_STATUS_OK;
+  if (count < 1) return HC_STATUS_BAD_COUNT;
+  if (!hc_all_finite(state, 8)) status |= 1 << 0;
+  if (!hc_all_finite(motor_torque, 2)) status |= 1 << 1;
+  if (!hc_all_finite(hand_reference, 4)) status |= 1 << 2;
+  if (!hc_all_finite(environment, 14)) status |= 1 << 3;
+  if (!hc_all_finite(step, 1)) status |= 1 << 4;
+  if (!hc_all_finite(p, 18)) status |= 1 << 5;
+  if (status != HC_STATUS_OK) return status;
+  for (i = 0; i < 8; ++i) current[i] = state[i];
+  arg[0] = current;
+  arg[1] = motor_torque;
+  arg[2] = hand_reference;
+  arg[3] = environment;
+  arg[4] = step;
+  arg[5] = p;
+  res[0] = next_state_out;
+  res[1] = hand_force_out;
+  res[2] = sensor_force_out;
+  for (k = 0; k < count; ++k) {
+    if (pantograph_plant_step(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+    for (i = 0; i < 8; ++i) current[i] = next_state_out[i];
+  }
+  if (!hc_all_finite(next_state_out, 8) || !hc_all_finite(hand_force_out, 2) || !hc_all_finite(sensor_force_out, 2)) return HC_STATUS_NONFINITE_OUTPUT;
   return HC_STATUS_OK;
 }

@@ -12,6 +12,7 @@ extern "C" {
 #define HC_STATUS_OK 0
 #define HC_STATUS_NONFINITE_OUTPUT (1 << 20)
 #define HC_STATUS_KERNEL_FAILED (1 << 21)
+#define HC_STATUS_BAD_COUNT (1 << 22)
 #endif
 
 /* Stamp of the sources, equal to the "stamp" of the system in MANIFEST.json. */
@@ -43,6 +44,36 @@ int hc_pantograph_task_coriolis(const double *theta, const double *thetadot, con
 int hc_pantograph_task_inertia_rate(const double *theta, const double *thetadot, const double *p, double *task_inertia_rate_out);
 /* Task-space inertia as printed in the DOBC paper. */
 int hc_pantograph_task_inertia_paper(const double *theta, const double *p, double *task_inertia_paper_out);
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. */
+int hc_pantograph_control_tick(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'none', observer 'printed'. */
+int hc_pantograph_control_tick_none_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'none', observer 'corrected'. */
+int hc_pantograph_control_tick_none_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'none', observer 'momentum'. */
+int hc_pantograph_control_tick_none_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'coriolis', observer 'printed'. */
+int hc_pantograph_control_tick_coriolis_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. */
+int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. */
+int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'literal', observer 'printed'. */
+int hc_pantograph_control_tick_literal_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'literal', observer 'corrected'. */
+int hc_pantograph_control_tick_literal_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'literal', observer 'momentum'. */
+int hc_pantograph_control_tick_literal_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'inertia', observer 'printed'. */
+int hc_pantograph_control_tick_inertia_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. */
+int hc_pantograph_control_tick_inertia_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One fused DOBC control tick: law 'inertia', observer 'momentum'. */
+int hc_pantograph_control_tick_inertia_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);
+/* One RK4 step of the simulated device and the operator's hand. */
+int hc_pantograph_plant_step(const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out);
+/* One RK4 step of the simulated device and the operator's hand. Repeated. */
+int hc_pantograph_plant_step_repeat(long count, const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out);
 
 #ifdef __cplusplus
 }

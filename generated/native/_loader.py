@@ -18,6 +18,7 @@ import numpy as np
 
 from generated._arguments import domain_error
 from generated.exceptions import (
+    ArgumentRangeError,
     HapticCodegenError,
     NativeLibraryError,
     NonFiniteInputError,
@@ -38,6 +39,7 @@ __all__ = [
 GENERATED_DIRECTORY = Path(__file__).resolve().parent.parent
 STATUS_NONFINITE_OUTPUT = 1 << 20  # HC_STATUS_NONFINITE_OUTPUT of <s>_api.h
 STATUS_KERNEL_FAILED = 1 << 21  # HC_STATUS_KERNEL_FAILED of <s>_api.h
+STATUS_BAD_COUNT = 1 << 22  # HC_STATUS_BAD_COUNT of <s>_api.h
 _FIX = "run `make install` (or `make codegen`, which rebuilds the library)"
 
 
@@ -109,6 +111,8 @@ def raise_for_status(status: int, function: str, names: tuple[str, ...],
     """Raise the typed error that a non-zero status word of the C API stands for."""
     if status == STATUS_NONFINITE_OUTPUT:
         raise domain_error(function, dict(zip(names, values, strict=True)), hint)
+    if status == STATUS_BAD_COUNT:
+        raise ArgumentRangeError(function, "count", None, "an integer >= 1")
     if status == STATUS_KERNEL_FAILED:
         raise HapticCodegenError(f"{function}: the generated kernel reported a failure")
     for index, name in enumerate(names):

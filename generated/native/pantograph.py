@@ -11,12 +11,12 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import store_input
+from generated._arguments import check_count, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
-__all__ = ['AS_PRINTED_PARAMETERS', 'DEFAULT_PARAMETERS', 'PARAMETER_NAMES', 'STAMP', 'forward_kinematics', 'inverse_kinematics', 'jacobian', 'joint_coriolis', 'joint_inertia', 'kinetic_energy', 'passive_angles', 'task_coriolis', 'task_inertia', 'task_inertia_paper', 'task_inertia_rate', 'transmission_angles', 'velocity_map']
+__all__ = ['AS_PRINTED_PARAMETERS', 'CONTROL_GAIN_NAMES', 'CONTROL_LAWS', 'CONTROL_OBSERVERS', 'DEFAULT_PARAMETERS', 'PARAMETER_NAMES', 'PLANT_ENVIRONMENT_NAMES', 'STAMP', 'control_tick', 'control_tick_coriolis_corrected', 'control_tick_coriolis_momentum', 'control_tick_coriolis_printed', 'control_tick_inertia_corrected', 'control_tick_inertia_momentum', 'control_tick_inertia_printed', 'control_tick_literal_corrected', 'control_tick_literal_momentum', 'control_tick_literal_printed', 'control_tick_none_corrected', 'control_tick_none_momentum', 'control_tick_none_printed', 'forward_kinematics', 'inverse_kinematics', 'jacobian', 'joint_coriolis', 'joint_inertia', 'kinetic_energy', 'passive_angles', 'plant_step', 'plant_step_repeat', 'task_coriolis', 'task_inertia', 'task_inertia_paper', 'task_inertia_rate', 'transmission_angles', 'velocity_map']
 
-STAMP = '3ee0e2ad922a9e53549c0a16a8e7d8de'
+STAMP = '953fb3af6b90f279de874dfd71fe0c33'
 _LIBRARY = load_library('pantograph', STAMP)
 _ndarray = np.ndarray
 
@@ -25,6 +25,10 @@ DEFAULT_PARAMETERS = np.array([0.063, 0.075, 0.075, 0.063, 0.025, 0.03047, 0.014
 DEFAULT_PARAMETERS.setflags(write=False)
 AS_PRINTED_PARAMETERS = np.array([0.063, 0.075, 0.075, 0.063, 0.025, 0.03047, 0.01401, 0.015090000000000001, 0.03047, 0.02165, 0.03804, 0.03657, 0.02165, 1.8187905425000004e-05, 2.7660590000000003e-05, 2.6780930000000002e-05, 1.8187905425000004e-05, 9.109999999999999e-07])
 AS_PRINTED_PARAMETERS.setflags(write=False)
+CONTROL_GAIN_NAMES = ('control_period_s', 'observer_gain_radps', 'velocity_cutoff_hz', 'acceleration_cutoff_hz', 'torque_constant_nm_per_a', 'current_limit_a')
+CONTROL_LAWS = ('none', 'coriolis', 'literal', 'inertia')
+CONTROL_OBSERVERS = ('printed', 'corrected', 'momentum')
+PLANT_ENVIRONMENT_NAMES = ('hand_engaged', 'hand_mass_kg', 'hand_stiffness_n_per_m', 'hand_damping_n_s_per_m', 'grasp_stiffness_n_per_m', 'grasp_damping_n_s_per_m', 'sensor_engaged', 'sensor_stiffness_n_per_m', 'sensor_damping_n_s_per_m', 'sensor_anchor_x_m', 'sensor_anchor_y_m', 'viscous_friction_nm_s_per_rad', 'coulomb_friction_nm', 'friction_velocity_scale_rad_s')
 
 _forward_kinematics_kernel = _LIBRARY.hc_pantograph_forward_kinematics
 _forward_kinematics_kernel.restype = ctypes.c_int
@@ -543,3 +547,966 @@ def task_inertia_paper(theta: np.ndarray, p: np.ndarray) -> np.ndarray:
     if status:
         raise_for_status(status, 'task_inertia_paper', ('theta', 'p',), (theta, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
     return _task_inertia_paper_out0.copy()
+
+_control_tick_kernel = _LIBRARY.hc_pantograph_control_tick
+_control_tick_kernel.restype = ctypes.c_int
+_control_tick_in0 = buffer_view((2,))
+_control_tick_in1 = buffer_view((16,))
+_control_tick_in2 = buffer_view((2,))
+_control_tick_in3 = buffer_view((6,))
+_control_tick_in4 = buffer_view((18,))
+_control_tick_out0 = buffer_view((2,))
+_control_tick_out1 = buffer_view((16,))
+_control_tick_out2 = buffer_view((2,))
+_control_tick_out3 = buffer_view((2,))
+_control_tick_out4 = buffer_view((2,))
+_control_tick_out5 = buffer_view(())
+_control_tick_pointers = (ctypes.c_void_p(_control_tick_in0.ctypes.data), ctypes.c_void_p(_control_tick_in1.ctypes.data), ctypes.c_void_p(_control_tick_in2.ctypes.data), ctypes.c_void_p(_control_tick_in3.ctypes.data), ctypes.c_void_p(_control_tick_in4.ctypes.data), ctypes.c_void_p(_control_tick_out0.ctypes.data), ctypes.c_void_p(_control_tick_out1.ctypes.data), ctypes.c_void_p(_control_tick_out2.ctypes.data), ctypes.c_void_p(_control_tick_out3.ctypes.data), ctypes.c_void_p(_control_tick_out4.ctypes.data), ctypes.c_void_p(_control_tick_out5.ctypes.data),)
+
+
+def control_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'inertia', observer 'corrected'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_in0[...] = theta
+    else:
+        store_input(_control_tick_in0, theta, (2,), 'control_tick', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_in1[...] = state
+    else:
+        store_input(_control_tick_in1, state, (16,), 'control_tick', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_in2[...] = force_reference
+    else:
+        store_input(_control_tick_in2, force_reference, (2,), 'control_tick', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_in3[...] = gains
+    else:
+        store_input(_control_tick_in3, gains, (6,), 'control_tick', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_in4[...] = p
+    else:
+        store_input(_control_tick_in4, p, (18,), 'control_tick', 'p', True)
+    status = _control_tick_kernel(*_control_tick_pointers)
+    if status:
+        raise_for_status(status, 'control_tick', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_out0.copy(), _control_tick_out1.copy(), _control_tick_out2.copy(), _control_tick_out3.copy(), _control_tick_out4.copy(), float(_control_tick_out5[()])
+
+_control_tick_none_printed_kernel = _LIBRARY.hc_pantograph_control_tick_none_printed
+_control_tick_none_printed_kernel.restype = ctypes.c_int
+_control_tick_none_printed_in0 = buffer_view((2,))
+_control_tick_none_printed_in1 = buffer_view((16,))
+_control_tick_none_printed_in2 = buffer_view((2,))
+_control_tick_none_printed_in3 = buffer_view((6,))
+_control_tick_none_printed_in4 = buffer_view((18,))
+_control_tick_none_printed_out0 = buffer_view((2,))
+_control_tick_none_printed_out1 = buffer_view((16,))
+_control_tick_none_printed_out2 = buffer_view((2,))
+_control_tick_none_printed_out3 = buffer_view((2,))
+_control_tick_none_printed_out4 = buffer_view((2,))
+_control_tick_none_printed_out5 = buffer_view(())
+_control_tick_none_printed_pointers = (ctypes.c_void_p(_control_tick_none_printed_in0.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_in1.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_in2.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_in3.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_in4.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_out0.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_out1.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_out2.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_out3.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_out4.ctypes.data), ctypes.c_void_p(_control_tick_none_printed_out5.ctypes.data),)
+
+
+def control_tick_none_printed(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'none', observer 'printed'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_none_printed_in0[...] = theta
+    else:
+        store_input(_control_tick_none_printed_in0, theta, (2,), 'control_tick_none_printed', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_none_printed_in1[...] = state
+    else:
+        store_input(_control_tick_none_printed_in1, state, (16,), 'control_tick_none_printed', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_none_printed_in2[...] = force_reference
+    else:
+        store_input(_control_tick_none_printed_in2, force_reference, (2,), 'control_tick_none_printed', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_none_printed_in3[...] = gains
+    else:
+        store_input(_control_tick_none_printed_in3, gains, (6,), 'control_tick_none_printed', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_none_printed_in4[...] = p
+    else:
+        store_input(_control_tick_none_printed_in4, p, (18,), 'control_tick_none_printed', 'p', True)
+    status = _control_tick_none_printed_kernel(*_control_tick_none_printed_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_none_printed', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_none_printed_out0.copy(), _control_tick_none_printed_out1.copy(), _control_tick_none_printed_out2.copy(), _control_tick_none_printed_out3.copy(), _control_tick_none_printed_out4.copy(), float(_control_tick_none_printed_out5[()])
+
+_control_tick_none_corrected_kernel = _LIBRARY.hc_pantograph_control_tick_none_corrected
+_control_tick_none_corrected_kernel.restype = ctypes.c_int
+_control_tick_none_corrected_in0 = buffer_view((2,))
+_control_tick_none_corrected_in1 = buffer_view((16,))
+_control_tick_none_corrected_in2 = buffer_view((2,))
+_control_tick_none_corrected_in3 = buffer_view((6,))
+_control_tick_none_corrected_in4 = buffer_view((18,))
+_control_tick_none_corrected_out0 = buffer_view((2,))
+_control_tick_none_corrected_out1 = buffer_view((16,))
+_control_tick_none_corrected_out2 = buffer_view((2,))
+_control_tick_none_corrected_out3 = buffer_view((2,))
+_control_tick_none_corrected_out4 = buffer_view((2,))
+_control_tick_none_corrected_out5 = buffer_view(())
+_control_tick_none_corrected_pointers = (ctypes.c_void_p(_control_tick_none_corrected_in0.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_in1.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_in2.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_in3.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_in4.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_out0.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_out1.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_out2.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_out3.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_out4.ctypes.data), ctypes.c_void_p(_control_tick_none_corrected_out5.ctypes.data),)
+
+
+def control_tick_none_corrected(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'none', observer 'corrected'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_none_corrected_in0[...] = theta
+    else:
+        store_input(_control_tick_none_corrected_in0, theta, (2,), 'control_tick_none_corrected', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_none_corrected_in1[...] = state
+    else:
+        store_input(_control_tick_none_corrected_in1, state, (16,), 'control_tick_none_corrected', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_none_corrected_in2[...] = force_reference
+    else:
+        store_input(_control_tick_none_corrected_in2, force_reference, (2,), 'control_tick_none_corrected', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_none_corrected_in3[...] = gains
+    else:
+        store_input(_control_tick_none_corrected_in3, gains, (6,), 'control_tick_none_corrected', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_none_corrected_in4[...] = p
+    else:
+        store_input(_control_tick_none_corrected_in4, p, (18,), 'control_tick_none_corrected', 'p', True)
+    status = _control_tick_none_corrected_kernel(*_control_tick_none_corrected_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_none_corrected', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_none_corrected_out0.copy(), _control_tick_none_corrected_out1.copy(), _control_tick_none_corrected_out2.copy(), _control_tick_none_corrected_out3.copy(), _control_tick_none_corrected_out4.copy(), float(_control_tick_none_corrected_out5[()])
+
+_control_tick_none_momentum_kernel = _LIBRARY.hc_pantograph_control_tick_none_momentum
+_control_tick_none_momentum_kernel.restype = ctypes.c_int
+_control_tick_none_momentum_in0 = buffer_view((2,))
+_control_tick_none_momentum_in1 = buffer_view((16,))
+_control_tick_none_momentum_in2 = buffer_view((2,))
+_control_tick_none_momentum_in3 = buffer_view((6,))
+_control_tick_none_momentum_in4 = buffer_view((18,))
+_control_tick_none_momentum_out0 = buffer_view((2,))
+_control_tick_none_momentum_out1 = buffer_view((16,))
+_control_tick_none_momentum_out2 = buffer_view((2,))
+_control_tick_none_momentum_out3 = buffer_view((2,))
+_control_tick_none_momentum_out4 = buffer_view((2,))
+_control_tick_none_momentum_out5 = buffer_view(())
+_control_tick_none_momentum_pointers = (ctypes.c_void_p(_control_tick_none_momentum_in0.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_in1.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_in2.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_in3.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_in4.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_out0.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_out1.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_out2.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_out3.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_out4.ctypes.data), ctypes.c_void_p(_control_tick_none_momentum_out5.ctypes.data),)
+
+
+def control_tick_none_momentum(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'none', observer 'momentum'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_none_momentum_in0[...] = theta
+    else:
+        store_input(_control_tick_none_momentum_in0, theta, (2,), 'control_tick_none_momentum', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_none_momentum_in1[...] = state
+    else:
+        store_input(_control_tick_none_momentum_in1, state, (16,), 'control_tick_none_momentum', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_none_momentum_in2[...] = force_reference
+    else:
+        store_input(_control_tick_none_momentum_in2, force_reference, (2,), 'control_tick_none_momentum', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_none_momentum_in3[...] = gains
+    else:
+        store_input(_control_tick_none_momentum_in3, gains, (6,), 'control_tick_none_momentum', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_none_momentum_in4[...] = p
+    else:
+        store_input(_control_tick_none_momentum_in4, p, (18,), 'control_tick_none_momentum', 'p', True)
+    status = _control_tick_none_momentum_kernel(*_control_tick_none_momentum_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_none_momentum', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_none_momentum_out0.copy(), _control_tick_none_momentum_out1.copy(), _control_tick_none_momentum_out2.copy(), _control_tick_none_momentum_out3.copy(), _control_tick_none_momentum_out4.copy(), float(_control_tick_none_momentum_out5[()])
+
+_control_tick_coriolis_printed_kernel = _LIBRARY.hc_pantograph_control_tick_coriolis_printed
+_control_tick_coriolis_printed_kernel.restype = ctypes.c_int
+_control_tick_coriolis_printed_in0 = buffer_view((2,))
+_control_tick_coriolis_printed_in1 = buffer_view((16,))
+_control_tick_coriolis_printed_in2 = buffer_view((2,))
+_control_tick_coriolis_printed_in3 = buffer_view((6,))
+_control_tick_coriolis_printed_in4 = buffer_view((18,))
+_control_tick_coriolis_printed_out0 = buffer_view((2,))
+_control_tick_coriolis_printed_out1 = buffer_view((16,))
+_control_tick_coriolis_printed_out2 = buffer_view((2,))
+_control_tick_coriolis_printed_out3 = buffer_view((2,))
+_control_tick_coriolis_printed_out4 = buffer_view((2,))
+_control_tick_coriolis_printed_out5 = buffer_view(())
+_control_tick_coriolis_printed_pointers = (ctypes.c_void_p(_control_tick_coriolis_printed_in0.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_in1.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_in2.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_in3.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_in4.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_out0.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_out1.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_out2.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_out3.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_out4.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_printed_out5.ctypes.data),)
+
+
+def control_tick_coriolis_printed(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'coriolis', observer 'printed'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_coriolis_printed_in0[...] = theta
+    else:
+        store_input(_control_tick_coriolis_printed_in0, theta, (2,), 'control_tick_coriolis_printed', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_coriolis_printed_in1[...] = state
+    else:
+        store_input(_control_tick_coriolis_printed_in1, state, (16,), 'control_tick_coriolis_printed', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_coriolis_printed_in2[...] = force_reference
+    else:
+        store_input(_control_tick_coriolis_printed_in2, force_reference, (2,), 'control_tick_coriolis_printed', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_coriolis_printed_in3[...] = gains
+    else:
+        store_input(_control_tick_coriolis_printed_in3, gains, (6,), 'control_tick_coriolis_printed', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_coriolis_printed_in4[...] = p
+    else:
+        store_input(_control_tick_coriolis_printed_in4, p, (18,), 'control_tick_coriolis_printed', 'p', True)
+    status = _control_tick_coriolis_printed_kernel(*_control_tick_coriolis_printed_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_coriolis_printed', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_coriolis_printed_out0.copy(), _control_tick_coriolis_printed_out1.copy(), _control_tick_coriolis_printed_out2.copy(), _control_tick_coriolis_printed_out3.copy(), _control_tick_coriolis_printed_out4.copy(), float(_control_tick_coriolis_printed_out5[()])
+
+_control_tick_coriolis_corrected_kernel = _LIBRARY.hc_pantograph_control_tick_coriolis_corrected
+_control_tick_coriolis_corrected_kernel.restype = ctypes.c_int
+_control_tick_coriolis_corrected_in0 = buffer_view((2,))
+_control_tick_coriolis_corrected_in1 = buffer_view((16,))
+_control_tick_coriolis_corrected_in2 = buffer_view((2,))
+_control_tick_coriolis_corrected_in3 = buffer_view((6,))
+_control_tick_coriolis_corrected_in4 = buffer_view((18,))
+_control_tick_coriolis_corrected_out0 = buffer_view((2,))
+_control_tick_coriolis_corrected_out1 = buffer_view((16,))
+_control_tick_coriolis_corrected_out2 = buffer_view((2,))
+_control_tick_coriolis_corrected_out3 = buffer_view((2,))
+_control_tick_coriolis_corrected_out4 = buffer_view((2,))
+_control_tick_coriolis_corrected_out5 = buffer_view(())
+_control_tick_coriolis_corrected_pointers = (ctypes.c_void_p(_control_tick_coriolis_corrected_in0.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_in1.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_in2.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_in3.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_in4.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_out0.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_out1.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_out2.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_out3.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_out4.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_corrected_out5.ctypes.data),)
+
+
+def control_tick_coriolis_corrected(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'coriolis', observer 'corrected'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_coriolis_corrected_in0[...] = theta
+    else:
+        store_input(_control_tick_coriolis_corrected_in0, theta, (2,), 'control_tick_coriolis_corrected', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_coriolis_corrected_in1[...] = state
+    else:
+        store_input(_control_tick_coriolis_corrected_in1, state, (16,), 'control_tick_coriolis_corrected', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_coriolis_corrected_in2[...] = force_reference
+    else:
+        store_input(_control_tick_coriolis_corrected_in2, force_reference, (2,), 'control_tick_coriolis_corrected', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_coriolis_corrected_in3[...] = gains
+    else:
+        store_input(_control_tick_coriolis_corrected_in3, gains, (6,), 'control_tick_coriolis_corrected', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_coriolis_corrected_in4[...] = p
+    else:
+        store_input(_control_tick_coriolis_corrected_in4, p, (18,), 'control_tick_coriolis_corrected', 'p', True)
+    status = _control_tick_coriolis_corrected_kernel(*_control_tick_coriolis_corrected_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_coriolis_corrected', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_coriolis_corrected_out0.copy(), _control_tick_coriolis_corrected_out1.copy(), _control_tick_coriolis_corrected_out2.copy(), _control_tick_coriolis_corrected_out3.copy(), _control_tick_coriolis_corrected_out4.copy(), float(_control_tick_coriolis_corrected_out5[()])
+
+_control_tick_coriolis_momentum_kernel = _LIBRARY.hc_pantograph_control_tick_coriolis_momentum
+_control_tick_coriolis_momentum_kernel.restype = ctypes.c_int
+_control_tick_coriolis_momentum_in0 = buffer_view((2,))
+_control_tick_coriolis_momentum_in1 = buffer_view((16,))
+_control_tick_coriolis_momentum_in2 = buffer_view((2,))
+_control_tick_coriolis_momentum_in3 = buffer_view((6,))
+_control_tick_coriolis_momentum_in4 = buffer_view((18,))
+_control_tick_coriolis_momentum_out0 = buffer_view((2,))
+_control_tick_coriolis_momentum_out1 = buffer_view((16,))
+_control_tick_coriolis_momentum_out2 = buffer_view((2,))
+_control_tick_coriolis_momentum_out3 = buffer_view((2,))
+_control_tick_coriolis_momentum_out4 = buffer_view((2,))
+_control_tick_coriolis_momentum_out5 = buffer_view(())
+_control_tick_coriolis_momentum_pointers = (ctypes.c_void_p(_control_tick_coriolis_momentum_in0.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_in1.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_in2.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_in3.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_in4.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_out0.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_out1.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_out2.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_out3.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_out4.ctypes.data), ctypes.c_void_p(_control_tick_coriolis_momentum_out5.ctypes.data),)
+
+
+def control_tick_coriolis_momentum(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'coriolis', observer 'momentum'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_coriolis_momentum_in0[...] = theta
+    else:
+        store_input(_control_tick_coriolis_momentum_in0, theta, (2,), 'control_tick_coriolis_momentum', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_coriolis_momentum_in1[...] = state
+    else:
+        store_input(_control_tick_coriolis_momentum_in1, state, (16,), 'control_tick_coriolis_momentum', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_coriolis_momentum_in2[...] = force_reference
+    else:
+        store_input(_control_tick_coriolis_momentum_in2, force_reference, (2,), 'control_tick_coriolis_momentum', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_coriolis_momentum_in3[...] = gains
+    else:
+        store_input(_control_tick_coriolis_momentum_in3, gains, (6,), 'control_tick_coriolis_momentum', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_coriolis_momentum_in4[...] = p
+    else:
+        store_input(_control_tick_coriolis_momentum_in4, p, (18,), 'control_tick_coriolis_momentum', 'p', True)
+    status = _control_tick_coriolis_momentum_kernel(*_control_tick_coriolis_momentum_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_coriolis_momentum', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_coriolis_momentum_out0.copy(), _control_tick_coriolis_momentum_out1.copy(), _control_tick_coriolis_momentum_out2.copy(), _control_tick_coriolis_momentum_out3.copy(), _control_tick_coriolis_momentum_out4.copy(), float(_control_tick_coriolis_momentum_out5[()])
+
+_control_tick_literal_printed_kernel = _LIBRARY.hc_pantograph_control_tick_literal_printed
+_control_tick_literal_printed_kernel.restype = ctypes.c_int
+_control_tick_literal_printed_in0 = buffer_view((2,))
+_control_tick_literal_printed_in1 = buffer_view((16,))
+_control_tick_literal_printed_in2 = buffer_view((2,))
+_control_tick_literal_printed_in3 = buffer_view((6,))
+_control_tick_literal_printed_in4 = buffer_view((18,))
+_control_tick_literal_printed_out0 = buffer_view((2,))
+_control_tick_literal_printed_out1 = buffer_view((16,))
+_control_tick_literal_printed_out2 = buffer_view((2,))
+_control_tick_literal_printed_out3 = buffer_view((2,))
+_control_tick_literal_printed_out4 = buffer_view((2,))
+_control_tick_literal_printed_out5 = buffer_view(())
+_control_tick_literal_printed_pointers = (ctypes.c_void_p(_control_tick_literal_printed_in0.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_in1.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_in2.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_in3.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_in4.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_out0.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_out1.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_out2.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_out3.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_out4.ctypes.data), ctypes.c_void_p(_control_tick_literal_printed_out5.ctypes.data),)
+
+
+def control_tick_literal_printed(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'literal', observer 'printed'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_literal_printed_in0[...] = theta
+    else:
+        store_input(_control_tick_literal_printed_in0, theta, (2,), 'control_tick_literal_printed', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_literal_printed_in1[...] = state
+    else:
+        store_input(_control_tick_literal_printed_in1, state, (16,), 'control_tick_literal_printed', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_literal_printed_in2[...] = force_reference
+    else:
+        store_input(_control_tick_literal_printed_in2, force_reference, (2,), 'control_tick_literal_printed', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_literal_printed_in3[...] = gains
+    else:
+        store_input(_control_tick_literal_printed_in3, gains, (6,), 'control_tick_literal_printed', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_literal_printed_in4[...] = p
+    else:
+        store_input(_control_tick_literal_printed_in4, p, (18,), 'control_tick_literal_printed', 'p', True)
+    status = _control_tick_literal_printed_kernel(*_control_tick_literal_printed_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_literal_printed', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_literal_printed_out0.copy(), _control_tick_literal_printed_out1.copy(), _control_tick_literal_printed_out2.copy(), _control_tick_literal_printed_out3.copy(), _control_tick_literal_printed_out4.copy(), float(_control_tick_literal_printed_out5[()])
+
+_control_tick_literal_corrected_kernel = _LIBRARY.hc_pantograph_control_tick_literal_corrected
+_control_tick_literal_corrected_kernel.restype = ctypes.c_int
+_control_tick_literal_corrected_in0 = buffer_view((2,))
+_control_tick_literal_corrected_in1 = buffer_view((16,))
+_control_tick_literal_corrected_in2 = buffer_view((2,))
+_control_tick_literal_corrected_in3 = buffer_view((6,))
+_control_tick_literal_corrected_in4 = buffer_view((18,))
+_control_tick_literal_corrected_out0 = buffer_view((2,))
+_control_tick_literal_corrected_out1 = buffer_view((16,))
+_control_tick_literal_corrected_out2 = buffer_view((2,))
+_control_tick_literal_corrected_out3 = buffer_view((2,))
+_control_tick_literal_corrected_out4 = buffer_view((2,))
+_control_tick_literal_corrected_out5 = buffer_view(())
+_control_tick_literal_corrected_pointers = (ctypes.c_void_p(_control_tick_literal_corrected_in0.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_in1.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_in2.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_in3.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_in4.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_out0.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_out1.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_out2.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_out3.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_out4.ctypes.data), ctypes.c_void_p(_control_tick_literal_corrected_out5.ctypes.data),)
+
+
+def control_tick_literal_corrected(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'literal', observer 'corrected'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_literal_corrected_in0[...] = theta
+    else:
+        store_input(_control_tick_literal_corrected_in0, theta, (2,), 'control_tick_literal_corrected', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_literal_corrected_in1[...] = state
+    else:
+        store_input(_control_tick_literal_corrected_in1, state, (16,), 'control_tick_literal_corrected', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_literal_corrected_in2[...] = force_reference
+    else:
+        store_input(_control_tick_literal_corrected_in2, force_reference, (2,), 'control_tick_literal_corrected', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_literal_corrected_in3[...] = gains
+    else:
+        store_input(_control_tick_literal_corrected_in3, gains, (6,), 'control_tick_literal_corrected', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_literal_corrected_in4[...] = p
+    else:
+        store_input(_control_tick_literal_corrected_in4, p, (18,), 'control_tick_literal_corrected', 'p', True)
+    status = _control_tick_literal_corrected_kernel(*_control_tick_literal_corrected_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_literal_corrected', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_literal_corrected_out0.copy(), _control_tick_literal_corrected_out1.copy(), _control_tick_literal_corrected_out2.copy(), _control_tick_literal_corrected_out3.copy(), _control_tick_literal_corrected_out4.copy(), float(_control_tick_literal_corrected_out5[()])
+
+_control_tick_literal_momentum_kernel = _LIBRARY.hc_pantograph_control_tick_literal_momentum
+_control_tick_literal_momentum_kernel.restype = ctypes.c_int
+_control_tick_literal_momentum_in0 = buffer_view((2,))
+_control_tick_literal_momentum_in1 = buffer_view((16,))
+_control_tick_literal_momentum_in2 = buffer_view((2,))
+_control_tick_literal_momentum_in3 = buffer_view((6,))
+_control_tick_literal_momentum_in4 = buffer_view((18,))
+_control_tick_literal_momentum_out0 = buffer_view((2,))
+_control_tick_literal_momentum_out1 = buffer_view((16,))
+_control_tick_literal_momentum_out2 = buffer_view((2,))
+_control_tick_literal_momentum_out3 = buffer_view((2,))
+_control_tick_literal_momentum_out4 = buffer_view((2,))
+_control_tick_literal_momentum_out5 = buffer_view(())
+_control_tick_literal_momentum_pointers = (ctypes.c_void_p(_control_tick_literal_momentum_in0.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_in1.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_in2.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_in3.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_in4.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_out0.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_out1.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_out2.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_out3.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_out4.ctypes.data), ctypes.c_void_p(_control_tick_literal_momentum_out5.ctypes.data),)
+
+
+def control_tick_literal_momentum(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'literal', observer 'momentum'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_literal_momentum_in0[...] = theta
+    else:
+        store_input(_control_tick_literal_momentum_in0, theta, (2,), 'control_tick_literal_momentum', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_literal_momentum_in1[...] = state
+    else:
+        store_input(_control_tick_literal_momentum_in1, state, (16,), 'control_tick_literal_momentum', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_literal_momentum_in2[...] = force_reference
+    else:
+        store_input(_control_tick_literal_momentum_in2, force_reference, (2,), 'control_tick_literal_momentum', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_literal_momentum_in3[...] = gains
+    else:
+        store_input(_control_tick_literal_momentum_in3, gains, (6,), 'control_tick_literal_momentum', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_literal_momentum_in4[...] = p
+    else:
+        store_input(_control_tick_literal_momentum_in4, p, (18,), 'control_tick_literal_momentum', 'p', True)
+    status = _control_tick_literal_momentum_kernel(*_control_tick_literal_momentum_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_literal_momentum', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_literal_momentum_out0.copy(), _control_tick_literal_momentum_out1.copy(), _control_tick_literal_momentum_out2.copy(), _control_tick_literal_momentum_out3.copy(), _control_tick_literal_momentum_out4.copy(), float(_control_tick_literal_momentum_out5[()])
+
+_control_tick_inertia_printed_kernel = _LIBRARY.hc_pantograph_control_tick_inertia_printed
+_control_tick_inertia_printed_kernel.restype = ctypes.c_int
+_control_tick_inertia_printed_in0 = buffer_view((2,))
+_control_tick_inertia_printed_in1 = buffer_view((16,))
+_control_tick_inertia_printed_in2 = buffer_view((2,))
+_control_tick_inertia_printed_in3 = buffer_view((6,))
+_control_tick_inertia_printed_in4 = buffer_view((18,))
+_control_tick_inertia_printed_out0 = buffer_view((2,))
+_control_tick_inertia_printed_out1 = buffer_view((16,))
+_control_tick_inertia_printed_out2 = buffer_view((2,))
+_control_tick_inertia_printed_out3 = buffer_view((2,))
+_control_tick_inertia_printed_out4 = buffer_view((2,))
+_control_tick_inertia_printed_out5 = buffer_view(())
+_control_tick_inertia_printed_pointers = (ctypes.c_void_p(_control_tick_inertia_printed_in0.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_in1.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_in2.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_in3.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_in4.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_out0.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_out1.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_out2.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_out3.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_out4.ctypes.data), ctypes.c_void_p(_control_tick_inertia_printed_out5.ctypes.data),)
+
+
+def control_tick_inertia_printed(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'inertia', observer 'printed'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_inertia_printed_in0[...] = theta
+    else:
+        store_input(_control_tick_inertia_printed_in0, theta, (2,), 'control_tick_inertia_printed', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_inertia_printed_in1[...] = state
+    else:
+        store_input(_control_tick_inertia_printed_in1, state, (16,), 'control_tick_inertia_printed', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_inertia_printed_in2[...] = force_reference
+    else:
+        store_input(_control_tick_inertia_printed_in2, force_reference, (2,), 'control_tick_inertia_printed', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_inertia_printed_in3[...] = gains
+    else:
+        store_input(_control_tick_inertia_printed_in3, gains, (6,), 'control_tick_inertia_printed', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_inertia_printed_in4[...] = p
+    else:
+        store_input(_control_tick_inertia_printed_in4, p, (18,), 'control_tick_inertia_printed', 'p', True)
+    status = _control_tick_inertia_printed_kernel(*_control_tick_inertia_printed_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_inertia_printed', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_inertia_printed_out0.copy(), _control_tick_inertia_printed_out1.copy(), _control_tick_inertia_printed_out2.copy(), _control_tick_inertia_printed_out3.copy(), _control_tick_inertia_printed_out4.copy(), float(_control_tick_inertia_printed_out5[()])
+
+_control_tick_inertia_corrected_kernel = _LIBRARY.hc_pantograph_control_tick_inertia_corrected
+_control_tick_inertia_corrected_kernel.restype = ctypes.c_int
+_control_tick_inertia_corrected_in0 = buffer_view((2,))
+_control_tick_inertia_corrected_in1 = buffer_view((16,))
+_control_tick_inertia_corrected_in2 = buffer_view((2,))
+_control_tick_inertia_corrected_in3 = buffer_view((6,))
+_control_tick_inertia_corrected_in4 = buffer_view((18,))
+_control_tick_inertia_corrected_out0 = buffer_view((2,))
+_control_tick_inertia_corrected_out1 = buffer_view((16,))
+_control_tick_inertia_corrected_out2 = buffer_view((2,))
+_control_tick_inertia_corrected_out3 = buffer_view((2,))
+_control_tick_inertia_corrected_out4 = buffer_view((2,))
+_control_tick_inertia_corrected_out5 = buffer_view(())
+_control_tick_inertia_corrected_pointers = (ctypes.c_void_p(_control_tick_inertia_corrected_in0.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_in1.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_in2.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_in3.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_in4.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_out0.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_out1.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_out2.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_out3.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_out4.ctypes.data), ctypes.c_void_p(_control_tick_inertia_corrected_out5.ctypes.data),)
+
+
+def control_tick_inertia_corrected(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'inertia', observer 'corrected'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_inertia_corrected_in0[...] = theta
+    else:
+        store_input(_control_tick_inertia_corrected_in0, theta, (2,), 'control_tick_inertia_corrected', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_inertia_corrected_in1[...] = state
+    else:
+        store_input(_control_tick_inertia_corrected_in1, state, (16,), 'control_tick_inertia_corrected', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_inertia_corrected_in2[...] = force_reference
+    else:
+        store_input(_control_tick_inertia_corrected_in2, force_reference, (2,), 'control_tick_inertia_corrected', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_inertia_corrected_in3[...] = gains
+    else:
+        store_input(_control_tick_inertia_corrected_in3, gains, (6,), 'control_tick_inertia_corrected', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_inertia_corrected_in4[...] = p
+    else:
+        store_input(_control_tick_inertia_corrected_in4, p, (18,), 'control_tick_inertia_corrected', 'p', True)
+    status = _control_tick_inertia_corrected_kernel(*_control_tick_inertia_corrected_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_inertia_corrected', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_inertia_corrected_out0.copy(), _control_tick_inertia_corrected_out1.copy(), _control_tick_inertia_corrected_out2.copy(), _control_tick_inertia_corrected_out3.copy(), _control_tick_inertia_corrected_out4.copy(), float(_control_tick_inertia_corrected_out5[()])
+
+_control_tick_inertia_momentum_kernel = _LIBRARY.hc_pantograph_control_tick_inertia_momentum
+_control_tick_inertia_momentum_kernel.restype = ctypes.c_int
+_control_tick_inertia_momentum_in0 = buffer_view((2,))
+_control_tick_inertia_momentum_in1 = buffer_view((16,))
+_control_tick_inertia_momentum_in2 = buffer_view((2,))
+_control_tick_inertia_momentum_in3 = buffer_view((6,))
+_control_tick_inertia_momentum_in4 = buffer_view((18,))
+_control_tick_inertia_momentum_out0 = buffer_view((2,))
+_control_tick_inertia_momentum_out1 = buffer_view((16,))
+_control_tick_inertia_momentum_out2 = buffer_view((2,))
+_control_tick_inertia_momentum_out3 = buffer_view((2,))
+_control_tick_inertia_momentum_out4 = buffer_view((2,))
+_control_tick_inertia_momentum_out5 = buffer_view(())
+_control_tick_inertia_momentum_pointers = (ctypes.c_void_p(_control_tick_inertia_momentum_in0.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_in1.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_in2.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_in3.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_in4.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_out0.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_out1.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_out2.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_out3.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_out4.ctypes.data), ctypes.c_void_p(_control_tick_inertia_momentum_out5.ctypes.data),)
+
+
+def control_tick_inertia_momentum(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray, gains: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """One fused DOBC control tick: law 'inertia', observer 'momentum'.
+
+    Implements SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control.
+
+    Args:
+        theta: measured motor angles, shape (2,) [rad].
+        state: controller state, STATE_LAYOUT, shape (16,) [SI].
+        force_reference: F_ref, base frame, shape (2,) [N].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        currents: motor currents after saturation, shape (2,) [A].
+        next_state: controller state, shape (16,) [SI].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        motor_force: F_m before saturation, shape (2,) [N].
+        saturation_scale: min(1, I_max / max|I|), shape () [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if theta.__class__ is _ndarray and theta.shape == (2,):
+        _control_tick_inertia_momentum_in0[...] = theta
+    else:
+        store_input(_control_tick_inertia_momentum_in0, theta, (2,), 'control_tick_inertia_momentum', 'theta', False)
+    if state.__class__ is _ndarray and state.shape == (16,):
+        _control_tick_inertia_momentum_in1[...] = state
+    else:
+        store_input(_control_tick_inertia_momentum_in1, state, (16,), 'control_tick_inertia_momentum', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _control_tick_inertia_momentum_in2[...] = force_reference
+    else:
+        store_input(_control_tick_inertia_momentum_in2, force_reference, (2,), 'control_tick_inertia_momentum', 'force_reference', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _control_tick_inertia_momentum_in3[...] = gains
+    else:
+        store_input(_control_tick_inertia_momentum_in3, gains, (6,), 'control_tick_inertia_momentum', 'gains', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _control_tick_inertia_momentum_in4[...] = p
+    else:
+        store_input(_control_tick_inertia_momentum_in4, p, (18,), 'control_tick_inertia_momentum', 'p', True)
+    status = _control_tick_inertia_momentum_kernel(*_control_tick_inertia_momentum_pointers)
+    if status:
+        raise_for_status(status, 'control_tick_inertia_momentum', ('theta', 'state', 'force_reference', 'gains', 'p',), (theta, state, force_reference, gains, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _control_tick_inertia_momentum_out0.copy(), _control_tick_inertia_momentum_out1.copy(), _control_tick_inertia_momentum_out2.copy(), _control_tick_inertia_momentum_out3.copy(), _control_tick_inertia_momentum_out4.copy(), float(_control_tick_inertia_momentum_out5[()])
+
+_plant_step_kernel = _LIBRARY.hc_pantograph_plant_step
+_plant_step_kernel.restype = ctypes.c_int
+_plant_step_in0 = buffer_view((8,))
+_plant_step_in1 = buffer_view((2,))
+_plant_step_in2 = buffer_view((4,))
+_plant_step_in3 = buffer_view((14,))
+_plant_step_in4 = buffer_view(())
+_plant_step_in5 = buffer_view((18,))
+_plant_step_out0 = buffer_view((8,))
+_plant_step_out1 = buffer_view((2,))
+_plant_step_out2 = buffer_view((2,))
+_plant_step_pointers = (ctypes.c_void_p(_plant_step_in0.ctypes.data), ctypes.c_void_p(_plant_step_in1.ctypes.data), ctypes.c_void_p(_plant_step_in2.ctypes.data), ctypes.c_void_p(_plant_step_in3.ctypes.data), ctypes.c_void_p(_plant_step_in4.ctypes.data), ctypes.c_void_p(_plant_step_in5.ctypes.data), ctypes.c_void_p(_plant_step_out0.ctypes.data), ctypes.c_void_p(_plant_step_out1.ctypes.data), ctypes.c_void_p(_plant_step_out2.ctypes.data),)
+
+
+def plant_step(state: np.ndarray, motor_torque: np.ndarray, hand_reference: np.ndarray, environment: np.ndarray, step: float, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One RK4 step of the simulated device and the operator's hand.
+
+    Implements SPEC 1.3 and 1.5; modeling.pantograph_plant.
+
+    Args:
+        state: [theta, thetadot, hand pos, hand vel], shape (8,) [rad, rad/s, m, m/s].
+        motor_torque: held over the step, shape (2,) [N m].
+        hand_reference: [r, rdot] of the hand, base frame, shape (4,) [m, m/s].
+        environment: order ENVIRONMENT_NAMES, shape (14,) [SI].
+        step: RK4 step, shape () [s].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        next_state: state after the step, shape (8,) [rad, rad/s, m, m/s].
+        hand_force: F_h, handle on the hand, shape (2,) [N].
+        sensor_force: Nano17 on the handle, shape (2,) [N].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if state.__class__ is _ndarray and state.shape == (8,):
+        _plant_step_in0[...] = state
+    else:
+        store_input(_plant_step_in0, state, (8,), 'plant_step', 'state', False)
+    if motor_torque.__class__ is _ndarray and motor_torque.shape == (2,):
+        _plant_step_in1[...] = motor_torque
+    else:
+        store_input(_plant_step_in1, motor_torque, (2,), 'plant_step', 'motor_torque', False)
+    if hand_reference.__class__ is _ndarray and hand_reference.shape == (4,):
+        _plant_step_in2[...] = hand_reference
+    else:
+        store_input(_plant_step_in2, hand_reference, (4,), 'plant_step', 'hand_reference', False)
+    if environment.__class__ is _ndarray and environment.shape == (14,):
+        _plant_step_in3[...] = environment
+    else:
+        store_input(_plant_step_in3, environment, (14,), 'plant_step', 'environment', False)
+    if step.__class__ is _ndarray and step.shape == ():
+        _plant_step_in4[...] = step
+    else:
+        store_input(_plant_step_in4, step, (), 'plant_step', 'step', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _plant_step_in5[...] = p
+    else:
+        store_input(_plant_step_in5, p, (18,), 'plant_step', 'p', True)
+    status = _plant_step_kernel(*_plant_step_pointers)
+    if status:
+        raise_for_status(status, 'plant_step', ('state', 'motor_torque', 'hand_reference', 'environment', 'step', 'p',), (state, motor_torque, hand_reference, environment, step, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _plant_step_out0.copy(), _plant_step_out1.copy(), _plant_step_out2.copy()
+
+_plant_step_repeat_kernel = _LIBRARY.hc_pantograph_plant_step_repeat
+_plant_step_repeat_kernel.restype = ctypes.c_int
+
+
+def plant_step_repeat(count: int, state: np.ndarray, motor_torque: np.ndarray, hand_reference: np.ndarray, environment: np.ndarray, step: float, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """plant_step applied ``count`` >= 1 times, feeding ``next_state`` back as ``state``.
+
+    The other outputs are those of the last application. See plant_step for the arguments and units.
+    """
+    count = check_count(count, 'plant_step_repeat')
+    if state.__class__ is _ndarray and state.shape == (8,):
+        _plant_step_in0[...] = state
+    else:
+        store_input(_plant_step_in0, state, (8,), 'plant_step', 'state', False)
+    if motor_torque.__class__ is _ndarray and motor_torque.shape == (2,):
+        _plant_step_in1[...] = motor_torque
+    else:
+        store_input(_plant_step_in1, motor_torque, (2,), 'plant_step', 'motor_torque', False)
+    if hand_reference.__class__ is _ndarray and hand_reference.shape == (4,):
+        _plant_step_in2[...] = hand_reference
+    else:
+        store_input(_plant_step_in2, hand_reference, (4,), 'plant_step', 'hand_reference', False)
+    if environment.__class__ is _ndarray and environment.shape == (14,):
+        _plant_step_in3[...] = environment
+    else:
+        store_input(_plant_step_in3, environment, (14,), 'plant_step', 'environment', False)
+    if step.__class__ is _ndarray and step.shape == ():
+        _plant_step_in4[...] = step
+    else:
+        store_input(_plant_step_in4, step, (), 'plant_step', 'step', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _plant_step_in5[...] = p
+    else:
+        store_input(_plant_step_in5, p, (18,), 'plant_step', 'p', True)
+    status = _plant_step_repeat_kernel(ctypes.c_long(count), *_plant_step_pointers)
+    if status:
+        raise_for_status(status, 'plant_step_repeat', ('state', 'motor_torque', 'hand_reference', 'environment', 'step', 'p',), (state, motor_torque, hand_reference, environment, step, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _plant_step_out0.copy(), _plant_step_out1.copy(), _plant_step_out2.copy()

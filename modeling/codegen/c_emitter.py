@@ -39,6 +39,7 @@ extern "C" {{
 #define HC_STATUS_OK 0
 #define HC_STATUS_NONFINITE_OUTPUT (1 << 20)
 #define HC_STATUS_KERNEL_FAILED (1 << 21)
+#define HC_STATUS_BAD_COUNT (1 << 22)
 #endif
 
 /* Stamp of the sources, equal to the "stamp" of the system in MANIFEST.json. */
@@ -132,6 +133,50 @@ def _mark_parameters_used(source: str) -> str:
     return _DEFINITION.sub(mark, source)
 
 
+def _repeat_signature(exported: ExportedFunction) -> str:
+    arguments = ["long count"] + [f"const double *{port.name}" for port in exported.inputs]
+    arguments += [f"double *{port.name}_out" for port in exported.outputs]
+    return f"int hc_{exported.name}_repeat({', '.join(arguments)})"
+
+
+def _repeat_definition(exported: ExportedFunction) -> str:
+    function = exported.casadi_function()
+    state = exported.inputs[0]
+    lines = [
+        f"/* {exported.summary} Repeated `count` >= 1 times, the state fed back. */",
+        _repeat_signature(exported) + " {",
+        f"  const casadi_real *arg[{max(1, function.sz_arg())}];",
+        f"  casadi_real *res[{max(1, function.sz_res())}];",
+        f"  casadi_int iw[{max(1, function.sz_iw())}];",
+        f"  casadi_real w[{max(1, function.sz_w())}];",
+        f"  double current[{state.numel}];",
+        "  long k;",
+        "  int i, status = HC_STATUS_OK;",
+        "  if (count < 1) return HC_STATUS_BAD_COUNT;",
+    ]
+    for index, port in enumerate(exported.inputs):
+        lines.append(f"  if (!hc_all_finite({port.name}, {port.numel})) status |= 1 << {index};")
+    lines.append("  if (status != HC_STATUS_OK) return status;")
+    lines.append(f"  for (i = 0; i < {state.numel}; ++i) current[i] = {state.name}[i];")
+    lines.append("  arg[0] = current;")
+    for index, port in enumerate(exported.inputs[1:], start=1):
+        lines.append(f"  arg[{index}] = {port.name};")
+    for index, port in enumerate(exported.outputs):
+        lines.append(f"  res[{index}] = {port.name}_out;")
+    first = exported.outputs[0].name
+    lines += [
+        "  for (k = 0; k < count; ++k) {",
+        f"    if ({exported.name}(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;",
+        f"    for (i = 0; i < {state.numel}; ++i) current[i] = {first}_out[i];",
+        "  }",
+    ]
+    checks = " || ".join(
+        f"!hc_all_finite({port.name}_out, {port.numel})" for port in exported.outputs
+    )
+    lines += [f"  if ({checks}) return HC_STATUS_NONFINITE_OUTPUT;", "  return HC_STATUS_OK;", "}"]
+    return "\n".join(lines)
+
+
 def emit_c_sources(system: SystemExport, stamp: str) -> dict[str, str]:
     """Texts of the system's C files, by file name.
 
@@ -156,12 +201,17 @@ def emit_c_sources(system: SystemExport, stamp: str) -> dict[str, str]:
     declarations = "\n".join(
         f"/* {exported.summary} */\n{_api_signature(exported)};" for exported in system.functions
     )
+    declarations += "".join(
+        f"\n/* {exported.summary} Repeated. */\n{_repeat_signature(exported)};"
+        for exported in system.functions if exported.repeatable
+    )
     api_header = _API_HEADER.format(
         system=system.name, upper=system.name.upper(), declarations=declarations
     )
-    api_source = _API_SOURCE_HEAD.format(system=system.name, stamp=stamp) + "\n" + "\n\n".join(
-        _api_definition(exported) for exported in system.functions
-    ) + "\n"
+    definitions = [_api_definition(exported) for exported in system.functions]
+    definitions += [_repeat_definition(f) for f in system.functions if f.repeatable]
+    api_source = (_API_SOURCE_HEAD.format(system=system.name, stamp=stamp) + "\n"
+                  + "\n\n".join(definitions) + "\n")
     return {
         f"{system.name}.c": kernels,
         f"{system.name}.h": header,

@@ -8,7 +8,13 @@ control loop per process, as on the real device).
 
 from __future__ import annotations
 
-from modeling.codegen.python_emitter import _constant, docstring, python_signature
+from modeling.codegen.python_emitter import (
+    _constant,
+    docstring,
+    python_signature,
+    repeat_docstring,
+    repeat_signature,
+)
 from modeling.registry import ExportedFunction, Port, SystemExport
 
 __all__ = ["emit_native_module"]
@@ -26,7 +32,7 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import store_input
+from generated._arguments import check_count, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
 __all__ = {all_names}
@@ -56,6 +62,7 @@ def _binding(exported: ExportedFunction) -> list[str]:
     pointers = ", ".join(f"ctypes.c_void_p({name}.ctypes.data)" for name in buffers)
     lines.append(f"{prefix}_pointers = ({pointers},)")
     lines += ["", "", python_signature(exported), docstring(exported)]
+    body_start = len(lines)
     for index, port in enumerate(exported.inputs):
         # fast path inline (a float64-convertible ndarray of the right shape), else validate
         lines += [
@@ -65,6 +72,7 @@ def _binding(exported: ExportedFunction) -> list[str]:
             f"        store_input({prefix}_in{index}, {port.name}, {port.shape!r}, "
             f"'{exported.quantity}', '{port.name}', {port.kind == 'parameters'})",
         ]
+    body_stores = lines[body_start:]
     lines.append(f"    status = {prefix}_kernel(*{prefix}_pointers)")
     names = ", ".join(f"'{port.name}'" for port in exported.inputs)
     values = ", ".join(port.name for port in exported.inputs)
@@ -78,6 +86,22 @@ def _binding(exported: ExportedFunction) -> list[str]:
         for k, port in enumerate(exported.outputs)
     ]
     lines.append(f"    return {', '.join(results)}")
+    if exported.repeatable:
+        lines += [
+            "",
+            f"{prefix}_repeat_kernel = _LIBRARY.hc_{exported.name}_repeat",
+            f"{prefix}_repeat_kernel.restype = ctypes.c_int",
+            "", "", repeat_signature(exported), repeat_docstring(exported),
+            f"    count = check_count(count, '{exported.quantity}_repeat')",
+        ]
+        lines += body_stores
+        lines += [
+            f"    status = {prefix}_repeat_kernel(ctypes.c_long(count), *{prefix}_pointers)",
+            "    if status:",
+            f"        raise_for_status(status, '{exported.quantity}_repeat', ({names},), "
+            f"({values},), {exported.domain_hint!r})",
+            f"    return {', '.join(results)}",
+        ]
     return lines
 
 
@@ -91,7 +115,8 @@ def emit_native_module(system: SystemExport, stamp: str) -> str:
     Returns:
         The module's text.
     """
-    names = sorted(["STAMP", *system.constants, *(f.quantity for f in system.functions)])
+    names = sorted(["STAMP", *system.constants, *(f.quantity for f in system.functions),
+                    *(f"{f.quantity}_repeat" for f in system.functions if f.repeatable)])
     parts = [_PRELUDE.format(summary=system.summary, system=system.name, all_names=names,
                              stamp=stamp)]
     for name, value in system.constants.items():

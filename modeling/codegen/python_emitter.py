@@ -87,7 +87,7 @@ from math import (
 
 import numpy as np
 
-from generated._arguments import domain_error, read_input, shape_output
+from generated._arguments import check_count, domain_error, read_input, shape_output
 
 __all__ = {all_names}
 
@@ -101,7 +101,8 @@ def _sign(x: float) -> float:
 
 def python_signature(exported: ExportedFunction) -> str:
     """``name(a: ArrayLike, ...) -> ...`` line of the generated Python and native modules."""
-    arguments = ", ".join(f"{port.name}: np.ndarray" for port in exported.inputs)
+    arguments = ", ".join(
+        f"{port.name}: {'float' if port.shape == () else 'np.ndarray'}" for port in exported.inputs)
     returns = [_return_annotation(port) for port in exported.outputs]
     result = returns[0] if len(returns) == 1 else f"tuple[{', '.join(returns)}]"
     return f"def {exported.quantity}({arguments}) -> {result}:"
@@ -136,11 +137,11 @@ def _function_body(exported: ExportedFunction) -> list[str]:
     body: list[str] = []
     for index, port in enumerate(exported.inputs):
         body.append(
-            f"    a{index} = read_input({port.name}, {port.shape!r}, "
+            f"    _a{index} = read_input({port.name}, {port.shape!r}, "
             f"'{exported.quantity}', '{port.name}', {port.kind == 'parameters'})"
         )
     for index, port in enumerate(exported.outputs):
-        body.append(f"    r{index} = [0.0] * {port.numel}")
+        body.append(f"    _r{index} = [0.0] * {port.numel}")
     body.append("    try:")
     for k in range(function.n_instructions()):
         body.append("        " + _instruction(function, k))
@@ -151,7 +152,7 @@ def _function_body(exported: ExportedFunction) -> list[str]:
         f"{exported.domain_hint!r}) from error",
     ]
     results = [
-        f"shape_output(r{index}, {port.shape!r}, '{exported.quantity}', {{{arguments}}}, "
+        f"shape_output(_r{index}, {port.shape!r}, '{exported.quantity}', {{{arguments}}}, "
         f"{exported.domain_hint!r})"
         for index, port in enumerate(exported.outputs)
     ]
@@ -169,16 +170,16 @@ def _instruction(function: ca.Function, k: int) -> str:
     inputs = function.instruction_input(k)
     outputs = function.instruction_output(k)
     if op == ca.OP_CONST:
-        return f"w{outputs[0]} = {float(function.instruction_constant(k))!r}"
+        return f"_w{outputs[0]} = {float(function.instruction_constant(k))!r}"
     if op == ca.OP_INPUT:
-        return f"w{outputs[0]} = a{inputs[0]}[{inputs[1]}]"
+        return f"_w{outputs[0]} = _a{inputs[0]}[{inputs[1]}]"
     if op == ca.OP_OUTPUT:
-        return f"r{outputs[0]}[{outputs[1]}] = w{inputs[0]}"
-    operands = [f"w{i}" for i in inputs]
+        return f"_r{outputs[0]}[{outputs[1]}] = _w{inputs[0]}"
+    operands = [f"_w{i}" for i in inputs]
     if op in _BINARY:
-        return f"w{outputs[0]} = " + _BINARY[op].format(*operands)
+        return f"_w{outputs[0]} = " + _BINARY[op].format(*operands)
     if op in _UNARY:
-        return f"w{outputs[0]} = " + _UNARY[op].format(*operands)
+        return f"_w{outputs[0]} = " + _UNARY[op].format(*operands)
     raise CodegenError(f"{function.name()}: SX operation {op} has no Python translation")
 
 
@@ -187,6 +188,33 @@ def _constant(name: str, value: tuple[str, ...] | tuple[float, ...]) -> str:
         return f"{name} = {tuple(value)!r}\n"
     entries = ", ".join(repr(float(entry)) for entry in value)
     return f"{name} = np.array([{entries}])\n{name}.setflags(write=False)\n"
+
+
+def repeat_signature(exported: ExportedFunction) -> str:
+    """Signature line of ``<quantity>_repeat``."""
+    return python_signature(exported).replace(f"def {exported.quantity}(",
+                                              f"def {exported.quantity}_repeat(count: int, ", 1)
+
+
+def repeat_docstring(exported: ExportedFunction, indent: str = "    ") -> str:
+    """Docstring of ``<quantity>_repeat``."""
+    return (f'{indent}"""{exported.quantity} applied ``count`` >= 1 times, feeding '
+            f"``{exported.outputs[0].name}`` back as ``{exported.inputs[0].name}``.\n\n"
+            f"{indent}The other outputs are those of the last application. See "
+            f'{exported.quantity} for the arguments and units.\n{indent}"""')
+
+
+def _python_repeat(exported: ExportedFunction) -> list[str]:
+    names = [port.name for port in exported.inputs]
+    rest = ", ".join(names[1:])
+    return [
+        "", "", repeat_signature(exported), repeat_docstring(exported),
+        f"    count = check_count(count, '{exported.quantity}_repeat')",
+        f"    outputs = {exported.quantity}({', '.join(names)})",
+        "    for _ in range(count - 1):",
+        f"        outputs = {exported.quantity}(outputs[0], {rest})",
+        "    return outputs",
+    ]
 
 
 def emit_python_module(system: SystemExport) -> str:
@@ -198,11 +226,14 @@ def emit_python_module(system: SystemExport) -> str:
     Returns:
         The module's text, deterministic for a given graph.
     """
-    names = sorted([*system.constants, *(f.quantity for f in system.functions)])
+    names = sorted([*system.constants, *(f.quantity for f in system.functions),
+                    *(f"{f.quantity}_repeat" for f in system.functions if f.repeatable)])
     parts = [_PRELUDE.format(summary=system.summary, system=system.name, all_names=names)]
     for name, value in system.constants.items():
         parts.append(_constant(name, value))
     for exported in system.functions:
         lines = ["", "", python_signature(exported), docstring(exported), *_function_body(exported)]
+        if exported.repeatable:
+            lines += _python_repeat(exported)
         parts.append("\n".join(lines) + "\n")
     return "".join(parts)

@@ -1,0 +1,219 @@
+"""The DOBC controller of the Pantograph (SPEC 1.4): fused tick and step-by-step path.
+
+:class:`Controller` runs one fused generated C function per tick
+(``generated.native.pantograph.control_tick_<law>_<observer>``). :func:`step_by_step_tick`
+implements the same steps with separate generated calls (J, M_n, C_n, dM_n/dt) and numpy;
+the tests require both to agree to 1e-12. The step list is in
+:mod:`modeling.pantograph_control`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from generated.exceptions import ConfigurationError
+from generated.native import pantograph
+
+__all__ = [
+    "LAWS",
+    "OBSERVERS",
+    "STATE_SIZE",
+    "Controller",
+    "ControllerConfig",
+    "LawName",
+    "ObserverName",
+    "TickResult",
+    "initial_state",
+    "step_by_step_tick",
+]
+
+LawName = Literal["none", "coriolis", "literal", "inertia"]
+ObserverName = Literal["printed", "corrected", "momentum"]
+LAWS: tuple[str, ...] = pantograph.CONTROL_LAWS
+OBSERVERS: tuple[str, ...] = pantograph.CONTROL_OBSERVERS
+STATE_SIZE = 16
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Settings of the DOBC controller (SPEC 1.4; defaults: see each field).
+
+    Attributes:
+        law: ``inertia`` (default, well-posed compensation), ``literal`` (eqs. 20 + 23 with
+            a one-sample delay), ``coriolis`` (eq. 24) or ``none`` (F_m = F_ref).
+        observer: ``corrected`` (default), ``printed`` (eq. 22) or ``momentum``.
+        rate_hz: Control rate [Hz] (1 kHz default, 10 kHz supported).
+        observer_gain_radps: g [rad/s]; 20-25 gives the paper's ~0.1 s (90 % at 2.3/g).
+        velocity_cutoff_hz: Low-pass of the encoder finite difference [Hz].
+        acceleration_cutoff_hz: Low-pass of the acceleration estimate [Hz].
+        torque_constant_nm_per_a: K_t of the Maxon RE 25 [N m/A].
+        current_limit_a: Continuous current limit [A].
+    """
+
+    law: LawName = "inertia"
+    observer: ObserverName = "corrected"
+    rate_hz: float = 1000.0
+    observer_gain_radps: float = 23.0
+    velocity_cutoff_hz: float = 60.0
+    acceleration_cutoff_hz: float = 25.0
+    torque_constant_nm_per_a: float = 16.1e-3
+    current_limit_a: float = 1.5
+
+    def __post_init__(self) -> None:
+        """Reject unknown kinds and non-positive rates and gains, naming the field."""
+        if self.law not in LAWS:
+            raise ConfigurationError("law", self.law, f"one of {LAWS}")
+        if self.observer not in OBSERVERS:
+            raise ConfigurationError("observer", self.observer, f"one of {OBSERVERS}")
+        for name in ("rate_hz", "observer_gain_radps", "velocity_cutoff_hz",
+                     "acceleration_cutoff_hz", "torque_constant_nm_per_a", "current_limit_a"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigurationError(name, value, "a finite number > 0")
+        if self.velocity_cutoff_hz >= 0.5 * self.rate_hz:
+            raise ConfigurationError("velocity_cutoff_hz", self.velocity_cutoff_hz,
+                                     f"below the Nyquist rate {0.5 * self.rate_hz} Hz")
+
+    @property
+    def period_s(self) -> float:
+        """Control period T [s]."""
+        return 1.0 / self.rate_hz
+
+    def gains(self) -> np.ndarray:
+        """The (6,) gains vector of the generated tick, order CONTROL_GAIN_NAMES."""
+        return np.array([self.period_s, self.observer_gain_radps, self.velocity_cutoff_hz,
+                         self.acceleration_cutoff_hz, self.torque_constant_nm_per_a,
+                         self.current_limit_a])
+
+
+@dataclass(frozen=True)
+class TickResult:
+    """Outputs of one control tick (SI, base frame).
+
+    Attributes:
+        currents: Motor currents after saturation, (2,) [A].
+        state: Next controller state, (16,).
+        force_estimate: F_hat_h, (2,) [N].
+        inertia_force: F_inertia, (2,) [N].
+        motor_force: F_m before saturation, (2,) [N].
+        saturation_scale: min(1, I_max / max|I|); 1 when not saturated.
+    """
+
+    currents: np.ndarray
+    state: np.ndarray
+    force_estimate: np.ndarray
+    inertia_force: np.ndarray
+    motor_force: np.ndarray
+    saturation_scale: float
+
+
+def initial_state(theta: np.ndarray) -> np.ndarray:
+    """Controller state at rest at the measured angles theta (2,) [rad]: F_hat_h = 0."""
+    state = np.zeros(STATE_SIZE)
+    state[0:2] = theta
+    return state
+
+
+class Controller:
+    """The fused generated tick of one law and observer (one native call per tick)."""
+
+    def __init__(self, config: ControllerConfig, parameters: np.ndarray) -> None:
+        """Bind the generated tick of ``config.law`` and ``config.observer``.
+
+        Args:
+            config: Controller settings.
+            parameters: Pantograph parameter vector, (18,).
+        """
+        self.config = config
+        self.parameters = np.array(parameters, dtype=float)
+        self._gains = config.gains()
+        name = f"control_tick_{config.law}_{config.observer}"
+        self._tick: Callable[..., tuple[np.ndarray, ...]] = getattr(pantograph, name)
+
+    def tick(self, theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray
+             ) -> TickResult:
+        """One control tick (SPEC 1.4).
+
+        Args:
+            theta: Measured motor angles, (2,) [rad].
+            state: Controller state, (16,).
+            force_reference: F_ref in the base frame, (2,) [N].
+
+        Returns:
+            The tick's outputs.
+        """
+        currents, state, estimate, inertia, motor, scale = self._tick(
+            theta, state, force_reference, self._gains, self.parameters)
+        return TickResult(currents, state, estimate, inertia, motor, float(scale))
+
+
+def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray,
+                      config: ControllerConfig, parameters: np.ndarray) -> TickResult:
+    """The tick of :class:`Controller` as separate generated calls and numpy (reference).
+
+    Args:
+        theta: Measured motor angles, (2,) [rad].
+        state: Controller state, (16,).
+        force_reference: F_ref, (2,) [N].
+        config: Controller settings.
+        parameters: Pantograph parameter vector, (18,).
+
+    Returns:
+        The tick's outputs (steps 1-5 of :mod:`modeling.pantograph_control`).
+    """
+    period, gain = config.period_s, config.observer_gain_radps
+    velocity_pole = math.exp(-2 * math.pi * config.velocity_cutoff_hz * period)
+    thetadot = velocity_pole * state[2:4] + (1 - velocity_pole) * (theta - state[0:2]) / period
+    jacobian = pantograph.jacobian(theta, parameters)
+    inertia = pantograph.task_inertia(theta, parameters)
+    coriolis = pantograph.task_coriolis(theta, thetadot, parameters)
+    velocity = jacobian @ thetadot
+    acceleration_pole = math.exp(-2 * math.pi * config.acceleration_cutoff_hz * period)
+    acceleration = (acceleration_pole * state[6:8]
+                    + (1 - acceleration_pole) * (velocity - state[4:6]) / period)
+    coriolis_force = coriolis @ velocity
+    momentum = inertia @ velocity
+    decay = math.exp(-gain * period)
+    if config.law == "literal" and config.observer == "momentum":
+        motor = ((force_reference / gain - state[8:10] + momentum) / period
+                 - coriolis.T @ velocity + state[14:16])
+        observer_state = state[8:10] + period * (motor + coriolis.T @ velocity - state[14:16])
+        estimate = force_reference + 0.0 * motor
+        inertia_force = (motor - coriolis_force) - estimate
+    elif config.law == "literal":
+        correction = np.zeros(2)
+        if config.observer == "corrected":
+            correction = pantograph.task_inertia_rate(theta, thetadot, parameters) @ velocity
+        force = ((force_reference + gain * momentum - decay * state[8:10]) / (1 - decay)
+                 - correction - gain * momentum)
+        observer_state = force_reference + gain * momentum
+        motor = force + coriolis_force
+        estimate = force_reference + 0.0 * force
+        inertia_force = force - estimate
+    elif config.observer == "momentum":
+        observer_state = state[8:10] + period * (state[10:12] + coriolis.T @ velocity
+                                                 - state[14:16])
+        estimate = gain * (observer_state - momentum)
+    else:
+        observed = state[10:12] - coriolis_force
+        if config.observer == "corrected":
+            rate = pantograph.task_inertia_rate(theta, thetadot, parameters)
+            observed = observed + rate @ velocity
+        observer_state = decay * state[8:10] + (1 - decay) * (observed + gain * momentum)
+        estimate = observer_state - gain * momentum
+    if config.law != "literal":
+        inertia_force = inertia @ acceleration
+        motor = {"none": force_reference, "coriolis": force_reference + coriolis_force,
+                 "inertia": force_reference + inertia_force + coriolis_force}[config.law]
+    raw = jacobian.T @ motor / config.torque_constant_nm_per_a
+    scale = min(1.0, config.current_limit_a / max(abs(raw[0]), abs(raw[1]), 1e-300))
+    currents = scale * raw
+    applied = np.linalg.solve(jacobian.T, config.torque_constant_nm_per_a * currents)
+    next_state = np.concatenate([theta, thetadot, velocity, acceleration, observer_state,
+                                 applied, inertia_force, estimate])
+    return TickResult(currents, next_state, estimate, inertia_force, motor, scale)

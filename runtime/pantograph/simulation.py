@@ -1,0 +1,243 @@
+"""The closed-loop simulation of the Pantograph: devices, controller, plant, safety, log.
+
+One control tick at T (SPEC 1.5, paper P Fig. 5): the encoders read the joint angles (counts),
+the watchdog and the workspace guard check them, the fused generated control tick computes
+the currents, the DAC (16 bit) and the current amplifier turn them into motor currents, and
+the plant (generated RK4 of the device and the operator's hand) advances T in fixed substeps.
+Every tick is logged in the run-log format of :mod:`runtime.log`, with the TRUE hand-handle
+force beside the observer's estimate.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from generated.exceptions import ConfigurationError, DomainError
+from generated.native import pantograph
+from runtime.log import RunLog
+from runtime.pantograph.controller import Controller, ControllerConfig, initial_state
+from runtime.pantograph.faults import FaultSchedule
+from runtime.pantograph.hand import HandConfig, HandTrajectory, Stationary
+from runtime.pantograph.hardware import (
+    CurrentAmplifier,
+    CurrentAmplifierConfig,
+    Dac,
+    DacConfig,
+    Encoder,
+    EncoderConfig,
+    ForceSensor,
+    ForceSensorConfig,
+    Motor,
+    MotorConfig,
+    counts_to_angle,
+)
+from runtime.pantograph.safety import SafetyConfig, Watchdog
+
+__all__ = ["DeviceFaults", "SimulationConfig", "SimulationResult", "simulate"]
+
+ForceProfile = Callable[[float], np.ndarray]
+
+
+def _zero_force(_: float) -> np.ndarray:
+    return np.zeros(2)
+
+
+@dataclass(frozen=True)
+class DeviceFaults:
+    """Fault schedules per device (SPEC 5), each optional."""
+
+    encoder1: FaultSchedule | None = None
+    encoder5: FaultSchedule | None = None
+    dac: FaultSchedule | None = None
+    amplifier: FaultSchedule | None = None
+    force_sensor: FaultSchedule | None = None
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """One closed-loop run (SI units).
+
+    Attributes:
+        duration_s: Simulated time [s].
+        start_position_m: Initial E in the base frame, (2,) [m]; the device starts at rest.
+        controller: Controller settings (law, observer, rate, gains).
+        force_reference: F_ref(t) in the base frame, (2,) [N].
+        hand_trajectory: Reference of the operator's hand, or None for no operator.
+        hand: Hand model parameters.
+        sensor_contact: True to clamp the handle to the Nano17 at the start position.
+        plant_step_s: RK4 step of the plant [s] (a divisor of the control period).
+        parameters: Pantograph parameter vector (18,).
+        encoder, dac, amplifier, motor, force_sensor: Device configurations (SPEC 1.5).
+        safety: Watchdog and guard limits.
+        stop_outside_workspace: End the run when E leaves the workspace rectangle.
+    """
+
+    duration_s: float
+    start_position_m: tuple[float, float] = (-0.0125, 0.080)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    force_reference: ForceProfile = _zero_force
+    hand_trajectory: HandTrajectory | None = None
+    hand: HandConfig = field(default_factory=HandConfig)
+    sensor_contact: bool = False
+    plant_step_s: float = 50e-6
+    parameters: tuple[float, ...] = tuple(pantograph.DEFAULT_PARAMETERS.tolist())
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    dac: DacConfig = field(default_factory=DacConfig)
+    amplifier: CurrentAmplifierConfig = field(default_factory=CurrentAmplifierConfig)
+    motor: MotorConfig = field(default_factory=MotorConfig)
+    force_sensor: ForceSensorConfig = field(default_factory=ForceSensorConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    stop_outside_workspace: bool = False
+
+    def __post_init__(self) -> None:
+        """Reject a duration, plant step or start pose that cannot run, naming the field."""
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
+            raise ConfigurationError("duration_s", self.duration_s, "a finite time > 0 s")
+        ratio = self.controller.period_s / self.plant_step_s
+        if not (self.plant_step_s > 0 and abs(ratio - round(ratio)) < 1e-9 and ratio >= 1):
+            raise ConfigurationError(
+                "plant_step_s", self.plant_step_s,
+                f"a divisor of the control period {self.controller.period_s} s")
+        try:
+            pantograph.inverse_kinematics(np.array(self.start_position_m),
+                                          np.array(self.parameters))
+        except DomainError as error:
+            raise ConfigurationError("start_position_m", self.start_position_m,
+                                     "a reachable position (home is (-0.0125, 0.080) m)") from error
+
+    @property
+    def substeps(self) -> int:
+        """Plant substeps per control period."""
+        return round(self.controller.period_s / self.plant_step_s)
+
+    def environment(self) -> np.ndarray:
+        """The (14,) environment vector of the generated plant step."""
+        hand, sensor, motor = self.hand, self.force_sensor, self.motor
+        anchor = self.start_position_m
+        return np.array([
+            0.0 if self.hand_trajectory is None else 1.0, hand.mass_kg, hand.stiffness_n_per_m,
+            hand.damping_n_s_per_m, hand.grasp_stiffness_n_per_m, hand.grasp_damping_n_s_per_m,
+            1.0 if self.sensor_contact else 0.0, sensor.stiffness_n_per_m,
+            sensor.damping_n_s_per_m, anchor[0], anchor[1],
+            motor.viscous_friction_nm_s_per_rad, motor.coulomb_friction_nm,
+            motor.friction_velocity_scale_rad_s,
+        ])
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """The log and the fault counts of a run."""
+
+    log: RunLog
+    fault_counts: dict[str, int]
+    stopped_early: bool
+
+
+def _new_log(rows: int) -> RunLog:
+    log = RunLog(rows)
+    for name, unit, width in (
+        ("time", "s", 1), ("theta", "rad", 2), ("theta_measured", "rad", 2),
+        ("position", "m", 2), ("force_reference", "N", 2), ("felt_force", "N", 2),
+        ("force_estimate", "N", 2), ("inertia_force", "N", 2), ("motor_force", "N", 2),
+        ("currents", "A", 2), ("sensor_reading", "N", 2), ("rendering", "1", 1),
+    ):
+        log.add(name, unit, width)
+    return log
+
+
+def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
+             progress: Callable[[int, int], None] | None = None) -> SimulationResult:
+    """Run the closed loop (module docstring) and log every control tick.
+
+    Args:
+        config: The run.
+        faults: Fault schedules of the devices (SPEC 5), or None.
+        progress: Called as progress(done_ticks, total_ticks) every 1000 ticks.
+
+    Returns:
+        The log (one row per tick), the fault counts, and whether the run stopped early.
+    """
+    faults = faults or DeviceFaults()
+    p = np.array(config.parameters)
+    period = config.controller.period_s
+    ticks = round(config.duration_s / period)
+    encoders = (Encoder(config.encoder, faults.encoder1), Encoder(config.encoder, faults.encoder5))
+    dacs = (Dac(config.dac, faults.dac), Dac(config.dac, None))
+    amplifiers = (CurrentAmplifier(config.amplifier, faults.amplifier),
+                  CurrentAmplifier(config.amplifier, None))
+    motors = (Motor(config.motor), Motor(config.motor))
+    sensor = ForceSensor(config.force_sensor, faults.force_sensor)
+    trajectory = config.hand_trajectory or Stationary(np.array(config.start_position_m))
+    controller = Controller(config.controller, p)
+    watchdog = Watchdog(config.safety, period)
+    environment, substeps, step = config.environment(), config.substeps, config.plant_step_s
+    theta0 = pantograph.inverse_kinematics(np.array(config.start_position_m), p)
+    hand0 = trajectory.position(0.0)
+    plant = np.concatenate([theta0, np.zeros(2), hand0, trajectory.velocity(0.0)])
+    state = initial_state(theta0)
+    log = _new_log(ticks)
+    alpha = config.amplifier.gain_a_per_v
+    hand_force = sensor_force = np.zeros(2)
+    stopped_early = False
+    for k in range(ticks):
+        time = k * period
+        samples = (encoders[0].read(plant[0], time), encoders[1].read(plant[1], time))
+        theta = np.array([counts_to_angle(s.value, config.encoder) for s in samples])
+        usable = watchdog.check_encoders(samples, time)
+        position = transmission = None
+        if usable:
+            try:
+                position = pantograph.forward_kinematics(theta, p)
+                transmission = pantograph.transmission_angles(theta, p)
+            except DomainError:
+                position = None
+        inside = watchdog.check_workspace(position, transmission) if usable else False
+        force_reference = config.force_reference(time)
+        rendering = usable and inside and watchdog.latched is None
+        if rendering:
+            result = controller.tick(theta, state, force_reference)
+            state, currents = result.state, result.currents
+            watchdog.note_saturation(result.saturation_scale)
+            log["force_estimate"][k] = result.force_estimate
+            log["inertia_force"][k] = result.inertia_force
+            log["motor_force"][k] = result.motor_force
+        else:  # safe state: no force; the observer restarts from rest when force resumes
+            currents = np.zeros(2)
+            if usable:
+                state = initial_state(theta)
+        torque = np.empty(2)
+        for j in range(2):
+            volts = dacs[j].write(currents[j] / alpha, time).value
+            current = amplifiers[j].write(volts, time).value
+            torque[j] = motors[j].write(current if math.isfinite(current) else 0.0, time).value
+        plant, hand_force, sensor_force = pantograph.plant_step_repeat(
+            substeps, plant, torque, np.concatenate([trajectory.position(time),
+                                                      trajectory.velocity(time)]),
+            environment, step, p)
+        if config.hand_trajectory is not None:
+            watchdog.check_hand_force(hand_force)
+        log["time"][k] = time
+        log["theta"][k] = plant[0:2]
+        log["theta_measured"][k] = theta
+        log["position"][k] = pantograph.forward_kinematics(plant[0:2], p)
+        log["force_reference"][k] = force_reference
+        log["felt_force"][k] = hand_force
+        log["currents"][k] = currents
+        log["rendering"][k] = float(rendering)
+        if config.sensor_contact:
+            log["sensor_reading"][k] = sensor.measure(-sensor_force)[0]
+        if progress is not None and k % 1000 == 0:
+            progress(k, ticks)
+        if config.stop_outside_workspace and not inside and k > 0:
+            stopped_early = True
+            log.truncate(k + 1)
+            break
+    log.metadata.update({"rate_hz": config.controller.rate_hz, "law": config.controller.law,
+                         "observer": config.controller.observer,
+                         "plant_step_s": config.plant_step_s,
+                         "observer_gain_radps": config.controller.observer_gain_radps})
+    return SimulationResult(log, dict(watchdog.counts), stopped_early)
