@@ -1,0 +1,1 @@
+"""Runtime of the robot-team teleoperation (SPEC 2): allocator, operator side, arms, experiments."""
