@@ -1,23 +1,35 @@
 """Command-line interface ``haptic-codegen``.
 
 Subcommands:
-    demo: evaluate the generated Pantograph model through the native binding and print the
-        figures of SPEC 1.2-1.3 beside the computed values.
+    demo: the model's figures and paper P's four experiments with defaults, claims table.
+    pantograph EXPERIMENT --out DIR: one experiment of paper P (force-generation, observer,
+        force-feeling, positioning) or the settings sweep (sweep).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-
-from runtime import model_summary
+from pathlib import Path
 
 __all__ = ["main"]
 
 
-def _demo(_: argparse.Namespace) -> int:
+def _demo(arguments: argparse.Namespace) -> int:
+    from runtime import model_summary
+    from runtime.pantograph.demo import run_demo
+
     print(model_summary.format_table(model_summary.pantograph_summary()))
+    print()
+    print(run_demo(arguments.out))
+    print(f"\nlogs, summaries and figures in {arguments.out}")
     return 0
+
+
+def _pantograph(arguments: argparse.Namespace) -> int:
+    from runtime.pantograph.cli import main as pantograph_main
+
+    return pantograph_main(arguments)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,8 +37,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="haptic-codegen", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
-    commands.add_parser("demo", help="print the Pantograph model's figures").set_defaults(
-        run=_demo)
+    demo = commands.add_parser("demo", help="model figures and paper P's experiments")
+    demo.add_argument("--out", type=Path, default=Path("out/demo"))
+    demo.set_defaults(run=_demo)
+    pantograph = commands.add_parser("pantograph", help="paper P's experiments")
+    from runtime.pantograph.cli import add_arguments
+
+    pantograph.add_argument("experiment", choices=("force-generation", "observer",
+                                                   "force-feeling", "positioning", "sweep"))
+    add_arguments(pantograph)
+    pantograph.add_argument("--quick", action="store_true", help="sweep: a reduced grid")
+    pantograph.set_defaults(run=_pantograph)
     arguments = parser.parse_args(argv)
     status: int = arguments.run(arguments)
     return status

@@ -59,8 +59,8 @@ class ControllerConfig:
     observer: ObserverName = "corrected"
     rate_hz: float = 1000.0
     observer_gain_radps: float = 23.0
-    velocity_cutoff_hz: float = 60.0
-    acceleration_cutoff_hz: float = 25.0
+    velocity_cutoff_hz: float = 400.0
+    acceleration_cutoff_hz: float = 40.0
     torque_constant_nm_per_a: float = 16.1e-3
     current_limit_a: float = 1.5
 

@@ -165,6 +165,12 @@ class SampleStream(Generic[V]):
         """
         if not math.isfinite(time_s):
             raise NonFiniteInputError("SampleStream.publish", "time_s", time_s)
+        if not self.schedule.faults:  # fast path of a fault-free device (the hot loop)
+            sequence = 1 if self._last is None else self._last.sequence + 1
+            fresh = value if isinstance(value, float) else self._like(
+                value, np.array(value, dtype=np.float64, ndmin=1))
+            self._last = Sample(fresh, time_s, sequence, True, clipped)
+            return self._last
         kinds = {fault.kind for fault in self.schedule.active(time_s)}
         if kinds & {FaultKind.STALE, FaultKind.DROPOUT}:
             previous = self._last if self._last is not None else self._no_data(value)

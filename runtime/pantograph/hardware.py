@@ -257,7 +257,7 @@ class CurrentAmplifier(_ScalarDevice):
         """
         demanded = self.config.gain_a_per_v * float(volts)
         limit = self.config.current_limit_a
-        return float(np.clip(demanded, -limit, limit)), abs(demanded) > limit
+        return min(max(demanded, -limit), limit), abs(demanded) > limit
 
     def write(self, volts: float, time_s: float) -> Sample[float]:
         """Apply the input voltage ``volts`` [V] at ``time_s`` [s]; the sample is in A."""

@@ -39,10 +39,11 @@ from runtime.pantograph.safety import SafetyConfig, Watchdog
 
 __all__ = ["DeviceFaults", "SimulationConfig", "SimulationResult", "simulate"]
 
-ForceProfile = Callable[[float], np.ndarray]
+#: F_ref(time [s], measured E (2,) [m] or None) -> (2,) [N] in the base frame.
+ForceProfile = Callable[[float, np.ndarray | None], np.ndarray]
 
 
-def _zero_force(_: float) -> np.ndarray:
+def _zero_force(_: float, __: np.ndarray | None) -> np.ndarray:
     return np.zeros(2)
 
 
@@ -65,7 +66,7 @@ class SimulationConfig:
         duration_s: Simulated time [s].
         start_position_m: Initial E in the base frame, (2,) [m]; the device starts at rest.
         controller: Controller settings (law, observer, rate, gains).
-        force_reference: F_ref(t) in the base frame, (2,) [N].
+        force_reference: F_ref(t, measured E) in the base frame, (2,) [N].
         hand_trajectory: Reference of the operator's hand, or None for no operator.
         hand: Hand model parameters.
         sensor_contact: True to clamp the handle to the Nano17 at the start position.
@@ -176,9 +177,13 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
     watchdog = Watchdog(config.safety, period)
     environment, substeps, step = config.environment(), config.substeps, config.plant_step_s
     theta0 = pantograph.inverse_kinematics(np.array(config.start_position_m), p)
-    hand0 = trajectory.position(0.0)
-    plant = np.concatenate([theta0, np.zeros(2), hand0, trajectory.velocity(0.0)])
+    hand0, hand_velocity0 = trajectory.position(0.0), trajectory.velocity(0.0)
+    # the operator grasps the handle moving with it: the device starts at the hand's velocity
+    thetadot0 = (np.linalg.solve(pantograph.jacobian(theta0, p), hand_velocity0)
+                 if config.hand_trajectory is not None else np.zeros(2))
+    plant = np.concatenate([theta0, thetadot0, hand0, hand_velocity0])
     state = initial_state(theta0)
+    state[2:4] = thetadot0  # the velocity estimate starts at the true rate
     log = _new_log(ticks)
     alpha = config.amplifier.gain_a_per_v
     hand_force = sensor_force = np.zeros(2)
@@ -196,7 +201,7 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
             except DomainError:
                 position = None
         inside = watchdog.check_workspace(position, transmission) if usable else False
-        force_reference = config.force_reference(time)
+        force_reference = config.force_reference(time, position)
         rendering = usable and inside and watchdog.latched is None
         if rendering:
             result = controller.tick(theta, state, force_reference)
