@@ -75,6 +75,7 @@ class SimulationConfig:
         encoder, dac, amplifier, motor, force_sensor: Device configurations (SPEC 1.5).
         safety: Watchdog and guard limits.
         stop_outside_workspace: End the run when E leaves the workspace rectangle.
+        watchdog_reset_s: When to reset a latched watchdog (an operator's reset), or None.
     """
 
     duration_s: float
@@ -93,6 +94,7 @@ class SimulationConfig:
     force_sensor: ForceSensorConfig = field(default_factory=ForceSensorConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     stop_outside_workspace: bool = False
+    watchdog_reset_s: float | None = None
 
     def __post_init__(self) -> None:
         """Reject a duration, plant step or start pose that cannot run, naming the field."""
@@ -192,6 +194,9 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
         time = k * period
         samples = (encoders[0].read(plant[0], time), encoders[1].read(plant[1], time))
         theta = np.array([counts_to_angle(s.value, config.encoder) for s in samples])
+        if config.watchdog_reset_s is not None and abs(time - config.watchdog_reset_s) < 0.5 * period:
+            watchdog.reset()
+            state = initial_state(theta)  # observer reset after the fault (SPEC 5)
         usable = watchdog.check_encoders(samples, time)
         position = transmission = None
         if usable:
