@@ -6,7 +6,7 @@ import json
 import platform
 from pathlib import Path
 
-from bench import arm_calls, model_calls
+from bench import arm_calls, model_calls, pantograph_loop
 
 
 def main() -> None:
@@ -26,6 +26,17 @@ def main() -> None:
     for row in results["arm_calls"]:
         print(f"| {row['operation']} | {row['implementation']} | "
               f"{float(row['ns_per_call']) / 1000:.2f} us |")  # type: ignore[arg-type]
+    results["pantograph_loop"] = pantograph_loop.measure()
+    print("\n| fused DOBC tick | time per tick |")
+    print("|---|---:|")
+    for row in results["pantograph_loop"]["ticks"]:
+        print(f"| {row['form']} | {float(row['us_per_tick']):.2f} us |")
+    print("\n| closed loop (devices, tick, plant, safety, log) | simulated s per wall s |")
+    print("|---|---:|")
+    for row in results["pantograph_loop"]["loops"]:
+        step_us = float(row["plant_step_s"]) * 1e6  # type: ignore[arg-type]
+        print(f"| {row['rate_hz']:.0f} Hz control, RK4 plant step {step_us:.0f} us | "
+              f"{float(row['real_time_factor']):.1f}x |")  # type: ignore[arg-type]
     Path(__file__).with_name("results.json").write_text(json.dumps(results, indent=2) + "\n")
 
 

@@ -23,7 +23,10 @@ int main(void) {
   double thetadot[2] = {1.0, -2.0};
   double out[4] = {0.0, 0.0, 0.0, 0.0};
   double checksum = 0.0;
-  double start, inertia_ns, coriolis_ns;
+  double start, inertia_ns, coriolis_ns, tick_ns;
+  double state[16] = {0}, next[16], reference[2] = {0.05, 0.0}, currents[2], estimate[2];
+  double inertia_force[2], motor[2], scale;
+  static const double gains[6] = {1e-3, 23.0, 400.0, 40.0, 16.1e-3, 1.5};
   long k;
   start = now_ns();
   for (k = 0; k < calls; ++k) {
@@ -39,7 +42,18 @@ int main(void) {
     checksum += out[0];
   }
   coriolis_ns = (now_ns() - start) / (double)calls;
-  printf("task_inertia %.1f\ntask_coriolis %.1f\nchecksum %.6e\n", inertia_ns, coriolis_ns,
-         checksum);
+  state[0] = 0.656;
+  state[1] = 2.4856;
+  start = now_ns();
+  for (k = 0; k < calls / 4; ++k) {
+    theta[0] = 0.656 + 1e-5 * (double)(k & 1023);
+    if (hc_pantograph_control_tick(theta, state, reference, gains, DEFAULT_P, currents, next,
+                                   estimate, inertia_force, motor, &scale)) return 1;
+    state[0] = next[0];
+    checksum += currents[0];
+  }
+  tick_ns = (now_ns() - start) / (double)(calls / 4);
+  printf("task_inertia %.1f\ntask_coriolis %.1f\ncontrol_tick %.1f\nchecksum %.6e\n",
+         inertia_ns, coriolis_ns, tick_ns, checksum);
   return 0;
 }

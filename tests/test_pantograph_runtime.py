@@ -139,7 +139,7 @@ def test_force_generation_meets_the_paper_claim() -> None:
 def test_configuration_errors_name_the_field() -> None:
     with pytest.raises(ConfigurationError, match="'law'"):
         ControllerConfig(law="magic")  # type: ignore[arg-type]
-    with pytest.raises(ConfigurationError, match="'velocity_cutoff_hz'.*Nyquist"):
+    with pytest.raises(ConfigurationError, match=r"'velocity_cutoff_hz'.*Nyquist"):
         ControllerConfig(velocity_cutoff_hz=600.0)
     with pytest.raises(ConfigurationError, match="'observer_gain_radps'"):
         ControllerConfig(observer_gain_radps=-1.0)

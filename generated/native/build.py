@@ -13,7 +13,7 @@ from pathlib import Path
 
 from generated.native._loader import GENERATED_DIRECTORY, build_directory
 
-__all__ = ["STRICT_FLAGS", "build_all", "build_library"]
+__all__ = ["STRICT_FLAGS", "build_all", "build_library", "build_program"]
 
 STRICT_FLAGS = ("-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
 OPTIMISATION_FLAGS = ("-O2", "-fPIC")
@@ -41,12 +41,31 @@ def build_library(system: str, source_directory: Path, output_directory: Path,
     return target
 
 
+EMBEDDED_DIRECTORY = GENERATED_DIRECTORY.parent / "runtime" / "embedded"
+
+
+def build_program(source: Path, systems: list[str], output_directory: Path,
+                  compiler: str = "cc") -> Path:
+    """Compile a stand-alone C program against the generated C of ``systems``."""
+    output_directory.mkdir(parents=True, exist_ok=True)
+    target = output_directory / source.stem
+    sources = [str(GENERATED_DIRECTORY / "c" / f"{system}{suffix}.c")
+               for system in systems for suffix in ("", "_api")]
+    command = [compiler, *STRICT_FLAGS, OPTIMISATION_FLAGS[0], f"-I{GENERATED_DIRECTORY / 'c'}",
+               str(source), *sources, "-o", str(target), "-lm"]
+    subprocess.run(command, check=True)
+    return target
+
+
 def build_all(output_directory: Path | None = None) -> list[Path]:
-    """Build every system listed in the manifest."""
+    """Build every system listed in the manifest, and the embedded example programs."""
     manifest = json.loads((GENERATED_DIRECTORY / "MANIFEST.json").read_text())
     folder = output_directory or build_directory()
-    return [build_library(system, GENERATED_DIRECTORY / "c", folder)
-            for system in sorted(manifest["systems"])]
+    built = [build_library(system, GENERATED_DIRECTORY / "c", folder)
+             for system in sorted(manifest["systems"])]
+    for source in sorted(EMBEDDED_DIRECTORY.glob("pantograph_*.c")):
+        built.append(build_program(source, ["pantograph"], folder))
+    return built
 
 
 def main() -> None:

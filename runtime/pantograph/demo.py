@@ -1,9 +1,13 @@
-"""``make demo`` for the Pantograph: run the four experiments, print the paper's claims
-beside the simulated values (the estimate the paper plots, and the TRUE felt force)."""
+"""``make demo`` for the Pantograph: the four experiments and paper P's claims table.
+
+The table puts each claim beside the simulated estimate (what the paper plots) and the
+simulated TRUE felt force.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from runtime.pantograph.cli import run_experiment, write_result
 from runtime.pantograph.experiments import ExperimentResult
@@ -12,38 +16,35 @@ from runtime.pantograph.simulation import SimulationConfig
 __all__ = ["claims_table", "run_demo"]
 
 
-def _mn(value: object) -> str:
-    return f"{float(value) * 1e3:.2f} mN"  # type: ignore[arg-type]
+def _mn(value: Any) -> str:
+    return f"{float(value) * 1e3:.2f} mN"
 
 
 def claims_table(results: dict[str, ExperimentResult]) -> list[tuple[str, str, str, str]]:
     """Rows (claim, paper, simulated estimate, simulated TRUE) of paper P's headline claims."""
-    generation = results["force-generation"].summary
-    observer = results["observer"].summary
-    feeling = results["force-feeling"].summary
-    positioning = results["positioning"].summary
+    generation: dict[str, Any] = results["force-generation"].summary
+    observer: dict[str, Any] = results["observer"].summary
+    feeling: dict[str, Any] = results["force-feeling"].summary
+    positioning: dict[str, Any] = results["positioning"].summary
     rows = [
         ("A. force generation error (mean)", "< 7 mN", "-", _mn(generation["force_error_mean_N"])),
-        ("A. response time (90 %)", "~0.1 s", "-",
-         f"{float(generation['response_time_90_s']):.3f} s"),  # type: ignore[arg-type]
+        ("A. response time (90 %)", "~0.1 s", "-", f"{generation['response_time_90_s']:.3f} s"),
     ]
-    for key, row in observer.items():
-        entries = row  # type: ignore[assignment]
-        corrected = next(v for k, v in entries.items() if k != "printed")  # type: ignore[union-attr]
-        printed = entries["printed"]  # type: ignore[index]
+    for key, entries in observer.items():
+        corrected = next(value for name, value in entries.items() if name != "printed")
         rows.append((f"B. bias of F_hat_h, no operator, {key}", "-> 0",
                      f"{_mn(corrected['observer_bias_N'])} (eq. 22: "
-                     f"{_mn(printed['observer_bias_N'])})", "true F_h = 0"))
+                     f"{_mn(entries['printed']['observer_bias_N'])})", "true F_h = 0"))
     for speed in ("slow", "fast"):
-        for label, values in feeling[speed].items():  # type: ignore[union-attr]
+        for label, values in feeling[speed].items():
             paper = "F_h != F_ref" if label == "without_compensation" else "F_h = F_ref"
             rows.append((f"C. {speed} ({values['hand_frequency_hz']} Hz), {label}", paper,
                          f"RMS {_mn(values['estimate_error_rms_N'])}",
                          f"RMS {_mn(values['felt_force_rms_N'])}"))
     for speed, values in positioning.items():
         rows.append((f"D. positioning {speed}: within 5 mN of F_ref", "10 mN felt",
-                     f"{100 * values['estimate_within_5mN_fraction']:.0f} %",  # type: ignore[index]
-                     f"{100 * values['within_5mN_fraction']:.0f} %"))  # type: ignore[index]
+                     f"{100 * values['estimate_within_5mN_fraction']:.0f} %",
+                     f"{100 * values['within_5mN_fraction']:.0f} %"))
     return rows
 
 

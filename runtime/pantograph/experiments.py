@@ -60,6 +60,13 @@ def _rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum(np.atleast_2d(values.T).T ** 2, axis=-1))))
 
 
+def _constant_force(force: tuple[float, float]) -> Callable[..., np.ndarray]:
+    def profile(_time: float, _position: np.ndarray | None) -> np.ndarray:
+        return np.array(force)
+
+    return profile
+
+
 def _step_profile(levels: tuple[float, ...], hold_s: float) -> Callable[..., np.ndarray]:
     def profile(time: float, _: np.ndarray | None) -> np.ndarray:
         index = min(int(time / hold_s), len(levels) - 1)
@@ -132,7 +139,7 @@ def observer_without_operator(base: SimulationConfig | None = None, progress: Pr
             config = replace(base, duration_s=0.3, start_position_m=(-0.080, 0.070),
                              controller=controller, hand_trajectory=None, sensor_contact=False,
                              stop_outside_workspace=True,
-                             force_reference=lambda _t, _e, f=reference: np.array([f, 0.0]))
+                             force_reference=_constant_force((reference, 0.0)))
             log = result.record(f"{observer}_{reference:.2f}N",
                                 simulate(config, progress=progress))
             settled = log["time"] >= 0.1

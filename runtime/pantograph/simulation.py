@@ -194,7 +194,8 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
         time = k * period
         samples = (encoders[0].read(plant[0], time), encoders[1].read(plant[1], time))
         theta = np.array([counts_to_angle(s.value, config.encoder) for s in samples])
-        if config.watchdog_reset_s is not None and abs(time - config.watchdog_reset_s) < 0.5 * period:
+        reset = config.watchdog_reset_s
+        if reset is not None and abs(time - reset) < 0.5 * period:
             watchdog.reset()
             state = initial_state(theta)  # observer reset after the fault (SPEC 5)
         usable = watchdog.check_encoders(samples, time)
