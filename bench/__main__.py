@@ -6,7 +6,7 @@ import json
 import platform
 from pathlib import Path
 
-from bench import arm_calls, model_calls, pantograph_loop
+from bench import allocator_calls, arm_calls, model_calls, pantograph_loop
 
 
 def main() -> None:
@@ -35,8 +35,16 @@ def main() -> None:
     print("|---|---:|")
     for row in results["pantograph_loop"]["loops"]:
         step_us = float(row["plant_step_s"]) * 1e6  # type: ignore[arg-type]
-        print(f"| {row['rate_hz']:.0f} Hz control, RK4 plant step {step_us:.0f} us | "
+        print(f"| {row['path']}: {row['rate_hz']:.0f} Hz control, RK4 step {step_us:.0f} us | "
               f"{float(row['real_time_factor']):.1f}x |")  # type: ignore[arg-type]
+    results["allocator_calls"] = allocator_calls.measure()
+    print("\n| thimble-force allocator | setting | time per solve | max error vs DAQP |")
+    print("|---|---|---:|---:|")
+    for row in results["allocator_calls"]:
+        error = row.get("max_error_vs_reference_N")
+        shown = "-" if error is None else f"{float(error):.1e} N"  # type: ignore[arg-type]
+        print(f"| {row['solver']} | {row['setting']} | "
+              f"{float(row['us_per_solve']):.1f} us | {shown} |")  # type: ignore[arg-type]
     Path(__file__).with_name("results.json").write_text(json.dumps(results, indent=2) + "\n")
 
 

@@ -39,6 +39,23 @@ def measure() -> list[dict[str, object]]:
     add("bias forces", "CasADi Function", _ns(lambda: functions["bias_forces"](q, qdot), 5000))
     add("bias forces", "native generated C", _ns(lambda: lwr4.bias_forces(q, qdot)))
     add("Cartesian inertia", "native generated C", _ns(lambda: lwr4.cartesian_inertia(q)))
+    from generated.native import team
+
+    rng = np.random.default_rng(0)
+    blocks = [rng.normal(size=(6, 6)) for _ in range(2)]
+    inertia = np.zeros((12, 12))
+    for index, block in enumerate(blocks):
+        inertia[6 * index:6 * index + 6, 6 * index:6 * index + 6] = block @ block.T + 6 * np.eye(6)
+    r1, r2 = np.array([0.0, 0.2, 0.0]), np.array([0.0, -0.2, 0.0])
+    add("team N=2 relative Jacobian J_sr", "native generated C",
+        _ns(lambda: team.n2_relative_jacobian(r1 - r2)))
+    add("team N=2 cooperative projection P_sc", "native generated C",
+        _ns(lambda: team.n2_cooperative_projection(r1, r2)))
+    add("team N=2 relative projection P_sr (eq. 12)", "native generated C",
+        _ns(lambda: team.n2_relative_projection(inertia, r1 - r2)))
+    relative_projection = casadi_functions("team")["n2_relative_projection"]
+    add("team N=2 relative projection P_sr (eq. 12)", "CasADi Function", _ns(
+        lambda: relative_projection(inertia, r1 - r2), 2000))
     try:
         import pinocchio as pin
     except ImportError:

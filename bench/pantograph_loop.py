@@ -16,6 +16,7 @@ import generated.pantograph as generated_python
 from bench.model_calls import c_loop_ns
 from generated.native import pantograph
 from runtime.pantograph.controller import ControllerConfig, initial_state, step_by_step_tick
+from runtime.pantograph.fast_loop import simulate_fast
 from runtime.pantograph.hand import Sinusoid
 from runtime.pantograph.simulation import SimulationConfig, simulate
 
@@ -53,6 +54,15 @@ def measure() -> dict[str, list[dict[str, object]]]:
         start = time.perf_counter()
         simulate(run)
         wall = time.perf_counter() - start
-        loops.append({"rate_hz": rate, "plant_step_s": plant_step,
-                      "real_time_factor": run.duration_s / wall})
+        loops.append({"path": "device objects (simulate)", "rate_hz": rate,
+                      "plant_step_s": plant_step, "real_time_factor": run.duration_s / wall})
+    run = SimulationConfig(
+        duration_s=10.0, start_position_m=home, plant_step_s=2.5e-4,
+        hand_trajectory=Sinusoid(np.array(home), np.array([0.02, 0.0]), 2.0),
+        force_reference=lambda _t, _e: np.array([0.05, 0.0]))
+    start = time.perf_counter()
+    simulate_fast(run)
+    wall = time.perf_counter() - start
+    loops.append({"path": "fast (closed_loop_tick_scan, one C call)", "rate_hz": 1000.0,
+                  "plant_step_s": 2.5e-4, "real_time_factor": run.duration_s / wall})
     return {"ticks": ticks, "loops": loops}

@@ -18,7 +18,18 @@ from generated.exceptions import (
     ParameterError,
 )
 
-__all__ = ["check_count", "domain_error", "read_input", "shape_output", "store_input"]
+__all__ = ["check_count", "domain_error", "read_input", "read_sequence", "shape_output",
+           "store_input"]
+
+
+def read_sequence(value: object, count: int, shape: tuple[int, ...], function: str,
+                  argument: str) -> np.ndarray:
+    """A per-step input of a ``*_scan`` function: C-contiguous float64 (count, *shape)."""
+    expected = (count, *shape)
+    array = _as_array(value, expected, function, argument, False)
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteInputError(function, argument, "an array with NaN or inf")
+    return np.ascontiguousarray(array)
 
 
 def check_count(count: object, function: str) -> int:

@@ -18,7 +18,9 @@ from math import (
 
 import numpy as np
 
-from generated._arguments import check_count, domain_error, read_input, shape_output
+from generated._arguments import (
+    check_count, domain_error, read_input, read_sequence, shape_output,
+)
 
 __all__ = ['DEFAULT_INERTIAL_PARAMETERS', 'DH_A', 'DH_ALPHA', 'DH_D', 'INERTIAL_PARAMETER_NAMES', 'LINK_MASSES', 'POSITION_LIMITS', 'TORQUE_LIMITS', 'bias_forces', 'bias_forces_parametric', 'cartesian_inertia', 'dynamically_consistent_inverse', 'forward_kinematics', 'gravity_torques', 'gravity_torques_parametric', 'jacobian', 'jacobian_rate_times_qdot', 'mass_matrix', 'mass_matrix_parametric']
 

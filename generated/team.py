@@ -18,7 +18,9 @@ from math import (
 
 import numpy as np
 
-from generated._arguments import check_count, domain_error, read_input, shape_output
+from generated._arguments import (
+    check_count, domain_error, read_input, read_sequence, shape_output,
+)
 
 __all__ = ['ROBOT_COUNTS', 'n2_cooperative_inertia', 'n2_cooperative_jacobian', 'n2_cooperative_projection', 'n2_relative_inertia', 'n2_relative_jacobian', 'n2_relative_projection', 'n2_relative_projection_unweighted', 'n2_subtask_projection', 'n2_subtask_projection_inverse', 'n2_subtask_projection_rate', 'n2_subtask_wrenches', 'n3_cooperative_inertia', 'n3_cooperative_jacobian', 'n3_cooperative_projection', 'n3_relative_inertia', 'n3_relative_jacobian', 'n3_relative_projection', 'n3_relative_projection_unweighted', 'n3_subtask_projection', 'n3_subtask_projection_inverse', 'n3_subtask_projection_rate', 'n3_subtask_wrenches']
 

@@ -18,7 +18,9 @@ from math import (
 
 import numpy as np
 
-from generated._arguments import check_count, domain_error, read_input, shape_output
+from generated._arguments import (
+    check_count, domain_error, read_input, read_sequence, shape_output,
+)
 
 __all__ = ['DEFAULT_PARAMETERS', 'DISPLACEMENT_RANGE', 'PARAMETER_NAMES', 'POSE_NAMES', 'TILT_MAX', 'cable_jacobian', 'cable_lengths', 'inverse_kinematics']
 

@@ -14,6 +14,12 @@ from modeling.pantograph_control import (
     ObserverName,
     build_control_tick,
 )
+from modeling.pantograph_loop import (
+    HARDWARE_NAMES,
+    LOOP_STATE_SIZE,
+    PLANT_SUBSTEPS,
+    build_closed_loop_tick,
+)
 from modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
 from modeling.pantograph_plant import ENVIRONMENT_NAMES, build_plant_step
 from modeling.registry import ExportedFunction, Port, SystemExport, register_system
@@ -82,9 +88,11 @@ def pantograph_export() -> SystemExport:
         outputs: tuple[tuple[Port, ca.SX], ...],
         hint: str,
         repeatable: bool = False,
+        scan_inputs: tuple[str, ...] = (),
     ) -> ExportedFunction:
         return ExportedFunction(
             repeatable=repeatable,
+            scan_inputs=scan_inputs,
             system="pantograph",
             quantity=quantity,
             summary=summary,
@@ -203,6 +211,30 @@ def pantograph_export() -> SystemExport:
          (Port("sensor_force", (2,), "N", "Nano17 on the handle"), plant.sensor_force)),
         _SINGULAR, repeatable=True,
     ),)
+    loop = build_closed_loop_tick(model)
+    functions += (export(
+        "closed_loop_tick",
+        "One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.",
+        "SPEC 1.4-1.5 and 5; modeling.pantograph_loop (default law and observer)",
+        ((Port("state", (LOOP_STATE_SIZE,), "SI", "[plant (8), controller (16), latched]"),
+          loop.state),
+         (Port("force_reference", (2,), "N", "F_ref of this tick"), loop.force_reference),
+         (Port("hand_reference", (4,), "m, m/s", "[r, rdot] of the hand"), loop.hand_reference),
+         (Port("environment", (len(ENVIRONMENT_NAMES),), "SI", "order PLANT_ENVIRONMENT_NAMES"),
+          loop.environment),
+         (Port("gains", (len(GAIN_NAMES),), "SI", "order CONTROL_GAIN_NAMES"), loop.gains),
+         (Port("hardware", (len(HARDWARE_NAMES),), "SI", "order LOOP_HARDWARE_NAMES"),
+          loop.hardware),
+         (_PARAMETERS, loop.parameters)),
+        ((Port("next_state", (LOOP_STATE_SIZE,), "SI", "state after the tick"), loop.next_state),
+         (Port("felt_force", (2,), "N", "TRUE F_h at the end of the tick"), loop.felt_force),
+         (Port("force_estimate", (2,), "N", "F_hat_h"), loop.force_estimate),
+         (Port("inertia_force", (2,), "N", "F_inertia"), loop.inertia_force),
+         (Port("currents", (2,), "A", "commanded currents"), loop.currents),
+         (Port("position", (2,), "m", "true E at the end of the tick"), loop.position),
+         (Port("flags", (3,), "1", "[rendering, saturated, latched]"), loop.flags)),
+        _SINGULAR, scan_inputs=("force_reference", "hand_reference"),
+    ),)
     constants: dict[str, tuple[str, ...] | tuple[float, ...]] = {
         "PARAMETER_NAMES": PARAMETER_NAMES,
         "DEFAULT_PARAMETERS": tuple(PARAMETER_SETS["default"].as_vector().tolist()),
@@ -211,6 +243,8 @@ def pantograph_export() -> SystemExport:
         "CONTROL_LAWS": LAWS,
         "CONTROL_OBSERVERS": OBSERVERS,
         "PLANT_ENVIRONMENT_NAMES": ENVIRONMENT_NAMES,
+        "LOOP_HARDWARE_NAMES": HARDWARE_NAMES,
+        "LOOP_PLANT_SUBSTEPS": (float(PLANT_SUBSTEPS),),
     }
     return SystemExport(
         name="pantograph",

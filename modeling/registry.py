@@ -100,6 +100,10 @@ class ExportedFunction:
         repeatable: Also export ``<quantity>_repeat(count, ...)``, which feeds the first
             output (a state) back into the first input ``count`` times in one call (an
             integrator's substeps); the other outputs are those of the last call.
+        scan_inputs: Names of inputs that are per-step sequences: also export
+            ``<quantity>_scan(count, ...)``, which feeds the state back like ``_repeat``,
+            takes those inputs as (count, n) arrays and returns every output but the state
+            as a (count, n) array (a whole simulation in one call).
     """
 
     system: str
@@ -112,9 +116,17 @@ class ExportedFunction:
     output_expressions: tuple[ca.SX, ...] = field(repr=False)
     domain_hint: str = "the inputs are outside the model's domain"
     repeatable: bool = False
+    scan_inputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         """Check that the symbols match the declared ports."""
+        if self.scan_inputs:
+            names = [port.name for port in self.inputs]
+            vector_ports = all(len(port.shape) <= 1 for port in self.inputs + self.outputs)
+            if (not set(self.scan_inputs) <= set(names[1:]) or not vector_ports
+                    or self.inputs[0].shape != self.outputs[0].shape):
+                raise CodegenError(f"{self.name}: a scan needs a state (first input = first "
+                                   f"output), vector ports, and scan inputs among {names[1:]}")
         if self.repeatable and self.inputs[0].shape != self.outputs[0].shape:
             raise CodegenError(f"{self.name}: a repeatable function maps its first input "
                                f"(the state) to its first output of the same shape")

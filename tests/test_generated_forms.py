@@ -14,6 +14,7 @@ import pytest
 from helpers import assert_close, assert_forms_agree, workspace_configurations
 
 import generated.pantograph as generated_python
+from generated.exceptions import InputShapeError
 from generated.native import pantograph as native
 from generated.native.build import build_library
 from modeling.codegen.check import stale_files
@@ -31,6 +32,9 @@ ENVIRONMENT = np.array([1.0, 0.2, 200.0, 3.5, 2000.0, 10.0, 1.0, 1e4, 2.0, -0.01
                         1e-3, 2e-3, 1e-2])  # order PLANT_ENVIRONMENT_NAMES
 
 
+HARDWARE = np.array([1e5, 20 / 65536, 32768, 0.5, 1.5, -0.087, 0.062, 0.039, 0.101, 0.35, 5.0])
+
+
 def _arguments(quantity: str, index: int, p: np.ndarray) -> list[np.ndarray]:
     rng = np.random.default_rng(index)
     theta = CONFIGURATIONS[index]
@@ -44,7 +48,9 @@ def _arguments(quantity: str, index: int, p: np.ndarray) -> list[np.ndarray]:
         "motor_torque": rng.normal(0, 0.01, 2), "environment": ENVIRONMENT, "step": 5e-5,
         "hand_reference": np.concatenate([position, [0.05, 0.0]]),
     }
-    shapes = {16: tick_state, 8: plant_state}
+    values["hardware"] = HARDWARE
+    shapes = {16: tick_state, 8: plant_state,
+              25: np.concatenate([plant_state, tick_state, [0.0]])}
     return [shapes[port.shape[0]] if port.name == "state" else values[port.name]
             for port in PANTOGRAPH.function(quantity).inputs]
 
@@ -76,6 +82,30 @@ def test_repeat_variants_feed_the_state_back() -> None:
     for count in (0, -1, 2.0):
         with pytest.raises(ArgumentRangeError, match="'count'"):
             native.plant_step_repeat(count, *arguments)  # type: ignore[arg-type]
+
+
+def test_scan_variants_run_a_whole_sequence() -> None:
+    p = native.DEFAULT_PARAMETERS
+    arguments = _arguments("closed_loop_tick", 3, p)
+    steps = 30
+    rng = np.random.default_rng(1)
+    forces = rng.normal(0, 0.05, (steps, 2))
+    hands = np.tile(arguments[2], (steps, 1)) + rng.normal(0, 1e-4, (steps, 4))
+    function = PANTOGRAPH.function("closed_loop_tick").casadi_function()
+    state, expected = arguments[0], []
+    for k in range(steps):
+        outputs = function(state, forces[k], hands[k], *arguments[3:])
+        state = np.asarray(outputs[0].full()).ravel()
+        expected.append([np.asarray(o.full()).ravel() for o in outputs[1:]])
+    for module in (generated_python, native):
+        final, *sequences = module.closed_loop_tick_scan(steps, arguments[0], forces, hands,
+                                                         *arguments[3:])
+        assert_close(final, state, RTOL_FORMS, "scan state")
+        for index, sequence in enumerate(sequences):
+            assert_close(sequence, np.array([row[index] for row in expected]), RTOL_FORMS,
+                         f"scan output {index}")
+    with pytest.raises(InputShapeError, match="'force_reference'"):
+        native.closed_loop_tick_scan(steps, arguments[0], forces[:-1], hands, *arguments[3:])
 
 
 def test_constants_are_shared_by_both_forms() -> None:

@@ -24,7 +24,7 @@ from runtime.pantograph.controller import (
     initial_state,
     step_by_step_tick,
 )
-from runtime.pantograph.simulation import SimulationConfig
+from runtime.pantograph.simulation import SimulationConfig, simulate
 
 P = pantograph.DEFAULT_PARAMETERS
 HOME_THETA = pantograph.inverse_kinematics(np.array([-0.0125, 0.080]), P)
@@ -164,3 +164,28 @@ def test_cli_writes_summary_log_and_figures(tmp_path: Path) -> None:
 
     log = load(tmp_path / "logs" / "corrected_0.10N" / "log.npz")
     assert log.units["felt_force"] == "N" and log.rows > 100
+
+
+def test_fast_path_equals_the_device_loop_bit_for_bit() -> None:
+    """closed_loop_tick_scan (one C call) == the device-object loop, same plant step."""
+    from runtime.pantograph.fast_loop import simulate_fast
+    from runtime.pantograph.hand import Sinusoid
+
+    config = SimulationConfig(
+        duration_s=1.5, plant_step_s=2.5e-4,
+        hand_trajectory=Sinusoid(np.array([-0.0125, 0.080]), np.array([0.02, 0.0]), 2.0),
+        force_reference=lambda t, _e: np.array([0.05, 0.02 * np.sin(3 * t)]))
+    device, fast = simulate(config), simulate_fast(config)
+    for name in ("felt_force", "force_estimate", "inertia_force", "currents", "position"):
+        np.testing.assert_array_equal(fast.log[name], device.log[name])
+    assert fast.fault_counts == device.fault_counts
+
+
+def test_fast_path_refuses_what_it_does_not_model() -> None:
+    from runtime.pantograph.fast_loop import simulate_fast
+
+    with pytest.raises(ConfigurationError, match="'controller'"):
+        simulate_fast(SimulationConfig(duration_s=0.1, plant_step_s=2.5e-4,
+                                       controller=ControllerConfig(law="literal")))
+    with pytest.raises(ConfigurationError, match="'plant_step_s'"):
+        simulate_fast(SimulationConfig(duration_s=0.1, plant_step_s=5e-5))

@@ -503,6 +503,24 @@ int pantograph_plant_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 #define pantograph_plant_step_SZ_RES 3
 #define pantograph_plant_step_SZ_IW 0
 #define pantograph_plant_step_SZ_W 0
+int pantograph_closed_loop_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pantograph_closed_loop_tick_checkout(void);
+void pantograph_closed_loop_tick_release(int mem);
+void pantograph_closed_loop_tick_incref(void);
+void pantograph_closed_loop_tick_decref(void);
+casadi_int pantograph_closed_loop_tick_n_in(void);
+casadi_int pantograph_closed_loop_tick_n_out(void);
+casadi_real pantograph_closed_loop_tick_default_in(casadi_int i);
+const char* pantograph_closed_loop_tick_name_in(casadi_int i);
+const char* pantograph_closed_loop_tick_name_out(casadi_int i);
+const casadi_int* pantograph_closed_loop_tick_sparsity_in(casadi_int i);
+const casadi_int* pantograph_closed_loop_tick_sparsity_out(casadi_int i);
+int pantograph_closed_loop_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pantograph_closed_loop_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pantograph_closed_loop_tick_SZ_ARG 7
+#define pantograph_closed_loop_tick_SZ_RES 7
+#define pantograph_closed_loop_tick_SZ_IW 0
+#define pantograph_closed_loop_tick_SZ_W 0
 void pantograph_casadi_version(int* major, int* minor, int* patch);
 int pantograph_casadi_int_size(void);
 int pantograph_casadi_real_size(void);

@@ -13,7 +13,7 @@ static int hc_all_finite(const double *values, int count) {
   return 1;
 }
 
-const char *hc_pantograph_stamp(void) { return "953fb3af6b90f279de874dfd71fe0c33"; }
+const char *hc_pantograph_stamp(void) { return "c4dc10462ea8bc184c9542d2ea573412"; }
 
 /* End-effector position E in the base frame. (SPEC 1.2; eq. 5 of the DOBC paper (circle intersection, l2 != l3 allowed)) */
 int hc_pantograph_forward_kinematics(const double *theta, const double *p, double *position_in_base_out) {
@@ -662,6 +662,40 @@ int hc_pantograph_plant_step(const double *state, const double *motor_torque, co
   return HC_STATUS_OK;
 }
 
+/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (SPEC 1.4-1.5 and 5; modeling.pantograph_loop (default law and observer)) */
+int hc_pantograph_closed_loop_tick(const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
+  const casadi_real *arg[7];
+  casadi_real *res[7];
+  casadi_int iw[1];
+  casadi_real w[283];
+  int status = HC_STATUS_OK;
+  if (!hc_all_finite(state, 25)) status |= 1 << 0;
+  if (!hc_all_finite(force_reference, 2)) status |= 1 << 1;
+  if (!hc_all_finite(hand_reference, 4)) status |= 1 << 2;
+  if (!hc_all_finite(environment, 14)) status |= 1 << 3;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 4;
+  if (!hc_all_finite(hardware, 11)) status |= 1 << 5;
+  if (!hc_all_finite(p, 18)) status |= 1 << 6;
+  if (status != HC_STATUS_OK) return status;
+  arg[0] = state;
+  arg[1] = force_reference;
+  arg[2] = hand_reference;
+  arg[3] = environment;
+  arg[4] = gains;
+  arg[5] = hardware;
+  arg[6] = p;
+  res[0] = next_state_out;
+  res[1] = felt_force_out;
+  res[2] = force_estimate_out;
+  res[3] = inertia_force_out;
+  res[4] = currents_out;
+  res[5] = position_out;
+  res[6] = flags_out;
+  if (pantograph_closed_loop_tick(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+  if (!hc_all_finite(next_state_out, 25) || !hc_all_finite(felt_force_out, 2) || !hc_all_finite(force_estimate_out, 2) || !hc_all_finite(inertia_force_out, 2) || !hc_all_finite(currents_out, 2) || !hc_all_finite(position_out, 2) || !hc_all_finite(flags_out, 3)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
 /* One RK4 step of the simulated device and the operator's hand. Repeated `count` >= 1 times, the state fed back. */
 int hc_pantograph_plant_step_repeat(long count, const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out) {
   const casadi_real *arg[6];
@@ -694,5 +728,46 @@ int hc_pantograph_plant_step_repeat(long count, const double *state, const doubl
     for (i = 0; i < 8; ++i) current[i] = next_state_out[i];
   }
   if (!hc_all_finite(next_state_out, 8) || !hc_all_finite(hand_force_out, 2) || !hc_all_finite(sensor_force_out, 2)) return HC_STATUS_NONFINITE_OUTPUT;
+  return HC_STATUS_OK;
+}
+
+/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. Scanned over `count` >= 1 steps: per-step inputs force_reference, hand_reference and every output but the state are (count, n). */
+int hc_pantograph_closed_loop_tick_scan(long count, const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
+  const casadi_real *arg[7];
+  casadi_real *res[7];
+  casadi_int iw[1];
+  casadi_real w[283];
+  double current[25];
+  long k;
+  int i, status = HC_STATUS_OK;
+  if (count < 1) return HC_STATUS_BAD_COUNT;
+  if (!hc_all_finite(state, 25)) status |= 1 << 0;
+  if (!hc_all_finite(force_reference, (int)(count * 2))) status |= 1 << 1;
+  if (!hc_all_finite(hand_reference, (int)(count * 4))) status |= 1 << 2;
+  if (!hc_all_finite(environment, 14)) status |= 1 << 3;
+  if (!hc_all_finite(gains, 6)) status |= 1 << 4;
+  if (!hc_all_finite(hardware, 11)) status |= 1 << 5;
+  if (!hc_all_finite(p, 18)) status |= 1 << 6;
+  if (status != HC_STATUS_OK) return status;
+  for (i = 0; i < 25; ++i) current[i] = state[i];
+  for (k = 0; k < count; ++k) {
+    arg[0] = current;
+    arg[1] = force_reference + k * 2;
+    arg[2] = hand_reference + k * 4;
+    arg[3] = environment;
+    arg[4] = gains;
+    arg[5] = hardware;
+    arg[6] = p;
+    res[0] = next_state_out;
+    res[1] = felt_force_out + k * 2;
+    res[2] = force_estimate_out + k * 2;
+    res[3] = inertia_force_out + k * 2;
+    res[4] = currents_out + k * 2;
+    res[5] = position_out + k * 2;
+    res[6] = flags_out + k * 3;
+    if (pantograph_closed_loop_tick(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
+    for (i = 0; i < 25; ++i) current[i] = next_state_out[i];
+  }
+  if (!hc_all_finite(next_state_out, 25) || !hc_all_finite(felt_force_out, (int)(count * 2)) || !hc_all_finite(force_estimate_out, (int)(count * 2)) || !hc_all_finite(inertia_force_out, (int)(count * 2)) || !hc_all_finite(currents_out, (int)(count * 2)) || !hc_all_finite(position_out, (int)(count * 2)) || !hc_all_finite(flags_out, (int)(count * 3))) return HC_STATUS_NONFINITE_OUTPUT;
   return HC_STATUS_OK;
 }

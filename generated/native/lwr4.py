@@ -11,7 +11,7 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import check_count, store_input
+from generated._arguments import check_count, read_sequence, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
 __all__ = ['DEFAULT_INERTIAL_PARAMETERS', 'DH_A', 'DH_ALPHA', 'DH_D', 'INERTIAL_PARAMETER_NAMES', 'LINK_MASSES', 'POSITION_LIMITS', 'STAMP', 'TORQUE_LIMITS', 'bias_forces', 'bias_forces_parametric', 'cartesian_inertia', 'dynamically_consistent_inverse', 'forward_kinematics', 'gravity_torques', 'gravity_torques_parametric', 'jacobian', 'jacobian_rate_times_qdot', 'mass_matrix', 'mass_matrix_parametric']

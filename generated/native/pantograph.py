@@ -11,12 +11,12 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import check_count, store_input
+from generated._arguments import check_count, read_sequence, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
-__all__ = ['AS_PRINTED_PARAMETERS', 'CONTROL_GAIN_NAMES', 'CONTROL_LAWS', 'CONTROL_OBSERVERS', 'DEFAULT_PARAMETERS', 'PARAMETER_NAMES', 'PLANT_ENVIRONMENT_NAMES', 'STAMP', 'control_tick', 'control_tick_coriolis_corrected', 'control_tick_coriolis_momentum', 'control_tick_coriolis_printed', 'control_tick_inertia_corrected', 'control_tick_inertia_momentum', 'control_tick_inertia_printed', 'control_tick_literal_corrected', 'control_tick_literal_momentum', 'control_tick_literal_printed', 'control_tick_none_corrected', 'control_tick_none_momentum', 'control_tick_none_printed', 'forward_kinematics', 'inverse_kinematics', 'jacobian', 'joint_coriolis', 'joint_inertia', 'kinetic_energy', 'passive_angles', 'plant_step', 'plant_step_repeat', 'task_coriolis', 'task_inertia', 'task_inertia_paper', 'task_inertia_rate', 'transmission_angles', 'velocity_map']
+__all__ = ['AS_PRINTED_PARAMETERS', 'CONTROL_GAIN_NAMES', 'CONTROL_LAWS', 'CONTROL_OBSERVERS', 'DEFAULT_PARAMETERS', 'LOOP_HARDWARE_NAMES', 'LOOP_PLANT_SUBSTEPS', 'PARAMETER_NAMES', 'PLANT_ENVIRONMENT_NAMES', 'STAMP', 'closed_loop_tick', 'closed_loop_tick_scan', 'control_tick', 'control_tick_coriolis_corrected', 'control_tick_coriolis_momentum', 'control_tick_coriolis_printed', 'control_tick_inertia_corrected', 'control_tick_inertia_momentum', 'control_tick_inertia_printed', 'control_tick_literal_corrected', 'control_tick_literal_momentum', 'control_tick_literal_printed', 'control_tick_none_corrected', 'control_tick_none_momentum', 'control_tick_none_printed', 'forward_kinematics', 'inverse_kinematics', 'jacobian', 'joint_coriolis', 'joint_inertia', 'kinetic_energy', 'passive_angles', 'plant_step', 'plant_step_repeat', 'task_coriolis', 'task_inertia', 'task_inertia_paper', 'task_inertia_rate', 'transmission_angles', 'velocity_map']
 
-STAMP = '953fb3af6b90f279de874dfd71fe0c33'
+STAMP = 'c4dc10462ea8bc184c9542d2ea573412'
 _LIBRARY = load_library('pantograph', STAMP)
 _ndarray = np.ndarray
 
@@ -29,6 +29,9 @@ CONTROL_GAIN_NAMES = ('control_period_s', 'observer_gain_radps', 'velocity_cutof
 CONTROL_LAWS = ('none', 'coriolis', 'literal', 'inertia')
 CONTROL_OBSERVERS = ('printed', 'corrected', 'momentum')
 PLANT_ENVIRONMENT_NAMES = ('hand_engaged', 'hand_mass_kg', 'hand_stiffness_n_per_m', 'hand_damping_n_s_per_m', 'grasp_stiffness_n_per_m', 'grasp_damping_n_s_per_m', 'sensor_engaged', 'sensor_stiffness_n_per_m', 'sensor_damping_n_s_per_m', 'sensor_anchor_x_m', 'sensor_anchor_y_m', 'viscous_friction_nm_s_per_rad', 'coulomb_friction_nm', 'friction_velocity_scale_rad_s')
+LOOP_HARDWARE_NAMES = ('encoder_counts_per_turn', 'dac_step_v', 'dac_half_range_codes', 'amplifier_gain_a_per_v', 'amplifier_limit_a', 'workspace_x_min_m', 'workspace_x_max_m', 'workspace_y_min_m', 'workspace_y_max_m', 'min_transmission_rad', 'hand_force_limit_n')
+LOOP_PLANT_SUBSTEPS = np.array([4.0])
+LOOP_PLANT_SUBSTEPS.setflags(write=False)
 
 _forward_kinematics_kernel = _LIBRARY.hc_pantograph_forward_kinematics
 _forward_kinematics_kernel.restype = ctypes.c_int
@@ -1510,3 +1513,128 @@ def plant_step_repeat(count: int, state: np.ndarray, motor_torque: np.ndarray, h
     if status:
         raise_for_status(status, 'plant_step_repeat', ('state', 'motor_torque', 'hand_reference', 'environment', 'step', 'p',), (state, motor_torque, hand_reference, environment, step, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
     return _plant_step_out0.copy(), _plant_step_out1.copy(), _plant_step_out2.copy()
+
+_closed_loop_tick_kernel = _LIBRARY.hc_pantograph_closed_loop_tick
+_closed_loop_tick_kernel.restype = ctypes.c_int
+_closed_loop_tick_in0 = buffer_view((25,))
+_closed_loop_tick_in1 = buffer_view((2,))
+_closed_loop_tick_in2 = buffer_view((4,))
+_closed_loop_tick_in3 = buffer_view((14,))
+_closed_loop_tick_in4 = buffer_view((6,))
+_closed_loop_tick_in5 = buffer_view((11,))
+_closed_loop_tick_in6 = buffer_view((18,))
+_closed_loop_tick_out0 = buffer_view((25,))
+_closed_loop_tick_out1 = buffer_view((2,))
+_closed_loop_tick_out2 = buffer_view((2,))
+_closed_loop_tick_out3 = buffer_view((2,))
+_closed_loop_tick_out4 = buffer_view((2,))
+_closed_loop_tick_out5 = buffer_view((2,))
+_closed_loop_tick_out6 = buffer_view((3,))
+_closed_loop_tick_pointers = (ctypes.c_void_p(_closed_loop_tick_in0.ctypes.data), ctypes.c_void_p(_closed_loop_tick_in1.ctypes.data), ctypes.c_void_p(_closed_loop_tick_in2.ctypes.data), ctypes.c_void_p(_closed_loop_tick_in3.ctypes.data), ctypes.c_void_p(_closed_loop_tick_in4.ctypes.data), ctypes.c_void_p(_closed_loop_tick_in5.ctypes.data), ctypes.c_void_p(_closed_loop_tick_in6.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out0.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out1.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out2.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out3.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out4.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out5.ctypes.data), ctypes.c_void_p(_closed_loop_tick_out6.ctypes.data),)
+
+
+def closed_loop_tick(state: np.ndarray, force_reference: np.ndarray, hand_reference: np.ndarray, environment: np.ndarray, gains: np.ndarray, hardware: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.
+
+    Implements SPEC 1.4-1.5 and 5; modeling.pantograph_loop (default law and observer).
+
+    Args:
+        state: [plant (8), controller (16), latched], shape (25,) [SI].
+        force_reference: F_ref of this tick, shape (2,) [N].
+        hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].
+        environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].
+        gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].
+        hardware: order LOOP_HARDWARE_NAMES, shape (11,) [SI].
+        p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].
+
+    Returns:
+        next_state: state after the tick, shape (25,) [SI].
+        felt_force: TRUE F_h at the end of the tick, shape (2,) [N].
+        force_estimate: F_hat_h, shape (2,) [N].
+        inertia_force: F_inertia, shape (2,) [N].
+        currents: commanded currents, shape (2,) [A].
+        position: true E at the end of the tick, shape (2,) [m].
+        flags: [rendering, saturated, latched], shape (3,) [1].
+
+    Raises:
+        InputShapeError, ParameterError: an argument of the wrong shape.
+        NonFiniteInputError: an argument holding NaN or inf.
+        DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.
+    """
+    if state.__class__ is _ndarray and state.shape == (25,):
+        _closed_loop_tick_in0[...] = state
+    else:
+        store_input(_closed_loop_tick_in0, state, (25,), 'closed_loop_tick', 'state', False)
+    if force_reference.__class__ is _ndarray and force_reference.shape == (2,):
+        _closed_loop_tick_in1[...] = force_reference
+    else:
+        store_input(_closed_loop_tick_in1, force_reference, (2,), 'closed_loop_tick', 'force_reference', False)
+    if hand_reference.__class__ is _ndarray and hand_reference.shape == (4,):
+        _closed_loop_tick_in2[...] = hand_reference
+    else:
+        store_input(_closed_loop_tick_in2, hand_reference, (4,), 'closed_loop_tick', 'hand_reference', False)
+    if environment.__class__ is _ndarray and environment.shape == (14,):
+        _closed_loop_tick_in3[...] = environment
+    else:
+        store_input(_closed_loop_tick_in3, environment, (14,), 'closed_loop_tick', 'environment', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _closed_loop_tick_in4[...] = gains
+    else:
+        store_input(_closed_loop_tick_in4, gains, (6,), 'closed_loop_tick', 'gains', False)
+    if hardware.__class__ is _ndarray and hardware.shape == (11,):
+        _closed_loop_tick_in5[...] = hardware
+    else:
+        store_input(_closed_loop_tick_in5, hardware, (11,), 'closed_loop_tick', 'hardware', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _closed_loop_tick_in6[...] = p
+    else:
+        store_input(_closed_loop_tick_in6, p, (18,), 'closed_loop_tick', 'p', True)
+    status = _closed_loop_tick_kernel(*_closed_loop_tick_pointers)
+    if status:
+        raise_for_status(status, 'closed_loop_tick', ('state', 'force_reference', 'hand_reference', 'environment', 'gains', 'hardware', 'p',), (state, force_reference, hand_reference, environment, gains, hardware, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return _closed_loop_tick_out0.copy(), _closed_loop_tick_out1.copy(), _closed_loop_tick_out2.copy(), _closed_loop_tick_out3.copy(), _closed_loop_tick_out4.copy(), _closed_loop_tick_out5.copy(), _closed_loop_tick_out6.copy()
+
+_closed_loop_tick_scan_kernel = _LIBRARY.hc_pantograph_closed_loop_tick_scan
+_closed_loop_tick_scan_kernel.restype = ctypes.c_int
+
+
+def closed_loop_tick_scan(count: int, state: np.ndarray, force_reference: np.ndarray, hand_reference: np.ndarray, environment: np.ndarray, gains: np.ndarray, hardware: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """closed_loop_tick over ``count`` >= 1 steps, feeding ``next_state`` back as ``state``.
+
+    ``force_reference``, ``hand_reference`` are (count, n) per-step arrays; every output but the state is returned
+    as a (count, n) array, the state after the last step. See closed_loop_tick for the units.
+    """
+    count = check_count(count, 'closed_loop_tick_scan')
+    if state.__class__ is _ndarray and state.shape == (25,):
+        _closed_loop_tick_in0[...] = state
+    else:
+        store_input(_closed_loop_tick_in0, state, (25,), 'closed_loop_tick', 'state', False)
+    force_reference_steps = read_sequence(force_reference, count, (2,), 'closed_loop_tick_scan', 'force_reference')
+    hand_reference_steps = read_sequence(hand_reference, count, (4,), 'closed_loop_tick_scan', 'hand_reference')
+    if environment.__class__ is _ndarray and environment.shape == (14,):
+        _closed_loop_tick_in3[...] = environment
+    else:
+        store_input(_closed_loop_tick_in3, environment, (14,), 'closed_loop_tick', 'environment', False)
+    if gains.__class__ is _ndarray and gains.shape == (6,):
+        _closed_loop_tick_in4[...] = gains
+    else:
+        store_input(_closed_loop_tick_in4, gains, (6,), 'closed_loop_tick', 'gains', False)
+    if hardware.__class__ is _ndarray and hardware.shape == (11,):
+        _closed_loop_tick_in5[...] = hardware
+    else:
+        store_input(_closed_loop_tick_in5, hardware, (11,), 'closed_loop_tick', 'hardware', False)
+    if p.__class__ is _ndarray and p.shape == (18,):
+        _closed_loop_tick_in6[...] = p
+    else:
+        store_input(_closed_loop_tick_in6, p, (18,), 'closed_loop_tick', 'p', True)
+    state_out = _closed_loop_tick_out0
+    steps1 = np.empty((count, 2))
+    steps2 = np.empty((count, 2))
+    steps3 = np.empty((count, 2))
+    steps4 = np.empty((count, 2))
+    steps5 = np.empty((count, 2))
+    steps6 = np.empty((count, 3))
+    status = _closed_loop_tick_scan_kernel(ctypes.c_long(count), _closed_loop_tick_pointers[0], ctypes.c_void_p(force_reference_steps.ctypes.data), ctypes.c_void_p(hand_reference_steps.ctypes.data), _closed_loop_tick_pointers[3], _closed_loop_tick_pointers[4], _closed_loop_tick_pointers[5], _closed_loop_tick_pointers[6], _closed_loop_tick_pointers[7], ctypes.c_void_p(steps1.ctypes.data), ctypes.c_void_p(steps2.ctypes.data), ctypes.c_void_p(steps3.ctypes.data), ctypes.c_void_p(steps4.ctypes.data), ctypes.c_void_p(steps5.ctypes.data), ctypes.c_void_p(steps6.ctypes.data))
+    if status:
+        raise_for_status(status, 'closed_loop_tick_scan', ('state', 'force_reference', 'hand_reference', 'environment', 'gains', 'hardware', 'p',), (state, force_reference, hand_reference, environment, gains, hardware, p,), 'the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm')
+    return (state_out.copy(), steps1, steps2, steps3, steps4, steps5, steps6)

@@ -11,7 +11,7 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import check_count, store_input
+from generated._arguments import check_count, read_sequence, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
 __all__ = ['ROBOT_COUNTS', 'STAMP', 'n2_cooperative_inertia', 'n2_cooperative_jacobian', 'n2_cooperative_projection', 'n2_relative_inertia', 'n2_relative_jacobian', 'n2_relative_projection', 'n2_relative_projection_unweighted', 'n2_subtask_projection', 'n2_subtask_projection_inverse', 'n2_subtask_projection_rate', 'n2_subtask_wrenches', 'n3_cooperative_inertia', 'n3_cooperative_jacobian', 'n3_cooperative_projection', 'n3_relative_inertia', 'n3_relative_jacobian', 'n3_relative_projection', 'n3_relative_projection_unweighted', 'n3_subtask_projection', 'n3_subtask_projection_inverse', 'n3_subtask_projection_rate', 'n3_subtask_wrenches']

@@ -11,7 +11,7 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import check_count, store_input
+from generated._arguments import check_count, read_sequence, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
 __all__ = ['DEFAULT_PARAMETERS', 'DISPLACEMENT_RANGE', 'PARAMETER_NAMES', 'POSE_NAMES', 'STAMP', 'TILT_MAX', 'cable_jacobian', 'cable_lengths', 'inverse_kinematics']

@@ -177,6 +177,58 @@ def _repeat_definition(exported: ExportedFunction) -> str:
     return "\n".join(lines)
 
 
+def _scan_signature(exported: ExportedFunction) -> str:
+    arguments = ["long count"] + [f"const double *{port.name}" for port in exported.inputs]
+    arguments += [f"double *{port.name}_out" for port in exported.outputs]
+    return f"int hc_{exported.name}_scan({', '.join(arguments)})"
+
+
+def _scan_definition(exported: ExportedFunction) -> str:
+    """Body of ``hc_<name>_scan``: sequences advance by one step's size per iteration."""
+    function = exported.casadi_function()
+    state = exported.inputs[0]
+    lines = [
+        f"/* {exported.summary} Scanned over `count` >= 1 steps: per-step inputs "
+        f"{', '.join(exported.scan_inputs)} and every output but the state are (count, n). */",
+        _scan_signature(exported) + " {",
+        f"  const casadi_real *arg[{max(1, function.sz_arg())}];",
+        f"  casadi_real *res[{max(1, function.sz_res())}];",
+        f"  casadi_int iw[{max(1, function.sz_iw())}];",
+        f"  casadi_real w[{max(1, function.sz_w())}];",
+        f"  double current[{state.numel}];",
+        "  long k;",
+        "  int i, status = HC_STATUS_OK;",
+        "  if (count < 1) return HC_STATUS_BAD_COUNT;",
+    ]
+
+    def length(port_name: str, numel: int) -> str:
+        return f"(int)(count * {numel})" if port_name in exported.scan_inputs else str(numel)
+
+    for index, port in enumerate(exported.inputs):
+        lines.append(f"  if (!hc_all_finite({port.name}, {length(port.name, port.numel)})) "
+                     f"status |= 1 << {index};")
+    lines += ["  if (status != HC_STATUS_OK) return status;",
+              f"  for (i = 0; i < {state.numel}; ++i) current[i] = {state.name}[i];",
+              "  for (k = 0; k < count; ++k) {", "    arg[0] = current;"]
+    for index, port in enumerate(exported.inputs[1:], start=1):
+        offset = f" + k * {port.numel}" if port.name in exported.scan_inputs else ""
+        lines.append(f"    arg[{index}] = {port.name}{offset};")
+    lines.append(f"    res[0] = {exported.outputs[0].name}_out;")
+    for index, port in enumerate(exported.outputs[1:], start=1):
+        lines.append(f"    res[{index}] = {port.name}_out + k * {port.numel};")
+    lines += [
+        f"    if ({exported.name}(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;",
+        f"    for (i = 0; i < {state.numel}; ++i) current[i] = {exported.outputs[0].name}_out[i];",
+        "  }",
+    ]
+    checks = [f"!hc_all_finite({exported.outputs[0].name}_out, {state.numel})"]
+    checks += [f"!hc_all_finite({port.name}_out, (int)(count * {port.numel}))"
+               for port in exported.outputs[1:]]
+    lines += [f"  if ({' || '.join(checks)}) return HC_STATUS_NONFINITE_OUTPUT;",
+              "  return HC_STATUS_OK;", "}"]
+    return "\n".join(lines)
+
+
 def emit_c_sources(system: SystemExport, stamp: str) -> dict[str, str]:
     """Texts of the system's C files, by file name.
 
@@ -205,11 +257,16 @@ def emit_c_sources(system: SystemExport, stamp: str) -> dict[str, str]:
         f"\n/* {exported.summary} Repeated. */\n{_repeat_signature(exported)};"
         for exported in system.functions if exported.repeatable
     )
+    declarations += "".join(
+        f"\n/* {exported.summary} Scanned. */\n{_scan_signature(exported)};"
+        for exported in system.functions if exported.scan_inputs
+    )
     api_header = _API_HEADER.format(
         system=system.name, upper=system.name.upper(), declarations=declarations
     )
     definitions = [_api_definition(exported) for exported in system.functions]
     definitions += [_repeat_definition(f) for f in system.functions if f.repeatable]
+    definitions += [_scan_definition(f) for f in system.functions if f.scan_inputs]
     api_source = (_API_SOURCE_HEAD.format(system=system.name, stamp=stamp) + "\n"
                   + "\n\n".join(definitions) + "\n")
     return {

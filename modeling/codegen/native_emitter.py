@@ -14,6 +14,8 @@ from modeling.codegen.python_emitter import (
     python_signature,
     repeat_docstring,
     repeat_signature,
+    scan_docstring,
+    scan_signature,
 )
 from modeling.registry import ExportedFunction, Port, SystemExport
 
@@ -32,7 +34,7 @@ import ctypes
 
 import numpy as np
 
-from generated._arguments import check_count, store_input
+from generated._arguments import check_count, read_sequence, store_input
 from generated.native._loader import buffer_view, load_library, raise_for_status
 
 __all__ = {all_names}
@@ -102,6 +104,48 @@ def _binding(exported: ExportedFunction) -> list[str]:
             f"({values},), {exported.domain_hint!r})",
             f"    return {', '.join(results)}",
         ]
+    if exported.scan_inputs:
+        lines += _scan_binding(exported, body_stores)
+    return lines
+
+
+def _scan_binding(exported: ExportedFunction, body_stores: list[str]) -> list[str]:
+    """Lines of ``<quantity>_scan``.
+
+    Constant inputs go to the preallocated buffers; sequences and outputs to arrays
+    allocated per call (one call runs the whole scan).
+    """
+    prefix = f"_{exported.quantity}"
+    lines = ["", f"{prefix}_scan_kernel = _LIBRARY.hc_{exported.name}_scan",
+             f"{prefix}_scan_kernel.restype = ctypes.c_int", "", "",
+             scan_signature(exported), scan_docstring(exported),
+             f"    count = check_count(count, '{exported.quantity}_scan')"]
+    stores = iter(body_stores)
+    pointers = []
+    for index, port in enumerate(exported.inputs):
+        block = [next(stores) for _ in range(4)]
+        if port.name in exported.scan_inputs:
+            lines.append(f"    {port.name}_steps = read_sequence({port.name}, count, "
+                         f"{port.shape!r}, '{exported.quantity}_scan', '{port.name}')")
+            pointers.append(f"ctypes.c_void_p({port.name}_steps.ctypes.data)")
+        else:
+            lines += block
+            pointers.append(f"{prefix}_pointers[{index}]")
+    lines.append(f"    state_out = {prefix}_out0")
+    pointers.append(f"{prefix}_pointers[{len(exported.inputs)}]")
+    for index, port in enumerate(exported.outputs[1:], start=1):
+        lines.append(f"    steps{index} = np.empty((count, {max(1, port.numel)}))")
+        pointers.append(f"ctypes.c_void_p(steps{index}.ctypes.data)")
+    names = ", ".join(f"'{port.name}'" for port in exported.inputs)
+    values = ", ".join(port.name for port in exported.inputs)
+    lines += [
+        f"    status = {prefix}_scan_kernel(ctypes.c_long(count), {', '.join(pointers)})",
+        "    if status:",
+        f"        raise_for_status(status, '{exported.quantity}_scan', ({names},), ({values},), "
+        f"{exported.domain_hint!r})",
+        "    return (state_out.copy(), "
+        + ", ".join(f"steps{index}" for index in range(1, len(exported.outputs))) + ")",
+    ]
     return lines
 
 
@@ -116,7 +160,8 @@ def emit_native_module(system: SystemExport, stamp: str) -> str:
         The module's text.
     """
     names = sorted(["STAMP", *system.constants, *(f.quantity for f in system.functions),
-                    *(f"{f.quantity}_repeat" for f in system.functions if f.repeatable)])
+                    *(f"{f.quantity}_repeat" for f in system.functions if f.repeatable),
+                    *(f"{f.quantity}_scan" for f in system.functions if f.scan_inputs)])
     parts = [_PRELUDE.format(summary=system.summary, system=system.name, all_names=names,
                              stamp=stamp)]
     for name, value in system.constants.items():

@@ -87,7 +87,9 @@ from math import (
 
 import numpy as np
 
-from generated._arguments import check_count, domain_error, read_input, shape_output
+from generated._arguments import (
+    check_count, domain_error, read_input, read_sequence, shape_output,
+)
 
 __all__ = {all_names}
 
@@ -217,6 +219,46 @@ def _python_repeat(exported: ExportedFunction) -> list[str]:
     ]
 
 
+def scan_signature(exported: ExportedFunction) -> str:
+    """Signature line of ``<quantity>_scan``."""
+    arguments = ", ".join(
+        f"{port.name}: {'float' if port.shape == () else 'np.ndarray'}" for port in exported.inputs)
+    returns = ", ".join("np.ndarray" for _ in exported.outputs)
+    return f"def {exported.quantity}_scan(count: int, {arguments}) -> tuple[{returns}]:"
+
+
+def scan_docstring(exported: ExportedFunction, indent: str = "    ") -> str:
+    """Docstring of ``<quantity>_scan``."""
+    sequences = ", ".join(f"``{name}``" for name in exported.scan_inputs)
+    return (f'{indent}"""{exported.quantity} over ``count`` >= 1 steps, feeding '
+            f"``{exported.outputs[0].name}`` back as ``{exported.inputs[0].name}``.\n\n"
+            f"{indent}{sequences} are (count, n) per-step arrays; every output but the state "
+            f"is returned\n{indent}as a (count, n) array, the state after the last step. See "
+            f'{exported.quantity} for the units.\n{indent}"""')
+
+
+def _python_scan(exported: ExportedFunction) -> list[str]:
+    lines = ["", "", scan_signature(exported), scan_docstring(exported),
+             f"    count = check_count(count, '{exported.quantity}_scan')"]
+    for port in exported.inputs:
+        if port.name in exported.scan_inputs:
+            lines.append(f"    {port.name}_steps = read_sequence({port.name}, count, "
+                         f"{port.shape!r}, '{exported.quantity}_scan', '{port.name}')")
+    call = ", ".join(f"{port.name}_steps[k]" if port.name in exported.scan_inputs else
+                     ("state" if index == 0 else port.name)
+                     for index, port in enumerate(exported.inputs))
+    lines += [f"    state = {exported.inputs[0].name}",
+              f"    steps: list[list[object]] = [[] for _ in range({len(exported.outputs) - 1})]",
+              "    for k in range(count):",
+              f"        outputs = {exported.quantity}({call})",
+              "        state = outputs[0]",
+              "        for store, value in zip(steps, outputs[1:], strict=True):",
+              "            store.append(value)",
+              "    return (np.asarray(state), *(np.array(store).reshape(count, -1) "
+              "for store in steps))"]
+    return lines
+
+
 def emit_python_module(system: SystemExport) -> str:
     """Source of ``generated/<system>.py``.
 
@@ -227,7 +269,8 @@ def emit_python_module(system: SystemExport) -> str:
         The module's text, deterministic for a given graph.
     """
     names = sorted([*system.constants, *(f.quantity for f in system.functions),
-                    *(f"{f.quantity}_repeat" for f in system.functions if f.repeatable)])
+                    *(f"{f.quantity}_repeat" for f in system.functions if f.repeatable),
+                    *(f"{f.quantity}_scan" for f in system.functions if f.scan_inputs)])
     parts = [_PRELUDE.format(summary=system.summary, system=system.name, all_names=names)]
     for name, value in system.constants.items():
         parts.append(_constant(name, value))
@@ -235,5 +278,7 @@ def emit_python_module(system: SystemExport) -> str:
         lines = ["", "", python_signature(exported), docstring(exported), *_function_body(exported)]
         if exported.repeatable:
             lines += _python_repeat(exported)
+        if exported.scan_inputs:
+            lines += _python_scan(exported)
         parts.append("\n".join(lines) + "\n")
     return "".join(parts)

@@ -89,6 +89,13 @@ class Sinusoid:
         omega = 2.0 * math.pi * self.frequency_hz
         return omega * self.amplitude * math.cos(omega * time_s + self.phase_rad)
 
+    def sample(self, times_s: np.ndarray) -> np.ndarray:
+        """[r, r'] at many instants at once, (n, 4) [m, m/s] (the fast path's input)."""
+        omega = 2.0 * math.pi * self.frequency_hz
+        angle = omega * np.asarray(times_s)[:, None] + self.phase_rad
+        return np.hstack([self.centre + self.amplitude * np.sin(angle),
+                          omega * self.amplitude * np.cos(angle)])
+
 
 @dataclass(frozen=True, eq=False)
 class Sweep:

@@ -1,0 +1,155 @@
+"""One whole closed-loop tick of the simulated Pantograph as a single SX graph.
+
+Encoders (quantised to counts), workspace and singularity guard, the fused DOBC tick (default
+law and observer), 16-bit DAC, current amplifier, Maxon RE 25 torques and PLANT_SUBSTEPS RK4
+steps of the device and the operator's hand: the fault-free fast path of
+``runtime.pantograph.simulation``, exported with a C ``_scan`` that runs a whole experiment in
+one call. Safety in the graph: no current outside the workspace rectangle or below the
+minimum transmission angle (the controller restarts from rest there), and a latch once the
+hand force exceeds its limit. The device-object loop remains the reference (and the only
+path with fault injection); the tests compare the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from modeling.pantograph import PantographSymbols
+from modeling.pantograph_control import STATE_SIZE, build_control_tick
+from modeling.pantograph_plant import build_plant_step
+
+__all__ = ["HARDWARE_NAMES", "LOOP_STATE_SIZE", "PLANT_SUBSTEPS", "LoopSymbols",
+           "build_closed_loop_tick"]
+
+PLANT_SUBSTEPS = 4  # RK4 steps per control period (250 us at 1 kHz)
+LOOP_STATE_SIZE = 8 + STATE_SIZE + 1  # plant, controller, latch
+
+#: Hardware and safety vector of the closed-loop tick, in this order.
+HARDWARE_NAMES: tuple[str, ...] = (
+    "encoder_counts_per_turn",
+    "dac_step_v",
+    "dac_half_range_codes",  # 2^(bits - 1)
+    "amplifier_gain_a_per_v",
+    "amplifier_limit_a",
+    "workspace_x_min_m",
+    "workspace_x_max_m",
+    "workspace_y_min_m",
+    "workspace_y_max_m",
+    "min_transmission_rad",
+    "hand_force_limit_n",
+)
+
+
+@dataclass(frozen=True)
+class LoopSymbols:
+    """Inputs and outputs of one closed-loop tick, SX.
+
+    Attributes:
+        state: [plant (8), controller (16), latched (1)], (25, 1).
+        force_reference: F_ref of this tick, (2, 1) [N].
+        hand_reference: [r, rdot] of the hand at this tick, (4, 1) [m, m/s].
+        environment: Plant environment (14, 1).
+        gains: Controller gains (6, 1).
+        hardware: (11, 1), order HARDWARE_NAMES.
+        parameters: (18, 1).
+        next_state: (25, 1).
+        felt_force: F_h at the end of the tick, (2, 1) [N].
+        force_estimate: F_hat_h (0 when not rendering), (2, 1) [N].
+        inertia_force: F_inertia (0 when not rendering), (2, 1) [N].
+        currents: Commanded currents, (2, 1) [A].
+        position: True E at the end of the tick, (2, 1) [m].
+        flags: [rendering, saturated, latched], (3, 1).
+    """
+
+    state: ca.SX
+    force_reference: ca.SX
+    hand_reference: ca.SX
+    environment: ca.SX
+    gains: ca.SX
+    hardware: ca.SX
+    parameters: ca.SX
+    next_state: ca.SX
+    felt_force: ca.SX
+    force_estimate: ca.SX
+    inertia_force: ca.SX
+    currents: ca.SX
+    position: ca.SX
+    flags: ca.SX
+
+
+def _quantise_angle(angle: ca.SX, counts_per_turn: ca.SX) -> ca.SX:
+    """Encoder read-back: centre of the count's interval (runtime.pantograph.hardware)."""
+    counts = ca.floor(angle / (2 * ca.pi) * counts_per_turn)
+    return (counts + 0.5) * (2 * ca.pi) / counts_per_turn
+
+
+def build_closed_loop_tick(model: PantographSymbols) -> LoopSymbols:
+    """The closed-loop tick (module docstring) for the default law and observer.
+
+    Args:
+        model: The Pantograph model.
+
+    Returns:
+        The tick's symbols and expressions.
+    """
+    tick = build_control_tick(model, "inertia", "corrected")
+    plant = build_plant_step(model)
+    state = ca.SX.sym("state", LOOP_STATE_SIZE)
+    hardware = ca.SX.sym("hardware", len(HARDWARE_NAMES))
+    h = {name: hardware[i] for i, name in enumerate(HARDWARE_NAMES)}
+    force_reference = ca.SX.sym("force_reference", 2)
+    hand_reference = ca.SX.sym("hand_reference", 4)
+    plant_state, controller_state, latched = state[0:8], state[8:8 + STATE_SIZE], state[-1]
+    p = model.parameters
+
+    theta = ca.vertcat(*[_quantise_angle(plant_state[i], h["encoder_counts_per_turn"])
+                         for i in range(2)])
+    position, transmission = ca.substitute([model.position, model.transmission_angles],
+                                           [model.theta], [theta])
+    inside = ((position[0] >= h["workspace_x_min_m"]) * (position[0] <= h["workspace_x_max_m"])
+              * (position[1] >= h["workspace_y_min_m"]) * (position[1] <= h["workspace_y_max_m"])
+              * (ca.mmin(transmission) >= h["min_transmission_rad"]))
+    rendering = inside * (1 - latched)
+    outputs = ca.substitute(
+        [tick.currents, tick.next_state, tick.force_estimate, tick.inertia_force,
+         tick.saturation_scale],
+        [tick.theta, tick.state, tick.force_reference],
+        [theta, controller_state, force_reference])
+    currents_tick, next_controller, estimate, inertia_force, scale = outputs
+    currents = rendering * currents_tick
+    rest = ca.vertcat(theta, ca.SX.zeros(STATE_SIZE - 2, 1))
+    next_controller = ca.if_else(rendering, next_controller, rest)
+
+    torque_constant = tick.gains[4]
+    torques = []
+    for j in range(2):
+        code = ca.floor(currents[j] / h["amplifier_gain_a_per_v"] / h["dac_step_v"] + 0.5)
+        code = ca.fmin(ca.fmax(code, -h["dac_half_range_codes"]), h["dac_half_range_codes"] - 1)
+        current = ca.fmin(ca.fmax(h["amplifier_gain_a_per_v"] * code * h["dac_step_v"],
+                                  -h["amplifier_limit_a"]), h["amplifier_limit_a"])
+        torques.append(torque_constant * current)
+    step = tick.gains[0] / PLANT_SUBSTEPS
+    held = [ca.vertcat(*torques), hand_reference, step]
+    advanced = before_last = plant_state
+    for _ in range(PLANT_SUBSTEPS):
+        before_last = advanced
+        advanced = ca.substitute(
+            [plant.next_state], [plant.state, plant.motor_torque, plant.hand_reference, plant.step],
+            [advanced, *held])[0]
+    felt = ca.substitute(
+        [plant.hand_force], [plant.state, plant.motor_torque, plant.hand_reference, plant.step],
+        [before_last, *held])[0]
+    final_position = ca.substitute([model.position], [model.theta], [advanced[0:2]])[0]
+    magnitude = ca.sqrt(ca.sumsqr(felt))
+    hand_on = plant.environment[0]
+    latched_next = ca.fmax(latched, hand_on * (magnitude > h["hand_force_limit_n"]))
+    next_state = ca.vertcat(advanced, next_controller, latched_next)
+    return LoopSymbols(
+        state=state, force_reference=force_reference, hand_reference=hand_reference,
+        environment=plant.environment, gains=tick.gains, hardware=hardware, parameters=p,
+        next_state=next_state, felt_force=felt, force_estimate=rendering * estimate,
+        inertia_force=rendering * inertia_force, currents=currents, position=final_position,
+        flags=ca.vertcat(rendering, rendering * (scale < 1), latched_next),
+    )

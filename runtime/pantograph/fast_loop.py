@@ -1,0 +1,99 @@
+"""The fault-free fast path of the Pantograph simulation: one generated C call per run.
+
+``generated.native.pantograph.closed_loop_tick_scan`` runs every tick of a run (encoders,
+workspace guard, fused DOBC tick, DAC, amplifier, RK4 plant in LOOP_PLANT_SUBSTEPS steps,
+hand-force latch) in C. It serves runs whose F_ref depends on time only, with the default
+law and observer, and no injected faults; :func:`runtime.pantograph.simulation.simulate`
+(the device-object loop) is the reference it is tested against and the path for everything
+else.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from generated.exceptions import ConfigurationError
+from generated.native import pantograph
+from runtime.log import RunLog
+from runtime.pantograph.controller import initial_state
+from runtime.pantograph.hand import Stationary
+from runtime.pantograph.simulation import SimulationConfig, SimulationResult
+
+__all__ = ["FAST_PLANT_SUBSTEPS", "simulate_fast"]
+
+FAST_PLANT_SUBSTEPS = int(pantograph.LOOP_PLANT_SUBSTEPS[0])
+
+
+def _hardware(config: SimulationConfig) -> np.ndarray:
+    safety = config.safety
+    return np.array([
+        config.encoder.counts_per_turn, config.dac.step_v, 2.0 ** (config.dac.bits - 1),
+        config.amplifier.gain_a_per_v, config.amplifier.current_limit_a,
+        *safety.workspace_x_m, *safety.workspace_y_m,
+        math.radians(safety.min_transmission_deg),
+        safety.hand_force_limit_n if config.hand_trajectory is not None else math.inf,
+    ])
+
+
+def simulate_fast(config: SimulationConfig) -> SimulationResult:
+    """Run ``config`` in one generated C call (module docstring for the scope).
+
+    Args:
+        config: The run; its law and observer must be the defaults (``inertia``,
+            ``corrected``), its F_ref a function of time only, and its plant step
+            T / LOOP_PLANT_SUBSTEPS.
+
+    Returns:
+        The log (the columns of the device loop that the fast path computes) and the
+        counts of guard events, saturated ticks and hand-force latches.
+
+    Raises:
+        ConfigurationError: the configuration is outside the fast path's scope.
+    """
+    controller = config.controller
+    if (controller.law, controller.observer) != ("inertia", "corrected"):
+        raise ConfigurationError("controller", (controller.law, controller.observer),
+                                 "('inertia', 'corrected') on the fast path; use simulate()")
+    period = controller.period_s
+    if abs(config.plant_step_s * FAST_PLANT_SUBSTEPS - period) > 1e-12:
+        raise ConfigurationError("plant_step_s", config.plant_step_s,
+                                 f"T / {FAST_PLANT_SUBSTEPS} = {period / FAST_PLANT_SUBSTEPS} s "
+                                 "on the fast path")
+    p = np.array(config.parameters)
+    ticks = round(config.duration_s / period)
+    times = np.arange(ticks) * period
+    trajectory = config.hand_trajectory or Stationary(np.array(config.start_position_m))
+    forces = np.array([config.force_reference(t, None) for t in times])
+    sample = getattr(trajectory, "sample", None)
+    hands = sample(times) if sample is not None else np.array(
+        [np.concatenate([trajectory.position(t), trajectory.velocity(t)]) for t in times])
+    theta0 = pantograph.inverse_kinematics(np.array(config.start_position_m), p)
+    velocity0 = trajectory.velocity(0.0) if config.hand_trajectory is not None else np.zeros(2)
+    thetadot0 = np.linalg.solve(pantograph.jacobian(theta0, p), velocity0)
+    controller_state = initial_state(theta0)
+    controller_state[2:4] = thetadot0
+    state = np.concatenate([theta0, thetadot0, trajectory.position(0.0), velocity0,
+                            controller_state, [0.0]])
+    _, felt, estimate, inertia, currents, position, flags = pantograph.closed_loop_tick_scan(
+        ticks, state, forces, hands, config.environment(), controller.gains(),
+        _hardware(config), p)
+    log = RunLog(ticks)
+    for name, unit, values in (
+        ("time", "s", times), ("position", "m", position), ("force_reference", "N", forces),
+        ("felt_force", "N", felt), ("force_estimate", "N", estimate),
+        ("inertia_force", "N", inertia), ("currents", "A", currents),
+        ("rendering", "1", flags[:, 0]),
+    ):
+        log.add(name, unit, 1 if values.ndim == 1 else values.shape[1])[...] = values
+    log.metadata.update({"rate_hz": controller.rate_hz, "law": controller.law,
+                         "observer": controller.observer, "path": "fast (closed_loop_tick_scan)",
+                         "plant_step_s": config.plant_step_s})
+    rendering = flags[:, 0] > 0.5
+    entries = int(np.count_nonzero(rendering[:-1] & ~rendering[1:])) + int(not rendering[0])
+    counts = {"encoder_stale": 0, "encoder_nonfinite": 0,
+              "hand_force_limit": int(flags[-1, 2] > 0.5),
+              "workspace": entries if not flags[-1, 2] > 0.5 else entries - 1,
+              "current_saturation": int(np.count_nonzero(flags[:, 1] > 0.5))}
+    return SimulationResult(log, counts, False)
