@@ -1,0 +1,431 @@
+"""Feedback mapping: robot-team wrenches -> fingertip thimble forces and poses (paper T 21-24).
+
+Slave side (SPEC 2.1 conventions, world components). The measured wrenches h = [h_1; ...;
+h_N] (6N,) of the robots are, by default, the wrenches each end effector applies TO THE OBJECT
+(for a held 1 kg box f_c,z = +9.81 N); ``wrenches_act_on="robot"`` takes the reaction (an
+estimate of the external wrench on each arm) and negates it. With p_c the centroid of the
+end effectors and r_i = p_i - p_c, the generated ``n{N}_subtask_wrenches`` gives
+
+    [h_c; h_r] = P_s^T h      (paper T eq. 14),
+
+h_c (6,) the cooperative (external: weight, inertia) wrench about p_c and h_r (6(N-1),) the
+relative (internal, grip) wrenches; f_r is the translational part of the pair with the largest
+norm (eq. 23's argmax) and |f_r| the grip force. M defaults to the identity (SPEC 2.1,
+Remark 3); pass the team's Cartesian inertia for the weighted projection.
+
+Master side, M_f fingertips p_i^h, virtual object = their minimum enclosing sphere (centre
+c_vo), r_i,vo = p_i^h - c_vo:
+
+* eq. 21: h^h = s_h h^m with s_h = f^h_max / f^m_max = 4.7 / 30 (paper T section V-A);
+* eq. 22 with s_h (SPEC 2.1: the paper's eq. 22 misses it): the fingertip wrenches that apply
+  s_h h_c to the virtual object, by the pseudo-inverse of the master grasp matrix
+  P_c^hT = [I 0 ... I 0; S(r_1,vo) I ... S(r_M,vo) I] (6, 6 M_f) (``grasp_model="wrench"``,
+  as printed; the force rows are kept, the fingertip torques dropped because a thimble
+  renders forces only) or of the point-contact grasp matrix [I ... I; S(r_1,vo) ... S(r_M,vo)]
+  (6, 3 M_f) (``grasp_model="force"``). The force ON finger i is minus its share (the virtual
+  object pushes back): the weight of a held object is felt pulling down;
+* eq. 23: the internal part, on every finger, along the line between the fingertips (for
+  M_f > 2, along r_i,vo), pushing into the pad, of magnitude (paper T section V-C):
+    DF (dynamic relative feedback): s_h |f_r| / M_f (eq. 23 as printed);
+    CF (constant relative feedback): s_h 20 N if |f_r| >= 20 N, else 0;
+    BF (binary feedback): s_h 7 N if |f_r| >= 7 N, else 0;
+    NF (no feedback): 0, and no external part either (nothing is rendered);
+  the external part is added to DF, CF and BF unless ``include_external`` is False (the
+  paper's user study rendered the relative force only).
+* eq. 24, thimble frame {t} of finger i (z into the pad, see
+  :mod:`runtime.team.thimble_device`; rotations world <- {t} given, or built by
+  :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
+    TiltMapping.TOTAL_FORCE (default, SPEC 2.3): the platform's push direction along the
+    TOTAL finger force, tilt clamped to +-30 deg keeping its azimuth, displacement
+    d = k_t F_i,z (the normal component), clipped to the stroke; F_i,z <= 0 (a pull the
+    platform cannot render) gives the rest pose;
+    TiltMapping.LITERAL (eq. 24 as printed): alpha = atan(f_e,x / f_e,z),
+    beta = atan(f_e,y / f_e,z) of the EXTERNAL part in {t}, d = k_t |f_i| of the internal
+    part, not clamped. In the paper's own grasp the object weight is shear on the pads,
+    f_e,z ~ 0 and alpha, beta -> +-90 deg: the mapping is ill-posed (SPEC 2.3).
+  Eq. 24's tilt alpha (from the x shear) is, in the kinematics' convention, a pitch and beta
+  (y shear) a roll: pose = (roll, pitch) = (-beta, -alpha), the small-angle inverse of the
+  push direction u_t(roll, pitch). Eq. 24's s_h is applied once: our forces already carry
+  s_h from eq. 21 (the paper's eq. 23 force does not).
+
+The desired forces F_i (M_f, 3) in {t} are the input of the QP allocator (SPEC 2.4); the poses
+(roll, pitch, displacement) are the closed-form command of each thimble.
+
+ASSUMPTIONS: the wrench sign convention above, p_c = the centroid of the end effectors, and the
+default thimble frames (x_t along ``along_finger``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+from typing import Literal
+
+import numpy as np
+
+from generated.exceptions import (
+    ArgumentRangeError,
+    ConfigurationError,
+    InputShapeError,
+    NonFiniteInputError,
+)
+from generated.native import team
+from runtime.team.command_mapping import minimum_enclosing_sphere
+from runtime.team.thimble_device import (
+    DISPLACEMENT_RANGE,
+    TILT_MAX,
+    pose_from_push_direction,
+    saturate_pose,
+)
+
+__all__ = [
+    "SCALE_HAND",
+    "FeedbackCommand",
+    "FeedbackMapping",
+    "FeedbackMappingConfig",
+    "FeedbackType",
+    "TiltMapping",
+    "literal_tilt_angles",
+    "thimble_rotations",
+]
+
+#: s_h = f^h_max / f^m_max = 4.7 / 30 [1] (paper T eq. 21, section V-A).
+SCALE_HAND: float = 4.7 / 30.0
+
+_SUBTASK_WRENCHES: dict[int, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
+    2: team.n2_subtask_wrenches, 3: team.n3_subtask_wrenches}
+
+
+class FeedbackType(Enum):
+    """The feedback types of paper T's user study (section V-C; SPEC 2.3)."""
+
+    NF = "no feedback"
+    DF = "dynamic relative feedback"
+    CF = "constant relative feedback"
+    BF = "binary feedback"
+
+
+class TiltMapping(Enum):
+    """How eq. 24's platform tilt is obtained (module docstring)."""
+
+    TOTAL_FORCE = "total_force"  # default: along the total finger force, clamped
+    LITERAL = "literal"  # eq. 24 as printed: shear / normal of the external part
+
+
+def _require(name: str, value: float, ok: bool, expected: str) -> None:
+    """Raise ConfigurationError naming ``name`` unless ``value`` is a finite number and ``ok``."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and ok):
+        raise ConfigurationError(name, value, expected)
+
+
+def _array(function: str, argument: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a finite float64 array of ``shape`` (-1 = any length >= 1)."""
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise InputShapeError(function, argument, (), shape) from error
+    if array.ndim != len(shape) or any(
+            (size < 1) if want == -1 else (size != want)
+            for size, want in zip(array.shape, shape, strict=True)):
+        raise InputShapeError(function, argument, array.shape, shape)
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteInputError(function, argument, array)
+    return array
+
+
+@dataclass(frozen=True)
+class FeedbackMappingConfig:
+    """The feedback mapping of paper T eqs. 21-24 (section IV-B, V-A, V-C).
+
+    Raises:
+        ConfigurationError: a bad field (named in the message).
+    """
+
+    feedback_type: FeedbackType = FeedbackType.DF  # paper T section V-C
+    tilt_mapping: TiltMapping = TiltMapping.TOTAL_FORCE  # SPEC 2.3 default
+    robots: int = 2  # N (2 or 3: the generated subtask wrenches)
+    force_scale: float = SCALE_HAND  # [1] s_h, eq. 21: 4.7 / 30 (paper T section V-A)
+    compliance_m_per_n: float = 0.002  # [m/N] k_t, eq. 24: 2 mm/N (paper T, its [33])
+    include_external: bool = True  # add eq. 22's part (False: the paper's study)
+    grasp_model: Literal["wrench", "force"] = "wrench"  # eq. 22 as printed / point contacts
+    wrenches_act_on: Literal["object", "robot"] = "object"  # body the measured h_i acts on
+    constant_cue_n: float = 20.0  # [N] CF threshold and level (paper T section V-C)
+    binary_cue_n: float = 7.0  # [N] BF threshold and level (paper T section V-C)
+    tilt_max_rad: float = TILT_MAX  # [rad] device tilt limit, 30 deg (SPEC 2.3)
+    displacement_range_m: tuple[float, float] = DISPLACEMENT_RANGE  # [m] device stroke
+    along_finger: tuple[float, float, float] = (1.0, 0.0, 0.0)  # world x_t guess (ASSUMED)
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        for name, kind in (("feedback_type", FeedbackType), ("tilt_mapping", TiltMapping)):
+            if not isinstance(getattr(self, name), kind):
+                raise ConfigurationError(name, getattr(self, name), f"a {kind.__name__} member")
+        if self.robots not in _SUBTASK_WRENCHES or isinstance(self.robots, bool):
+            raise ConfigurationError("robots", self.robots,
+                                     f"one of {sorted(_SUBTASK_WRENCHES)} (generated variants)")
+        _require("force_scale", self.force_scale, self.force_scale > 0.0,
+                 "> 0 (paper T: s_h = 4.7 / 30)")
+        _require("compliance_m_per_n", self.compliance_m_per_n, self.compliance_m_per_n > 0.0,
+                 "> 0 m/N (paper T: k_t = 2 mm/N)")
+        if not isinstance(self.include_external, bool):
+            raise ConfigurationError("include_external", self.include_external, "True or False")
+        if self.grasp_model not in ("wrench", "force"):
+            raise ConfigurationError("grasp_model", self.grasp_model, "'wrench' or 'force'")
+        if self.wrenches_act_on not in ("object", "robot"):
+            raise ConfigurationError("wrenches_act_on", self.wrenches_act_on,
+                                     "'object' or 'robot'")
+        for name in ("constant_cue_n", "binary_cue_n"):
+            value = getattr(self, name)
+            _require(name, value, value > 0.0, "> 0 N")
+        _require("tilt_max_rad", self.tilt_max_rad, 0.0 < self.tilt_max_rad < math.pi / 2,
+                 "in (0, pi/2) rad")
+        low, high = self.displacement_range_m
+        if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low < high):
+            raise ConfigurationError("displacement_range_m", self.displacement_range_m,
+                                     "(min, max) in m with 0 <= min < max")
+        along = np.asarray(self.along_finger, dtype=np.float64)
+        if along.shape != (3,) or not np.all(np.isfinite(along)) or not np.any(along):
+            raise ConfigurationError("along_finger", self.along_finger,
+                                     "a non-zero (3,) direction, world components")
+
+
+@dataclass(frozen=True, eq=False)
+class FeedbackCommand:
+    """The feedback of one tick (arrays are read-only; M_f fingertips, N robots).
+
+    Attributes:
+        cooperative_wrench: h_c (6,) [N; N m], world, about p_c (eq. 14).
+        relative_wrench: h_r (6(N-1),) [N; N m], world (eq. 14).
+        relative_force: f_r (3,) [N], world: the relative force of largest norm (eq. 23).
+        grip_force_n: |f_r| [N].
+        cue_active: The internal part is non-zero (CF/BF: the threshold is crossed).
+        finger_forces: (M_f, 3) force on each finger [N], world.
+        thimble_forces: (M_f, 3) the same in each thimble frame {t} [N]: the allocator's F*.
+        external_forces: (M_f, 3) its eq. 22 part in {t} [N].
+        internal_forces: (M_f, 3) its eq. 23 part in {t} [N].
+        platform_poses: (M_f, 3) (roll [rad], pitch [rad], displacement [m]) per thimble.
+        tilt_limited: (M_f,) bool, the default mapping saturated tilt or displacement.
+        paper_angles: (M_f, 2) eq. 24's (alpha, beta) as printed [rad] (diagnostic).
+    """
+
+    cooperative_wrench: np.ndarray
+    relative_wrench: np.ndarray
+    relative_force: np.ndarray
+    grip_force_n: float
+    cue_active: bool
+    finger_forces: np.ndarray
+    thimble_forces: np.ndarray
+    external_forces: np.ndarray
+    internal_forces: np.ndarray
+    platform_poses: np.ndarray
+    tilt_limited: np.ndarray
+    paper_angles: np.ndarray
+
+
+def thimble_rotations(fingertips: np.ndarray,
+                      along_finger: tuple[float, float, float] = (1.0, 0.0, 0.0)) -> np.ndarray:
+    """Default thimble frames {t}: z_t into the pad, x_t along the finger.
+
+    z_t,i = (p_i - c_vo) / |p_i - c_vo| (the pad faces the virtual object's centre, pushing
+    into it points away from the centre); x_t,i = ``along_finger`` made orthogonal to z_t,i;
+    y_t,i = z_t,i x x_t,i.
+
+    Args:
+        fingertips: (M_f, 3) positions [m], world, M_f >= 2.
+        along_finger: World direction the fingers point along (need not be unit).
+
+    Returns:
+        (M_f, 3, 3) rotations world <- {t} (columns x_t, y_t, z_t).
+
+    Raises:
+        InputShapeError: ``fingertips`` not (M_f, 3) with M_f >= 2.
+        NonFiniteInputError: a non-finite entry.
+        ArgumentRangeError: a fingertip at the centre, or ``along_finger`` along a z_t.
+    """
+    points = _array("thimble_rotations", "fingertips", fingertips, (-1, 3))
+    if len(points) < 2:
+        raise InputShapeError("thimble_rotations", "fingertips", points.shape, (2, 3))
+    centre, radius = minimum_enclosing_sphere(points)
+    along = _array("thimble_rotations", "along_finger", along_finger, (3,))
+    rotations = np.empty((len(points), 3, 3))
+    for index, point in enumerate(points):
+        offset = point - centre
+        distance = float(np.linalg.norm(offset))
+        if distance <= 1e-9 * max(radius, 1e-300):
+            raise ArgumentRangeError("thimble_rotations", "fingertips", points,
+                                     f"fingertip {index} away from the virtual object's centre")
+        z = offset / distance
+        x = along - float(along @ z) * z
+        if float(np.linalg.norm(x)) <= 1e-6 * float(np.linalg.norm(along)):
+            raise ArgumentRangeError("thimble_rotations", "along_finger", along_finger,
+                                     f"a direction not along the pad normal of fingertip {index}")
+        x = x / float(np.linalg.norm(x))
+        rotations[index] = np.column_stack([x, np.cross(z, x), z])
+    return rotations
+
+
+def literal_tilt_angles(force: np.ndarray) -> tuple[float, float]:
+    """Eq. 24 of paper T as printed: alpha = atan(f_x / f_z), beta = atan(f_y / f_z).
+
+    With f_z = 0 the ratio is infinite: +-pi/2 by the sign of the shear (0 for no shear),
+    the limit the paper's grasp reaches (SPEC 2.3).
+
+    Args:
+        force: (3,) the external force in the thimble frame {t} [N].
+
+    Returns:
+        (alpha, beta) [rad], in [-pi/2, pi/2].
+    """
+    def ratio_angle(shear: float, normal: float) -> float:
+        if normal == 0.0:
+            return math.copysign(math.pi / 2, shear) if shear != 0.0 else 0.0
+        return math.atan(shear / normal)
+
+    return ratio_angle(float(force[0]), float(force[2])), ratio_angle(float(force[1]),
+                                                                       float(force[2]))
+
+
+class FeedbackMapping:
+    """Robot wrenches -> thimble forces and platform poses (module docstring).
+
+    Args:
+        config: Feedback type, tilt mapping, scalings; default DF with the corrected tilt.
+    """
+
+    def __init__(self, config: FeedbackMappingConfig | None = None) -> None:
+        self.config = config if config is not None else FeedbackMappingConfig()
+        robots = self.config.robots
+        self._identity = np.eye(6 * robots)
+        self._subtask_wrenches = _SUBTASK_WRENCHES[robots]
+
+    def internal_magnitude(self, grip_force_n: float, fingers: int) -> float:
+        """Per-finger internal force magnitude [N] for the feedback type (eq. 23; V-C).
+
+        Args:
+            grip_force_n: |f_r| [N].
+            fingers: M_f.
+        """
+        config = self.config
+        kind = config.feedback_type
+        if kind is FeedbackType.DF:
+            return config.force_scale * grip_force_n / fingers
+        if kind is FeedbackType.NF:
+            return 0.0
+        cue = config.constant_cue_n if kind is FeedbackType.CF else config.binary_cue_n
+        # >= to rounding: a grip of exactly the threshold comes out of P_s^T h within 1 ulp
+        return config.force_scale * cue if grip_force_n >= cue * (1.0 - 1e-12) else 0.0
+
+    def update(self, robot_wrenches: np.ndarray, robot_positions: np.ndarray,
+               fingertips: np.ndarray, rotations: np.ndarray | None = None,
+               inertia: np.ndarray | None = None) -> FeedbackCommand:
+        """Compute the thimble forces and poses of one tick.
+
+        Args:
+            robot_wrenches: h (6N,) = [f_1; t_1; ...] [N; N m], world, per the configured
+                ``wrenches_act_on`` convention, about each end effector p_i.
+            robot_positions: (N, 3) end-effector positions p_i [m], world.
+            fingertips: (M_f, 3) fingertip positions [m], world, M_f >= 2.
+            rotations: (M_f, 3, 3) thimble frames world <- {t}, or None for
+                :func:`thimble_rotations` with ``along_finger``.
+            inertia: (6N, 6N) symmetric positive definite team inertia M, or None (I).
+
+        Returns:
+            The command (see :class:`FeedbackCommand`).
+
+        Raises:
+            InputShapeError: a wrong shape.
+            NonFiniteInputError: a non-finite entry.
+            ArgumentRangeError: a rotation that is not one (|R^T R - I| > 1e-6 or det < 0).
+            DomainError: ``inertia`` not positive definite (from the generated function).
+        """
+        config = self.config
+        function = "FeedbackMapping.update"
+        robots = config.robots
+        wrench = _array(function, "robot_wrenches", robot_wrenches, (6 * robots,))
+        positions = _array(function, "robot_positions", robot_positions, (robots, 3))
+        points = _array(function, "fingertips", fingertips, (-1, 3))
+        fingers = len(points)
+        if fingers < 2:
+            raise InputShapeError(function, "fingertips", points.shape, (2, 3))
+        frames = (thimble_rotations(points, config.along_finger) if rotations is None
+                  else self._rotations(function, rotations, fingers))
+        weights = self._identity if inertia is None else _array(
+            function, "inertia", inertia, (6 * robots, 6 * robots))
+        if config.wrenches_act_on == "robot":
+            wrench = -wrench
+        offsets = positions - positions.mean(axis=0)
+        cooperative, relative = self._subtask_wrenches(weights, *offsets, wrench)
+        pair_forces = relative.reshape(robots - 1, 6)[:, :3]
+        strongest = int(np.argmax(np.linalg.norm(pair_forces, axis=1)))
+        relative_force = pair_forces[strongest]
+        grip = float(np.linalg.norm(relative_force))
+        # ---- master side: eq. 22 (external) and eq. 23 (internal), world components
+        centre, _ = minimum_enclosing_sphere(points)
+        arms = points - centre
+        external = np.zeros((fingers, 3))
+        rendering = config.feedback_type is not FeedbackType.NF
+        if rendering and config.include_external:
+            external = -self._distribute(config.force_scale * cooperative, arms)
+        magnitude = self.internal_magnitude(grip, fingers) if rendering else 0.0
+        lengths = np.linalg.norm(arms, axis=1)
+        directions = np.where(lengths[:, None] > 1e-12, arms / np.maximum(lengths, 1e-300)[:, None],
+                              frames[:, :, 2])
+        internal = magnitude * directions
+        in_frame = np.einsum("mji,mj->mi", frames, external + internal)  # R^T f per finger
+        external_t = np.einsum("mji,mj->mi", frames, external)
+        internal_t = np.einsum("mji,mj->mi", frames, internal)
+        poses = np.zeros((fingers, 3))
+        limited = np.zeros(fingers, dtype=bool)
+        angles = np.array([literal_tilt_angles(f) for f in external_t])
+        for finger in range(fingers):
+            if config.tilt_mapping is TiltMapping.LITERAL:
+                alpha, beta = angles[finger]
+                poses[finger] = (-beta, -alpha, config.compliance_m_per_n
+                                 * float(np.linalg.norm(internal_t[finger])))
+            elif in_frame[finger, 2] > 0.0:
+                roll, pitch = pose_from_push_direction(in_frame[finger])
+                poses[finger], limited[finger] = saturate_pose(
+                    np.array([roll, pitch, config.compliance_m_per_n * in_frame[finger, 2]]),
+                    config.tilt_max_rad, config.displacement_range_m)
+        return FeedbackCommand(
+            _frozen(cooperative), _frozen(relative), _frozen(relative_force), grip,
+            magnitude > 0.0, _frozen(external + internal), _frozen(in_frame),
+            _frozen(external_t), _frozen(internal_t), _frozen(poses), _frozen(limited),
+            _frozen(angles))
+
+    def _distribute(self, wrench: np.ndarray, arms: np.ndarray) -> np.ndarray:
+        """Fingertip forces (M_f, 3) applying ``wrench`` (6,) to the virtual object (eq. 22)."""
+        fingers = len(arms)
+        skews = np.zeros((fingers, 3, 3))
+        skews[:, 0, 1], skews[:, 0, 2], skews[:, 1, 2] = -arms[:, 2], arms[:, 1], -arms[:, 0]
+        skews -= skews.transpose(0, 2, 1)  # S(r) b = r x b
+        if self.config.grasp_model == "wrench":
+            grasp = np.zeros((6, 6 * fingers))
+            for finger in range(fingers):
+                grasp[:3, 6 * finger:6 * finger + 3] = np.eye(3)
+                grasp[3:, 6 * finger:6 * finger + 3] = skews[finger]
+                grasp[3:, 6 * finger + 3:6 * finger + 6] = np.eye(3)
+            shares = (np.linalg.pinv(grasp, rcond=1e-10) @ wrench).reshape(fingers, 6)[:, :3]
+        else:
+            grasp = np.vstack([np.hstack([np.eye(3)] * fingers), np.hstack(list(skews))])
+            shares = (np.linalg.pinv(grasp, rcond=1e-10) @ wrench).reshape(fingers, 3)
+        result: np.ndarray = shares
+        return result
+
+    @staticmethod
+    def _rotations(function: str, rotations: object, fingers: int) -> np.ndarray:
+        frames = _array(function, "rotations", rotations, (fingers, 3, 3))
+        gram = np.einsum("mji,mjk->mik", frames, frames) - np.eye(3)
+        if np.max(np.abs(gram)) > 1e-6 or np.min(np.linalg.det(frames)) < 0.0:
+            raise ArgumentRangeError(function, "rotations", frames,
+                                     "proper rotation matrices (R^T R = I, det R = 1)")
+        return frames
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    copy = np.array(array)
+    copy.flags.writeable = False
+    return copy

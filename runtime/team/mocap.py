@@ -1,0 +1,372 @@
+"""Simulated marker-based motion capture (Qualisys-like) and its dropout policy (SPEC 2.3, 5).
+
+Paper T (section V-A) tracks the operator with Qualisys: one marker on each thimble (thumb and
+index fingertips) and four on the back of the hand, at 0.1 kHz. SPEC 2.3 asks for 100 Hz,
+6-10 ms latency, 0.1-0.3 mm noise and marker dropouts; SPEC 5 for "motion-capture dropout ->
+hold, then stop commanding after a timeout".
+
+:class:`MotionCapture` is driven by the simulation with the TRUE marker positions at any rate
+(1 kHz typically) and models the signal chain of one camera system:
+
+* capture: frame k is exposed at t_k = t_0 + k / rate (t_0 = the first call's time); its true
+  positions are interpolated linearly between the two simulation samples around t_k;
+* noise: i.i.d. Gaussian, ``noise_std_m`` per coordinate, from a seeded numpy Generator;
+* dropouts: per marker, (a) random occlusions, a two-state Markov chain sampled per frame
+  (onset probability rate dt per visible frame, end probability dt / duration per lost
+  frame, both capped at 1), so that onsets arrive at ``dropout_rate_hz`` per second of
+  visible time and last ``dropout_mean_duration_s`` on average (geometric, at least one
+  frame), and (b) scheduled windows: the ``DROPOUT`` faults of
+  a :class:`~runtime.pantograph.faults.FaultSchedule` (``channel`` = marker index, None = all),
+  active at the capture instant. A lost marker reads NaN with ``valid`` False;
+* latency: a delay line: frame k is delivered by the first call with time >= t_k + latency.
+  The frame keeps its capture timestamp (as Qualisys reports it) and its delivery time. With a
+  simulation step h, the delivery is late by less than h (call at >= 1 kHz for a 1 ms
+  resolution).
+
+:class:`HoldThenStop` is the operator-side policy of SPEC 5: a lost marker's last valid position
+is held; once any marker's held value is older than ``timeout_s`` (100 ms by default) it
+reports "stop commanding" until every marker is valid again. It counts the events.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from generated.exceptions import ConfigurationError, InputShapeError, NonFiniteInputError
+from runtime.pantograph.faults import FaultKind, FaultSchedule
+
+__all__ = [
+    "HeldFrame",
+    "HoldConfig",
+    "HoldThenStop",
+    "MocapConfig",
+    "MocapFrame",
+    "MotionCapture",
+]
+
+_TIME_TOLERANCE_S = 1e-9  # [s] slack when comparing a call's time with a frame instant
+
+
+def _require(name: str, value: float, ok: bool, expected: str) -> None:
+    """Raise ConfigurationError naming ``name`` unless ``value`` is a finite number and ``ok``."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and ok):
+        raise ConfigurationError(name, value, expected)
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    """``array`` made read-only (returned for chaining)."""
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class MocapConfig:
+    """The simulated motion-capture system (SPEC 2.3; paper T section V-A).
+
+    Raises:
+        ConfigurationError: a bad field (named in the message).
+    """
+
+    marker_names: tuple[str, ...] = ("thumb", "index")  # thimble markers, paper T section V-A
+    rate_hz: float = 100.0  # [Hz] frame rate: "0.1 kHz", paper T section V-A; SPEC 2.3
+    latency_s: float = 0.008  # [s] capture-to-delivery delay; SPEC 2.3: 6-10 ms
+    noise_std_m: float = 0.0002  # [m] per coordinate; SPEC 2.3: 0.1-0.3 mm
+    dropout_rate_hz: float = 0.0  # [1/s] random dropout onsets per marker; 0 = none
+    dropout_mean_duration_s: float = 0.05  # [s] mean random dropout length (ASSUMED)
+    seed: int = 0  # seed of the noise and dropout generator
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        names = self.marker_names
+        if not (isinstance(names, tuple) and names and all(isinstance(n, str) for n in names)
+                and len(set(names)) == len(names)):
+            raise ConfigurationError("marker_names", names,
+                                     "a non-empty tuple of distinct marker names (str)")
+        _require("rate_hz", self.rate_hz, self.rate_hz > 0.0, "> 0 Hz (Qualisys: 100 Hz)")
+        _require("latency_s", self.latency_s, 0.0 <= self.latency_s <= 1.0,
+                 "in [0, 1] s (SPEC 2.3: 6-10 ms)")
+        _require("noise_std_m", self.noise_std_m, self.noise_std_m >= 0.0,
+                 ">= 0 m (SPEC 2.3: 0.1-0.3 mm)")
+        _require("dropout_rate_hz", self.dropout_rate_hz, self.dropout_rate_hz >= 0.0,
+                 ">= 0 onsets per second")
+        _require("dropout_mean_duration_s", self.dropout_mean_duration_s,
+                 self.dropout_mean_duration_s > 0.0, "> 0 s")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigurationError("seed", self.seed, "an integer >= 0")
+
+    @property
+    def period_s(self) -> float:
+        """Frame period 1 / rate_hz [s]."""
+        return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True, eq=False)
+class MocapFrame:
+    """One delivered motion-capture frame (arrays are read-only).
+
+    Attributes:
+        sequence: Frame number, 1 for the first captured frame, +1 per frame.
+        time_s: Capture (exposure) instant t_k [s], the timestamp the system reports.
+        delivered_s: Instant the frame reached the consumer [s], >= time_s + latency.
+        positions: (markers, 3) measured positions, world frame [m]; NaN rows where invalid.
+        valid: (markers,) bool, False for a marker lost in this frame.
+    """
+
+    sequence: int
+    time_s: float
+    delivered_s: float
+    positions: np.ndarray
+    valid: np.ndarray
+
+
+class MotionCapture:
+    """Qualisys-like motion capture: capture, noise, dropouts, latency (see the module doc).
+
+    Args:
+        config: The system; default 2 markers, 100 Hz, 8 ms, 0.2 mm, no random dropouts.
+        schedule: Scheduled marker dropouts: ``FaultKind.DROPOUT`` faults whose ``channel`` is
+            a marker index (None = every marker); None for no scheduled dropouts.
+
+    Attributes:
+        counts: Event counters: ``frames`` captured, ``marker_dropouts`` (a marker turning
+            invalid, random or scheduled), ``random_dropouts`` (onsets of random occlusions),
+            ``invalid_marker_samples`` (marker-frames lost).
+
+    Raises:
+        ConfigurationError: a fault of another kind than DROPOUT, or on a marker index the
+            configuration does not have.
+    """
+
+    def __init__(self, config: MocapConfig | None = None,
+                 schedule: FaultSchedule | None = None) -> None:
+        self.config = config if config is not None else MocapConfig()
+        self.schedule = schedule if schedule is not None else FaultSchedule()
+        markers = len(self.config.marker_names)
+        for index, fault in enumerate(self.schedule.faults):
+            if fault.kind is not FaultKind.DROPOUT:
+                raise ConfigurationError(f"faults[{index}].kind", fault.kind,
+                                         "FaultKind.DROPOUT (the only motion-capture fault)")
+            if fault.channel is not None and fault.channel >= markers:
+                raise ConfigurationError(f"faults[{index}].channel", fault.channel,
+                                         f"a marker index < {markers}, or None for all")
+        self._rng = np.random.default_rng(self.config.seed)
+        self.counts: dict[str, int] = dict.fromkeys(
+            ("frames", "marker_dropouts", "random_dropouts", "invalid_marker_samples"), 0)
+        self._start_s: float | None = None
+        self._previous: tuple[float, np.ndarray] | None = None
+        self._next_index = 0
+        self._occluded = np.zeros(markers, dtype=bool)
+        self._was_valid = np.ones(markers, dtype=bool)
+        self._pending: deque[MocapFrame] = deque()
+
+    @property
+    def markers(self) -> int:
+        """Number of markers."""
+        return len(self.config.marker_names)
+
+    def step(self, time_s: float, true_positions: np.ndarray) -> tuple[MocapFrame, ...]:
+        """Advance to ``time_s`` with the true marker positions; return the delivered frames.
+
+        Args:
+            time_s: Simulation time [s], non-decreasing between calls.
+            true_positions: (markers, 3) true positions at ``time_s``, world frame [m].
+
+        Returns:
+            The frames delivered at this call, oldest first (usually none or one).
+
+        Raises:
+            NonFiniteInputError: ``time_s`` or ``true_positions`` not finite.
+            InputShapeError: ``true_positions`` not of shape (markers, 3).
+            ConfigurationError: ``time_s`` earlier than the previous call's.
+        """
+        if not math.isfinite(time_s):
+            raise NonFiniteInputError("MotionCapture.step", "time_s", time_s)
+        truth = np.array(true_positions, dtype=np.float64)
+        if truth.shape != (self.markers, 3):
+            raise InputShapeError("MotionCapture.step", "true_positions", truth.shape,
+                                  (self.markers, 3))
+        if not np.all(np.isfinite(truth)):
+            raise NonFiniteInputError("MotionCapture.step", "true_positions", truth)
+        if self._previous is not None and time_s < self._previous[0]:
+            raise ConfigurationError("time_s", time_s,
+                                     f">= the previous call's time {self._previous[0]} s")
+        if self._start_s is None:
+            self._start_s = time_s
+        self._capture_due(self._start_s, time_s, truth)
+        self._previous = (time_s, truth)
+        delivered = []
+        while self._pending and self._pending[0].delivered_s <= time_s + _TIME_TOLERANCE_S:
+            frame = self._pending.popleft()
+            delivered.append(MocapFrame(frame.sequence, frame.time_s, time_s, frame.positions,
+                                        frame.valid))
+        return tuple(delivered)
+
+    def _capture_due(self, start_s: float, time_s: float, truth: np.ndarray) -> None:
+        """Capture every frame whose instant t_k = start + k / rate <= ``time_s``."""
+        while True:
+            capture_s = start_s + self._next_index * self.config.period_s
+            if capture_s > time_s + _TIME_TOLERANCE_S:
+                return
+            if self._previous is None or time_s - self._previous[0] <= _TIME_TOLERANCE_S:
+                position = truth
+            else:
+                before_s, before = self._previous
+                weight = (capture_s - before_s) / (time_s - before_s)
+                position = before + min(max(weight, 0.0), 1.0) * (truth - before)
+            self._next_index += 1
+            self._pending.append(self._measure(self._next_index, capture_s, position))
+
+    def _measure(self, sequence: int, capture_s: float, truth: np.ndarray) -> MocapFrame:
+        """Noise and dropouts of one frame captured at ``capture_s`` [s]."""
+        config = self.config
+        period = config.period_s
+        draws = self._rng.random(self.markers)
+        start = min(config.dropout_rate_hz * period, 1.0)
+        end = min(period / config.dropout_mean_duration_s, 1.0)
+        onsets = ~self._occluded & (draws < start)
+        self._occluded = np.where(self._occluded, draws >= end, onsets)
+        self.counts["random_dropouts"] += int(np.count_nonzero(onsets))
+        valid = ~self._occluded
+        for fault in self.schedule.active(capture_s):
+            valid[slice(None) if fault.channel is None else fault.channel] = False
+        measured = truth + self._rng.normal(0.0, config.noise_std_m, truth.shape)
+        measured[~valid] = np.nan
+        self.counts["frames"] += 1
+        self.counts["marker_dropouts"] += int(np.count_nonzero(self._was_valid & ~valid))
+        self.counts["invalid_marker_samples"] += int(np.count_nonzero(~valid))
+        self._was_valid = valid.copy()
+        return MocapFrame(sequence, capture_s, capture_s + config.latency_s, _frozen(measured),
+                          _frozen(valid))
+
+
+# ------------------------------------------------------------------------ hold-then-stop
+
+
+@dataclass(frozen=True)
+class HoldConfig:
+    """The dropout policy of SPEC 5 ("hold, then stop commanding after a timeout").
+
+    Raises:
+        ConfigurationError: a bad field (named in the message).
+    """
+
+    timeout_s: float = 0.1  # [s] age of a held marker beyond which commanding stops (SPEC 5)
+
+    def __post_init__(self) -> None:
+        """Validate the fields, naming the offending one."""
+        _require("timeout_s", self.timeout_s, self.timeout_s > 0.0, "> 0 s (e.g. 0.1 s)")
+
+
+@dataclass(frozen=True, eq=False)
+class HeldFrame:
+    """The policy's view of the operator after the latest frame (arrays are read-only).
+
+    Attributes:
+        time_s: Capture instant of the latest frame [s] (-inf before the first).
+        positions: (markers, 3) last valid position of each marker, world [m]; NaN for a
+            marker never seen.
+        fresh: Every marker is valid in the latest frame (the command mapping may
+            differentiate it).
+        held: (markers,) bool, the marker's position is held from an earlier frame.
+        age_s: (markers,) evaluation time minus the capture time of each position [s]
+            (inf for a marker never seen).
+        commanding: Every marker seen and no age beyond the timeout: the operator may
+            command the team. False = "stop commanding" (SPEC 5).
+    """
+
+    time_s: float
+    positions: np.ndarray
+    fresh: bool
+    held: np.ndarray
+    age_s: np.ndarray
+    commanding: bool
+
+
+class HoldThenStop:
+    """Hold the last valid marker positions on dropout; stop commanding after a timeout.
+
+    Args:
+        markers: Number of markers (all are required for commanding).
+        config: The timeout; default 100 ms.
+
+    Attributes:
+        counts: ``holds`` (episodes in which some marker is held; one per episode),
+            ``held_frames`` (frames with a held marker), ``stops`` (commanding -> stopped
+            transitions, the SPEC 5 fault), ``resumes`` (stopped -> commanding after a stop).
+
+    Raises:
+        ConfigurationError: ``markers`` not an integer >= 1.
+    """
+
+    def __init__(self, markers: int, config: HoldConfig | None = None) -> None:
+        if isinstance(markers, bool) or not isinstance(markers, int) or markers < 1:
+            raise ConfigurationError("markers", markers, "an integer >= 1")
+        self.config = config if config is not None else HoldConfig()
+        self._positions = np.full((markers, 3), np.nan)
+        self._seen_s = np.full(markers, -math.inf)  # capture time of each held position
+        self._frame_s = -math.inf
+        self._fresh = False
+        self._held = np.zeros(markers, dtype=bool)
+        self._commanding = False
+        self._ever_commanded = False
+        self.counts: dict[str, int] = dict.fromkeys(("holds", "held_frames", "stops",
+                                                     "resumes"), 0)
+
+    @property
+    def commanding(self) -> bool:
+        """The latest decision (False before the first complete frame)."""
+        return self._commanding
+
+    def update(self, frame: MocapFrame) -> HeldFrame:
+        """Take a delivered frame and decide at its delivery time.
+
+        Args:
+            frame: The frame, with ``markers`` rows.
+
+        Returns:
+            The held positions and the decision at ``frame.delivered_s``.
+
+        Raises:
+            InputShapeError: the frame has another number of markers.
+        """
+        markers = len(self._seen_s)
+        if frame.positions.shape != (markers, 3) or frame.valid.shape != (markers,):
+            raise InputShapeError("HoldThenStop.update", "frame", frame.positions.shape,
+                                  (markers, 3))
+        valid = np.asarray(frame.valid, dtype=bool)
+        self._positions[valid] = frame.positions[valid]
+        self._seen_s[valid] = frame.time_s
+        was_held = bool(self._held.any())
+        self._held = ~valid & np.isfinite(self._seen_s)
+        if self._held.any():
+            self.counts["held_frames"] += 1
+            if not was_held:
+                self.counts["holds"] += 1
+        self._frame_s = frame.time_s
+        self._fresh = bool(valid.all())
+        return self._decide(frame.delivered_s)
+
+    def poll(self, time_s: float) -> HeldFrame:
+        """Re-evaluate the timeout at ``time_s`` [s] without a new frame (frames stopped)."""
+        if not math.isfinite(time_s):
+            raise NonFiniteInputError("HoldThenStop.poll", "time_s", time_s)
+        self._fresh = False
+        return self._decide(time_s)
+
+    def _decide(self, now_s: float) -> HeldFrame:
+        age = now_s - self._seen_s
+        commanding = bool(np.all(np.isfinite(age)) and np.max(age) <= self.config.timeout_s
+                          + _TIME_TOLERANCE_S)
+        if self._commanding and not commanding:
+            self.counts["stops"] += 1
+        elif commanding and not self._commanding and self._ever_commanded:
+            self.counts["resumes"] += 1
+        self._commanding = commanding
+        self._ever_commanded |= commanding
+        return HeldFrame(self._frame_s, _frozen(self._positions.copy()), self._fresh,
+                         _frozen(self._held.copy()), _frozen(age), commanding)
