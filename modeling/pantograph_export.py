@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import casadi as ca
 
 from modeling.pantograph import build_pantograph, inverse_kinematics_expression
@@ -22,7 +24,7 @@ from modeling.pantograph_loop import (
 )
 from modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
 from modeling.pantograph_plant import ENVIRONMENT_NAMES, build_plant_step
-from modeling.registry import ExportedFunction, Port, SystemExport, register_system
+from modeling.registry import ExportedFunction, Port, SystemExport, exported, register_system
 
 __all__ = ["pantograph_export"]
 
@@ -80,29 +82,7 @@ def pantograph_export() -> SystemExport:
     theta, thetadot, p = model.theta, model.thetadot, model.parameters
     position = ca.SX.sym("position", 2)
 
-    def export(
-        quantity: str,
-        summary: str,
-        reference: str,
-        inputs: tuple[tuple[Port, ca.SX], ...],
-        outputs: tuple[tuple[Port, ca.SX], ...],
-        hint: str,
-        repeatable: bool = False,
-        scan_inputs: tuple[str, ...] = (),
-    ) -> ExportedFunction:
-        return ExportedFunction(
-            repeatable=repeatable,
-            scan_inputs=scan_inputs,
-            system="pantograph",
-            quantity=quantity,
-            summary=summary,
-            reference=reference,
-            inputs=tuple(port for port, _ in inputs),
-            outputs=tuple(port for port, _ in outputs),
-            input_symbols=tuple(symbol for _, symbol in inputs),
-            output_expressions=tuple(expression for _, expression in outputs),
-            domain_hint=hint,
-        )
+    export = partial(exported, "pantograph")
 
     configuration = ((_THETA, theta), (_PARAMETERS, p))
     state = ((_THETA, theta), (_THETADOT, thetadot), (_PARAMETERS, p))

@@ -29,6 +29,7 @@ __all__ = [
     "Port",
     "SystemExport",
     "casadi_functions",
+    "exported",
     "register_system",
     "system",
     "systems",
@@ -166,6 +167,30 @@ class ExportedFunction:
             if op == ca.OP_CONST:
                 digest.update(float(function.instruction_constant(k)).hex().encode())
         return digest.hexdigest()
+
+
+def exported(
+    system: str,
+    quantity: str,
+    summary: str,
+    reference: str,
+    inputs: tuple[tuple[Port, ca.SX], ...],
+    outputs: tuple[tuple[Port, ca.SX], ...],
+    hint: str,
+    repeatable: bool = False,
+    scan_inputs: tuple[str, ...] = (),
+) -> ExportedFunction:
+    """An :class:`ExportedFunction` from (port, symbol) and (port, expression) pairs.
+
+    The shared constructor of the export modules: ``functools.partial(exported, "name")``.
+    """
+    return ExportedFunction(
+        system=system, quantity=quantity, summary=summary, reference=reference,
+        inputs=tuple(port for port, _ in inputs), outputs=tuple(port for port, _ in outputs),
+        input_symbols=tuple(symbol for _, symbol in inputs),
+        output_expressions=tuple(expression for _, expression in outputs),
+        domain_hint=hint, repeatable=repeatable, scan_inputs=scan_inputs,
+    )
 
 
 _FUNCTION_CACHE: dict[str, ca.Function] = {}

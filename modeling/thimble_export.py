@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import casadi as ca
+from functools import partial
 
-from modeling.registry import ExportedFunction, Port, SystemExport, register_system
+from modeling.registry import Port, SystemExport, exported, register_system
 from modeling.thimble import (
     DISPLACEMENT_RANGE,
     NEWTON_STEPS,
@@ -39,20 +39,7 @@ def thimble_export() -> SystemExport:
     """The thimble's functions: cable lengths, their Jacobian, the Newton inverse."""
     model = build_thimble()
 
-    def export(quantity: str, summary: str, reference: str,
-               inputs: tuple[tuple[Port, ca.SX], ...],
-               outputs: tuple[tuple[Port, ca.SX], ...], hint: str) -> ExportedFunction:
-        return ExportedFunction(
-            system="thimble",
-            quantity=quantity,
-            summary=summary,
-            reference=reference,
-            inputs=tuple(port for port, _ in inputs),
-            outputs=tuple(port for port, _ in outputs),
-            input_symbols=tuple(symbol for _, symbol in inputs),
-            output_expressions=tuple(expression for _, expression in outputs),
-            domain_hint=hint,
-        )
+    export = partial(exported, "thimble")
 
     configuration = ((_POSE, model.pose), (_GEOMETRY, model.geometry))
     functions = (

@@ -79,21 +79,20 @@ def _api_signature(exported: ExportedFunction) -> str:
     return f"int hc_{exported.name}({', '.join(arguments)})"
 
 
-def _api_definition(exported: ExportedFunction) -> str:
+def _work_arrays(exported: ExportedFunction) -> list[str]:
+    """Declarations of the kernel's argument, result and work arrays, on the stack."""
     function = exported.casadi_function()
-    sizes = {
-        "arg": max(1, function.sz_arg()),
-        "res": max(1, function.sz_res()),
-        "iw": max(1, function.sz_iw()),
-        "w": max(1, function.sz_w()),
-    }
+    return [f"  const casadi_real *arg[{max(1, function.sz_arg())}];",
+            f"  casadi_real *res[{max(1, function.sz_res())}];",
+            f"  casadi_int iw[{max(1, function.sz_iw())}];",
+            f"  casadi_real w[{max(1, function.sz_w())}];"]
+
+
+def _api_definition(exported: ExportedFunction) -> str:
     lines = [
         f"/* {exported.summary} ({exported.reference}) */",
         _api_signature(exported) + " {",
-        f"  const casadi_real *arg[{sizes['arg']}];",
-        f"  casadi_real *res[{sizes['res']}];",
-        f"  casadi_int iw[{sizes['iw']}];",
-        f"  casadi_real w[{sizes['w']}];",
+        *_work_arrays(exported),
         "  int status = HC_STATUS_OK;",
     ]
     for index, port in enumerate(exported.inputs):
@@ -140,15 +139,11 @@ def _repeat_signature(exported: ExportedFunction) -> str:
 
 
 def _repeat_definition(exported: ExportedFunction) -> str:
-    function = exported.casadi_function()
     state = exported.inputs[0]
     lines = [
         f"/* {exported.summary} Repeated `count` >= 1 times, the state fed back. */",
         _repeat_signature(exported) + " {",
-        f"  const casadi_real *arg[{max(1, function.sz_arg())}];",
-        f"  casadi_real *res[{max(1, function.sz_res())}];",
-        f"  casadi_int iw[{max(1, function.sz_iw())}];",
-        f"  casadi_real w[{max(1, function.sz_w())}];",
+        *_work_arrays(exported),
         f"  double current[{state.numel}];",
         "  long k;",
         "  int i, status = HC_STATUS_OK;",
@@ -185,16 +180,12 @@ def _scan_signature(exported: ExportedFunction) -> str:
 
 def _scan_definition(exported: ExportedFunction) -> str:
     """Body of ``hc_<name>_scan``: sequences advance by one step's size per iteration."""
-    function = exported.casadi_function()
     state = exported.inputs[0]
     lines = [
         f"/* {exported.summary} Scanned over `count` >= 1 steps: per-step inputs "
         f"{', '.join(exported.scan_inputs)} and every output but the state are (count, n). */",
         _scan_signature(exported) + " {",
-        f"  const casadi_real *arg[{max(1, function.sz_arg())}];",
-        f"  casadi_real *res[{max(1, function.sz_res())}];",
-        f"  casadi_int iw[{max(1, function.sz_iw())}];",
-        f"  casadi_real w[{max(1, function.sz_w())}];",
+        *_work_arrays(exported),
         f"  double current[{state.numel}];",
         "  long k;",
         "  int i, status = HC_STATUS_OK;",
