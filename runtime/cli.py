@@ -4,6 +4,8 @@ Subcommands:
     demo: the model's figures and paper P's four experiments with defaults, claims table.
     pantograph EXPERIMENT --out DIR: one experiment of paper P (force-generation, observer,
         force-feeling, positioning) or the settings sweep (sweep).
+    team EXPERIMENT --out DIR: one experiment of paper T (coop-translation, coop-rotation,
+        relative-approach).
 """
 
 from __future__ import annotations
@@ -48,6 +50,11 @@ def main(argv: list[str] | None = None) -> int:
     add_arguments(pantograph)
     pantograph.add_argument("--quick", action="store_true", help="sweep: a reduced grid")
     pantograph.set_defaults(run=_pantograph)
+    from runtime.team import cli as team_cli
+
+    team = commands.add_parser("team", help="paper T's experiments (i)-(iii)")
+    team_cli.add_arguments(team)
+    team.set_defaults(run=team_cli.main)
     arguments = parser.parse_args(argv)
     status: int = arguments.run(arguments)
     return status

@@ -1,0 +1,137 @@
+"""``haptic-codegen team ...``: paper T's experiments (i)-(iii) from the command line.
+
+    haptic-codegen team coop-translation --out DIR [--duration 16] [--seed 0]
+    haptic-codegen team coop-rotation --out DIR [--duration 6]
+    haptic-codegen team relative-approach --out DIR [--duration 4]
+    options: --plant-step 5e-4, --servo-bandwidth 12, --torque-noise 0.02,
+             --no-acceleration-compensation, --no-progress
+
+Each writes ``DIR/summary.json`` (metrics with SI units in their names, the paper's numbers,
+the fault counts, the figure names), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
+format of :mod:`runtime.log`) and the figures ``DIR/*.png``. ``--duration`` is the logged
+motion of (i) and (ii) and the manipulation phase of (iii) [s]. Wire it into a parent parser
+with :func:`add_arguments` (which adds the ``experiment`` positional) and :func:`main`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from runtime.progress import ProgressBar
+from runtime.team import experiments
+from runtime.team.arms import ServoConfig, facing_pair
+from runtime.team.simulation import TeamSimulationConfig
+
+__all__ = ["DEFAULT_DURATIONS_S", "EXPERIMENTS", "add_arguments", "base_config", "main",
+           "run_experiment", "write_result"]
+
+EXPERIMENTS: dict[str, Callable[..., experiments.ExperimentResult]] = {
+    "coop-translation": experiments.cooperative_translation,
+    "coop-rotation": experiments.cooperative_rotation,
+    "relative-approach": experiments.relative_approach,
+}
+#: Default --duration of each experiment [s] (paper T Figs. 7-9).
+DEFAULT_DURATIONS_S = {"coop-translation": 16.0, "coop-rotation": 6.0, "relative-approach": 4.0}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``experiment`` positional and the options of the team experiments."""
+    servo, defaults = ServoConfig(), TeamSimulationConfig(duration_s=1.0)
+    parser.add_argument("experiment", choices=tuple(EXPERIMENTS))
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="logged duration [s]: the motion of coop-translation (default 16) "
+                             "and coop-rotation (6), the manipulation phase of "
+                             "relative-approach (4)")
+    parser.add_argument("--seed", type=int, default=defaults.seed,
+                        help="seed of the joint-torque noise")
+    parser.add_argument("--plant-step", type=float, default=defaults.plant_step_s,
+                        help="integration step [s], a divisor of 1 ms")
+    parser.add_argument("--servo-bandwidth", type=float, default=servo.bandwidth_hz,
+                        help="joint servo bandwidth [Hz]")
+    parser.add_argument("--torque-noise", type=float, default=servo.torque_noise_std_nm,
+                        help="joint-torque sensor noise, standard deviation [N m]")
+    parser.add_argument("--no-acceleration-compensation", action="store_true",
+                        help="neglect M qddot in the wrench estimate")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def base_config(arguments: argparse.Namespace) -> TeamSimulationConfig:
+    """The TeamSimulationConfig the options describe (the experiment sets the rest)."""
+    servo = ServoConfig(bandwidth_hz=arguments.servo_bandwidth,
+                        torque_noise_std_nm=arguments.torque_noise)
+    return TeamSimulationConfig(
+        duration_s=1.0, arms=facing_pair(servo), plant_step_s=arguments.plant_step,
+        seed=arguments.seed,
+        acceleration_compensation=not arguments.no_acceleration_compensation)
+
+
+def run_experiment(name: str, base: TeamSimulationConfig | None = None,
+                   duration_s: float | None = None, show_progress: bool = True
+                   ) -> experiments.ExperimentResult:
+    """Run one experiment by its CLI name.
+
+    Args:
+        name: A key of :data:`EXPERIMENTS`.
+        base: Arms, gains, seed and step of the runs (default TeamSimulationConfig()).
+        duration_s: --duration [s], or None for :data:`DEFAULT_DURATIONS_S`.
+        show_progress: Draw a progress bar on a terminal.
+
+    Returns:
+        The experiment's result.
+    """
+    duration = DEFAULT_DURATIONS_S[name] if duration_s is None else duration_s
+    bar = ProgressBar(name, enabled=None if show_progress else False)
+    if name == "relative-approach":
+        result = experiments.relative_approach(base, manipulation_s=duration, progress=bar)
+    else:
+        result = EXPERIMENTS[name](base, duration_s=duration, progress=bar)
+    bar.close()
+    return result
+
+
+def _json_default(value: object) -> object:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def write_result(result: experiments.ExperimentResult, out: Path,
+                 configuration: dict[str, object] | None = None) -> Path:
+    """Write summary.json, the logs and the figures of a result into ``out``; return the JSON."""
+    out.mkdir(parents=True, exist_ok=True)
+    for label, log in result.logs.items():
+        log.save(out / "logs" / label)
+    figures = [path.name for path in experiments.save_figures(result, out)]
+    summary = {"experiment": result.name, "metrics": result.summary,
+               "fault_counts": result.fault_counts, "figures": figures,
+               "configuration": configuration or {}}
+    path = out / "summary.json"
+    path.write_text(json.dumps(summary, indent=2, sort_keys=True, default=_json_default) + "\n")
+    return path
+
+
+def main(arguments: argparse.Namespace) -> int:
+    """Entry of ``haptic-codegen team <experiment>``."""
+    duration = (DEFAULT_DURATIONS_S[arguments.experiment] if arguments.duration is None
+                else arguments.duration)
+    base = base_config(arguments)
+    result = run_experiment(arguments.experiment, base, duration,
+                            show_progress=not arguments.no_progress)
+    configuration = {
+        "duration_s": duration, "seed": base.seed, "plant_step_s": base.plant_step_s,
+        "control_period_s": base.control_period_s,
+        "servo": asdict(base.arms[0].servo), "ik": asdict(base.arms[0].ik),
+        "cooperative_gains": asdict(base.cooperative), "relative_gains": asdict(base.relative),
+        "pads": asdict(base.pads), "box": asdict(base.box) if base.box else None,
+        "acceleration_compensation": base.acceleration_compensation}
+    print(write_result(result, arguments.out, configuration))
+    return 0
