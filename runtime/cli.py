@@ -5,7 +5,8 @@ Subcommands:
     pantograph EXPERIMENT --out DIR: one experiment of paper P (force-generation, observer,
         force-feeling, positioning) or the settings sweep (sweep).
     team EXPERIMENT --out DIR: one experiment of paper T (coop-translation, coop-rotation,
-        relative-approach).
+        relative-approach, pick-and-place).
+    study run --out DIR: the simulated user study (4 groups x subjects x trials).
 """
 
 from __future__ import annotations
@@ -55,6 +56,11 @@ def main(argv: list[str] | None = None) -> int:
     team = commands.add_parser("team", help="paper T's experiments (i)-(iii)")
     team_cli.add_arguments(team)
     team.set_defaults(run=team_cli.main)
+    from runtime.study import cli as study_cli
+
+    study = commands.add_parser("study", help="paper T's simulated user study")
+    study_cli.add_arguments(study)
+    study.set_defaults(run=study_cli.main)
     arguments = parser.parse_args(argv)
     status: int = arguments.run(arguments)
     return status

@@ -91,3 +91,15 @@ def test_bad_study_sizes_name_the_field() -> None:
     with pytest.raises(ConfigurationError, match="'groups'"):
         StudyConfig(groups=("NF", "XX"))
     assert set(GROUPS) == {"NF", "DF", "CF", "BF"}
+
+
+def test_paper_comparison_lists_the_printed_f_tests(tmp_path: Path) -> None:
+    from runtime.study.cli import paper_comparison
+
+    records = run_trials(tmp_path, StudyConfig(subjects=4, trials=2, seed=3, jobs=1),
+                         synthetic_trial, show_progress=False)
+    rows = paper_comparison(analyse(records))
+    assert [row["measure"] for row in rows] == ["mean_relative_force", "max_relative_force",
+                                                "power_effort", "work", "absement"]
+    assert rows[0]["paper_F"] == 4.2416 and rows[0]["paper_p_consistent_with_F"]
+    assert rows[0]["simulated_df"] == [3, 12]

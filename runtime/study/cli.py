@@ -1,0 +1,61 @@
+"""``haptic-codegen study run --out DIR``: the simulated user study of paper T (SPEC 2.5).
+
+Writes ``DIR/trials.csv`` (one row per trial, appended as trials finish, so an interrupted
+study resumes), ``DIR/summary.json`` (F, p and d per measure, pairwise Tukey results,
+exclusions, the hypotheses H1-H3, and paper T's printed F/p beside ours) and the figures
+``DIR/measures.png`` and ``DIR/learning.png`` (paper T Figs. 12-13 style).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from runtime.study.analysis import analyse, save_figures, write_summary
+from runtime.study.runner import StudyConfig, run_trials
+from runtime.study.statistics import check_paper_t
+
+__all__ = ["add_arguments", "main", "paper_comparison"]
+
+#: paper T's measures in the order of its printed F tests, by our measure names.
+_PAPER_ORDER = ("mean_relative_force", "max_relative_force", "power_effort", "work", "absement")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``study run``."""
+    parser.add_argument("action", choices=("run",))
+    parser.add_argument("--out", type=Path, required=True, help="study folder")
+    parser.add_argument("--subjects", type=int, default=12, help="per group")
+    parser.add_argument("--trials", type=int, default=10, help="per subject")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=2, help="processes")
+
+
+def paper_comparison(summary: dict[str, object]) -> list[dict[str, object]]:
+    """Paper T's printed F (3, 44) and p beside the simulated ones, per measure."""
+    measures = summary["measures"]
+    rows = []
+    for name, (printed, verdict) in zip(_PAPER_ORDER, check_paper_t(), strict=True):
+        ours = measures[name]  # type: ignore[index]
+        rows.append({"measure": name, "paper_F": float(printed.printed_f),
+                     "paper_p": printed.printed_p, "paper_p_consistent_with_F": verdict.consistent,
+                     "paper_d": float(printed.printed_d), "simulated_F": ours["f_statistic"],
+                     "simulated_p": ours["p_value"],
+                     "simulated_df": [ours["df_between"], ours["df_within"]]})
+    return rows
+
+
+def main(arguments: argparse.Namespace) -> int:
+    """Entry of ``haptic-codegen study run``."""
+    from runtime.study.trial import run_trial
+
+    config = StudyConfig(subjects=arguments.subjects, trials=arguments.trials,
+                         seed=arguments.seed, jobs=arguments.jobs)
+    records = run_trials(arguments.out, config, run_trial)
+    summary = analyse(records)
+    summary["paper_comparison"] = paper_comparison(summary)
+    summary["configuration"] = {"subjects": config.subjects, "trials": config.trials,
+                                "seed": config.seed}
+    save_figures(records, arguments.out)
+    print(write_summary(summary, arguments.out))
+    return 0
