@@ -6,7 +6,7 @@ import json
 import platform
 from pathlib import Path
 
-from bench import allocator_calls, arm_calls, model_calls, pantograph_loop
+from bench import allocator_calls, arm_calls, model_calls, pantograph_loop, team_tick
 
 
 def main() -> None:
@@ -37,6 +37,11 @@ def main() -> None:
         step_us = float(row["plant_step_s"]) * 1e6  # type: ignore[arg-type]
         print(f"| {row['path']}: {row['rate_hz']:.0f} Hz control, RK4 step {step_us:.0f} us | "
               f"{float(row['real_time_factor']):.1f}x |")  # type: ignore[arg-type]
+    results["team_tick"] = team_tick.measure()
+    print("\n| robot-team tick part | time per tick |")
+    print("|---|---:|")
+    for row in results["team_tick"]:
+        print(f"| {row['part']} | {float(row['us_per_tick']):.0f} us |")  # type: ignore[arg-type]
     results["allocator_calls"] = allocator_calls.measure()
     print("\n| thimble-force allocator | setting | time per solve | max error vs DAQP |")
     print("|---|---|---:|---:|")
