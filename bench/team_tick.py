@@ -32,14 +32,14 @@ def _median_us(samples: list[float]) -> float:
 def measure(ticks: int = 400) -> list[dict[str, object]]:
     """Rows (part, median us per tick)."""
     simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0))
-    plant = simulation._plant  # noqa: SLF001 (timing apart)
+    plant = simulation._plant
     controller, plant_times = [], []
     for k in range(ticks):
-        simulation._plant = lambda *args: None  # type: ignore[method-assign,assignment]  # noqa: SLF001
+        simulation._plant = lambda *args: None  # type: ignore[method-assign,assignment]
         start = time.perf_counter()
         simulation.tick(k * 1e-3)
         controller.append(time.perf_counter() - start)
-        simulation._plant = plant  # type: ignore[method-assign]  # noqa: SLF001
+        simulation._plant = plant  # type: ignore[method-assign]
         start = time.perf_counter()
         plant([arm.flange_pose(q) for arm, q in zip(simulation.arms, simulation.q, strict=True)],
               [arm.jacobian(q) for arm, q in zip(simulation.arms, simulation.q, strict=True)],
