@@ -3,6 +3,7 @@
     haptic-codegen team coop-translation --out DIR [--duration 16] [--seed 0]
     haptic-codegen team coop-rotation --out DIR [--duration 6]
     haptic-codegen team relative-approach --out DIR [--duration 4]
+    haptic-codegen team pick-and-place --out DIR [--feedback DF]   (experiment (iv))
     options: --plant-step 5e-4, --servo-bandwidth 12, --torque-noise 0.02,
              --no-acceleration-compensation, --no-progress
 
@@ -24,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from runtime.progress import ProgressBar
-from runtime.team import experiments
+from runtime.team import experiments, pick_and_place
 from runtime.team.arms import ServoConfig, facing_pair
 from runtime.team.simulation import TeamSimulationConfig
 
@@ -35,9 +36,11 @@ EXPERIMENTS: dict[str, Callable[..., experiments.ExperimentResult]] = {
     "coop-translation": experiments.cooperative_translation,
     "coop-rotation": experiments.cooperative_rotation,
     "relative-approach": experiments.relative_approach,
+    "pick-and-place": pick_and_place.pick_and_place,
 }
 #: Default --duration of each experiment [s] (paper T Figs. 7-9).
-DEFAULT_DURATIONS_S = {"coop-translation": 16.0, "coop-rotation": 6.0, "relative-approach": 4.0}
+DEFAULT_DURATIONS_S = {"coop-translation": 16.0, "coop-rotation": 6.0, "relative-approach": 4.0,
+                       "pick-and-place": 0.0}  # (iv): the operator's task sets its duration
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -60,6 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-acceleration-compensation", action="store_true",
                         help="neglect M qddot in the wrench estimate")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--feedback", choices=("NF", "DF", "CF", "BF"), default="DF",
+                        help="feedback type of pick-and-place (experiment (iv))")
 
 
 def base_config(arguments: argparse.Namespace) -> TeamSimulationConfig:
@@ -73,8 +78,8 @@ def base_config(arguments: argparse.Namespace) -> TeamSimulationConfig:
 
 
 def run_experiment(name: str, base: TeamSimulationConfig | None = None,
-                   duration_s: float | None = None, show_progress: bool = True
-                   ) -> experiments.ExperimentResult:
+                   duration_s: float | None = None, show_progress: bool = True,
+                   feedback: str = "DF") -> experiments.ExperimentResult:
     """Run one experiment by its CLI name.
 
     Args:
@@ -82,6 +87,7 @@ def run_experiment(name: str, base: TeamSimulationConfig | None = None,
         base: Arms, gains, seed and step of the runs (default TeamSimulationConfig()).
         duration_s: --duration [s], or None for :data:`DEFAULT_DURATIONS_S`.
         show_progress: Draw a progress bar on a terminal.
+        feedback: Feedback type of pick-and-place (ignored by the others).
 
     Returns:
         The experiment's result.
@@ -90,6 +96,8 @@ def run_experiment(name: str, base: TeamSimulationConfig | None = None,
     bar = ProgressBar(name, enabled=None if show_progress else False)
     if name == "relative-approach":
         result = experiments.relative_approach(base, manipulation_s=duration, progress=bar)
+    elif name == "pick-and-place":
+        result = pick_and_place.pick_and_place(base, feedback=feedback, progress=bar)
     else:
         result = EXPERIMENTS[name](base, duration_s=duration, progress=bar)
     bar.close()
@@ -110,7 +118,9 @@ def write_result(result: experiments.ExperimentResult, out: Path,
     out.mkdir(parents=True, exist_ok=True)
     for label, log in result.logs.items():
         log.save(out / "logs" / label)
-    figures = [path.name for path in experiments.save_figures(result, out)]
+    drawn = (pick_and_place.save_figure(result, out) if result.name == "pick-and-place"
+             else experiments.save_figures(result, out))
+    figures = [path.name for path in drawn]
     summary = {"experiment": result.name, "metrics": result.summary,
                "fault_counts": result.fault_counts, "figures": figures,
                "configuration": configuration or {}}
@@ -125,7 +135,8 @@ def main(arguments: argparse.Namespace) -> int:
                 else arguments.duration)
     base = base_config(arguments)
     result = run_experiment(arguments.experiment, base, duration,
-                            show_progress=not arguments.no_progress)
+                            show_progress=not arguments.no_progress,
+                            feedback=arguments.feedback)
     configuration = {
         "duration_s": duration, "seed": base.seed, "plant_step_s": base.plant_step_s,
         "control_period_s": base.control_period_s,

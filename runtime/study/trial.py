@@ -1,0 +1,99 @@
+"""The user study's trial function: one simulated pick-and-place trial (paper T section V-C).
+
+:func:`run_trial` maps a :class:`~runtime.study.runner.TrialSpec` to a
+:class:`~runtime.study.runner.TrialRecord`: it runs :func:`runtime.team.pick_and_place.
+study_trial` for the group's feedback type with the subject's parameters and the trial's
+seed, computes the measures of eqs. 25-28 (:func:`runtime.study.measures.trial_measures`,
+the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
+analysis"), in this order of precedence:
+
+* ``lost_tracking``: the marker tracking was lost (the hold-then-stop policy stopped
+  commanding, SPEC 5);
+* ``closed_before_lifting``: thumb and index were too close (connected) before the lift: the
+  measured virtual-object radius collapsed to the fingers-touching radius, or the operator's
+  fingers touched while closing;
+* ``dropped``: the box dropped (the slip force ~9 N was undershot).
+
+An excluded trial keeps its measures when they can be computed (NaN otherwise) and names its
+reason; the statistics skip it.
+
+Speed (the full study is 480 trials on 2 cores within 30 minutes, so <= 3 s wall a trial):
+the trial runs the team at a 2 ms control period with a 2 ms plant step (one semi-implicit
+Euler step a period) instead of the experiments' 1 kHz with 0.5 ms steps, and the thimble
+devices at 250 Hz (``thimble_every=2``); the operator's task lasts 5.5-7 s. Measured here
+(12 trials, the other core busy): 2.2-2.9 s wall a trial (DF and BF the longest), against
+~7 s at 1 kHz / 0.5 ms. Trade-off: the box-pad contact (200 rad/s, omega dt = 0.4) stays
+inside the stability bound, but the pads chatter between stick and slip far more often
+(pad-slip ticks ~54 % of the ticks against 1.6 % at 0.5 ms) and the grip differs: the same DF
+run holds 21.7 N in transport at 2 ms against 19.2 N at 1 kHz / 0.5 ms (+13 %; the group
+comparison shares the bias). The measures are computed on the series decimated to 100 Hz
+(every 5th tick), well above the 6 Hz filter.
+"""
+
+from __future__ import annotations
+
+import math
+
+from runtime.study.measures import trial_measures
+from runtime.study.runner import TrialRecord, TrialSpec
+from runtime.team.feedback_mapping import FeedbackType
+from runtime.team.pick_and_place import TrialSeries, study_trial
+from runtime.team.simulation import TeamSimulationConfig
+
+__all__ = ["TRIAL_BASE", "exclusion", "record_from_series", "run_trial"]
+
+#: The study's fast team configuration (module docstring: 2 ms period and plant step).
+TRIAL_BASE = TeamSimulationConfig(duration_s=1.0, control_period_s=2e-3, plant_step_s=2e-3)
+_DECIMATION = 5  # 2 ms ticks -> 100 Hz series
+_THIMBLE_EVERY = 2  # thimble device at 250 Hz
+
+
+def exclusion(series: TrialSeries) -> str:
+    """The exclusion reason of a trial ("" when valid), in the order of the module docstring."""
+    if series.lost_tracking:
+        return "lost_tracking"
+    if series.closed_before_lifting:
+        return "closed_before_lifting"
+    if series.dropped:
+        return "dropped"
+    return ""
+
+
+def record_from_series(spec: TrialSpec, series: TrialSeries) -> TrialRecord:
+    """The TrialRecord of a trial's series: measures (paper forms) and exclusion.
+
+    Args:
+        spec: The trial's key and parameters.
+        series: Its series (:func:`runtime.team.pick_and_place.study_trial`).
+
+    Returns:
+        The record; NaN measures where a window was not reached.
+    """
+    reason = exclusion(series)
+    duration = float(series.time[-1] - series.time[0]) if series.time.size > 1 else math.nan
+    values = [math.nan] * 5
+    if series.lifting_window is not None and series.manipulation_window is not None:
+        measures = trial_measures(series.time, series.relative_force, series.velocity,
+                                  series.measured_force, series.position,
+                                  lifting_window=series.lifting_window,
+                                  manipulation_window=series.manipulation_window)
+        values = [measures.mean_relative_force, measures.max_relative_force,
+                  measures.power_effort, measures.work, measures.absement]
+    return TrialRecord(group=spec.group, subject=spec.subject, trial=spec.trial,
+                       excluded=reason, mean_relative_force_N=values[0],
+                       max_relative_force_N=values[1], power_effort_W=values[2],
+                       work_J=values[3], absement_m_s=values[4], duration_s=duration)
+
+
+def run_trial(spec: TrialSpec) -> TrialRecord:
+    """One trial of the study (module docstring); module-level so that it pickles.
+
+    Args:
+        spec: Group (feedback type), subject, trial index, seed and subject parameters.
+
+    Returns:
+        The trial's record.
+    """
+    series = study_trial(spec.parameters, FeedbackType[spec.group], spec.trial, spec.seed,
+                         base=TRIAL_BASE, decimation=_DECIMATION, thimble_every=_THIMBLE_EVERY)
+    return record_from_series(spec, series)

@@ -1,0 +1,104 @@
+"""Pick and place with the simulated operator in the loop (paper T section V; SPEC 2.5)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import fields
+
+import numpy as np
+import pytest
+
+from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from runtime.study.runner import TrialRecord, TrialSpec, subject_parameters
+from runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
+from runtime.team.feedback_mapping import FeedbackType
+from runtime.team.operator import Operator, Phase
+from runtime.team.pick_and_place import REFERENCE_SUBJECT, pick_and_place, study_trial
+
+
+def _spec(group: str, subject: int = 0, trial: int = 0) -> TrialSpec:
+    return TrialSpec(group, subject, trial, 1234 + subject * 10 + trial,
+                     subject_parameters(0, group, subject))
+
+
+@pytest.fixture(scope="module")
+def records() -> dict[str, tuple[TrialRecord, float]]:
+    out = {}
+    for group in ("NF", "DF", "CF", "BF"):
+        start = time.perf_counter()
+        record = run_trial(_spec(group))
+        out[group] = (record, time.perf_counter() - start)
+    return out
+
+
+def test_operator_phases_in_order_without_the_team() -> None:
+    # a synthetic felt force: contact after 1 s, rising 1 N/s (DF target ~2 N is reached)
+    operator = Operator(REFERENCE_SUBJECT, FeedbackType.DF, trial=0, seed=3)
+    seen: list[Phase] = []
+    apertures: list[float] = []
+    for k in range(12000):
+        t = k * 1e-3
+        operator.step(t, max(t - 1.0, 0.0) * 1.0 if operator.phase <= Phase.CLOSE else 2.0)
+        if not seen or seen[-1] != operator.phase:
+            seen.append(operator.phase)
+        apertures.append(operator.aperture_m)
+    assert seen == list(Phase)  # every phase, each once, in order
+    times = [operator.phase_times[phase] for phase in Phase]
+    assert times == sorted(times)
+    assert min(apertures) < apertures[int(0.4e3)]  # closed after the reach
+    assert apertures[-1] > min(apertures)  # opened at the release
+
+
+def test_feedback_lowers_the_grip_against_no_feedback(
+        records: dict[str, tuple[TrialRecord, float]]) -> None:
+    # H1 direction, same subject parameters and seed: measured DF ~12 N vs NF ~17 N mean
+    nf, df = records["NF"][0], records["DF"][0]
+    assert df.mean_relative_force_N < nf.mean_relative_force_N - 2.0
+    assert df.max_relative_force_N < nf.max_relative_force_N - 5.0
+
+
+def test_run_trial_gives_a_complete_record_per_group(
+        records: dict[str, tuple[TrialRecord, float]]) -> None:
+    for group, (record, wall) in records.items():
+        assert record.group == group and record.subject == 0 and record.trial == 0
+        assert record.excluded in ("", "lost_tracking", "closed_before_lifting", "dropped")
+        for item in fields(TrialRecord):
+            value = getattr(record, item.name)
+            if isinstance(value, float):
+                assert math.isfinite(value), (group, item.name)
+        assert 4.0 < record.duration_s < 10.0
+        assert record.max_relative_force_N > 9.0  # above the slip force: it lifted
+        assert wall < 6.0  # ~2.5 s here; generous for a loaded CI machine
+
+
+def test_same_spec_same_record(records: dict[str, tuple[TrialRecord, float]]) -> None:
+    assert run_trial(_spec("DF")) == records["DF"][0]
+
+
+def test_dropout_longer_than_the_timeout_is_lost_tracking() -> None:
+    spec = _spec("DF")
+    schedule = FaultSchedule([Fault(FaultKind.DROPOUT, 3.0, 3.25)])  # 250 ms > 100 ms timeout
+    series = study_trial(spec.parameters, FeedbackType.DF, spec.trial, spec.seed,
+                         base=TRIAL_BASE, mocap_faults=schedule, thimble_every=2)
+    assert series.faults["mocap_stops"] >= 1
+    assert record_from_series(spec, series).excluded == "lost_tracking"
+    short = FaultSchedule([Fault(FaultKind.DROPOUT, 3.0, 3.05)])  # 50 ms: held, not stopped
+    series = study_trial(spec.parameters, FeedbackType.DF, spec.trial, spec.seed,
+                         base=TRIAL_BASE, mocap_faults=short, thimble_every=2)
+    assert series.faults["mocap_holds"] >= 1 and series.faults["mocap_stops"] == 0
+    assert record_from_series(spec, series).excluded != "lost_tracking"
+
+
+def test_experiment_iv_summary_keys() -> None:
+    result = pick_and_place(TRIAL_BASE, feedback="DF")
+    summary = result.summary
+    for key in ("coop_velocity_error_mean_mps", "paper_coop_velocity_error_mean_mps",
+                "grip_force_plateau_N", "mocap_holds", "mocap_stops", "link_losses",
+                "allocator_fallbacks", "object_drop", "torque_limit", "joint_limit"):
+        assert key in summary, key
+    error = np.asarray(summary["coop_velocity_error_mean_mps"])
+    assert error.shape == (3,) and np.all(np.isfinite(error))
+    assert 15.0 < float(summary["grip_force_plateau_N"]) < 35.0  # type: ignore[arg-type]
+    log = result.logs["pick_and_place"]
+    assert log.units["grip_force"] == "N" and log.units["aperture"] == "m"
