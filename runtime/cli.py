@@ -15,6 +15,8 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["main"]
 
 
@@ -25,8 +27,30 @@ def _demo(arguments: argparse.Namespace) -> int:
     print(model_summary.format_table(model_summary.pantograph_summary()))
     print()
     print(run_demo(arguments.out))
+    print()
+    print(_team_demo(arguments.out / "team"))
     print(f"\nlogs, summaries and figures in {arguments.out}")
     return 0
+
+
+def _team_demo(out: Path) -> str:
+    """Short runs of paper T's experiments (i)-(iv); their headline metrics."""
+    from runtime.team.cli import run_experiment, write_result
+
+    short = {"coop-translation": 4.0, "coop-rotation": 3.0, "relative-approach": 1.0,
+             "pick-and-place": None}
+    keys = {"coop-translation": "coop_velocity_error_mean_mps",
+            "coop-rotation": "coop_angular_velocity_error_mean_radps",
+            "relative-approach": "grip_force_plateau_N",
+            "pick-and-place": "coop_velocity_error_mean_mps"}
+    lines = ["paper T experiment (short run)   metric                                  simulated"]
+    for name, duration in short.items():
+        result = run_experiment(name, None, duration)
+        write_result(result, out / name)
+        value = result.summary.get(keys[name])
+        shown = (np.array2string(np.asarray(value), precision=2) if value is not None else "-")
+        lines.append(f"{name:<32} {keys[name]:<39} {shown}")
+    return "\n".join(lines)
 
 
 def _pantograph(arguments: argparse.Namespace) -> int:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import fields
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -102,3 +103,20 @@ def test_experiment_iv_summary_keys() -> None:
     assert 15.0 < float(summary["grip_force_plateau_N"]) < 35.0  # type: ignore[arg-type]
     log = result.logs["pick_and_place"]
     assert log.units["grip_force"] == "N" and log.units["aperture"] == "m"
+
+
+def test_a_reduced_study_of_real_trials_runs_end_to_end(tmp_path: Path) -> None:
+    """4 groups x 2 subjects x 1 trial of the real pick-and-place, in 2 processes."""
+    from runtime.study.analysis import analyse
+    from runtime.study.runner import StudyConfig, run_trials
+    from runtime.study.trial import run_trial
+
+    records = run_trials(tmp_path, StudyConfig(subjects=2, trials=1, seed=0, jobs=2), run_trial,
+                         show_progress=False)
+    assert len(records) == 8 and {r.group for r in records} == {"NF", "DF", "CF", "BF"}
+    summary = analyse(records)
+    assert summary["trials"] == 8
+    assert summary["valid_trials"] + sum(summary["excluded"].values()) == 8  # type: ignore[attr-defined]
+    if summary["valid_trials"] == 8:
+        grip = summary["measures"]["mean_relative_force"]  # type: ignore[index]
+        assert (grip["df_between"], grip["df_within"]) == (3, 4)

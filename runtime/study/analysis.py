@@ -5,7 +5,9 @@ out; each subject's valid trials are averaged; the 4 groups' subject means go to
 ANOVA (F(3, 44) for 12 subjects per group), Tukey-Kramer and Cohen's d
 (:mod:`runtime.study.statistics`). The hypotheses of paper T: H1 feedback lowers the grip
 force (mean and max relative force), H2 feedback lowers the effort (power, work), H3 feedback
-improves the placement (absement).
+improves the placement (absement). A hypothesis is supported by a feedback group when the
+ANOVA is significant and the group's Tukey pair with NF is significant in the hypothesised
+direction for every measure of the hypothesis.
 """
 
 from __future__ import annotations
@@ -58,15 +60,23 @@ def analyse(records: list[TrialRecord], groups: tuple[str, ...] = GROUPS) -> dic
         measures[measure] = entry
     verdicts = {}
     for name, (names, claim) in HYPOTHESES.items():
-        supported = True
-        for measure in names:
-            entry = measures[measure]
-            means = dict(zip(entry["group_names"], entry["group_means"], strict=True))  # type: ignore[call-overload]
-            lower_with_feedback = all(means[g] < means["NF"] for g in groups if g != "NF")
-            supported = supported and float(entry["p_value"]) < 0.05 and lower_with_feedback  # type: ignore[arg-type]
-        verdicts[name] = {"claim": claim, "measures": names, "supported": bool(supported)}
+        supporting = [group for group in groups if group != "NF"
+                      and all(_significantly_below_nf(measures[m], group) for m in names)]
+        verdicts[name] = {"claim": claim, "measures": names, "supported_by": supporting,
+                          "supported": bool(supporting)}
     return {"trials": len(records), "valid_trials": len(valid),
             "excluded": dict(exclusions), "measures": measures, "hypotheses": verdicts}
+
+
+def _significantly_below_nf(entry: dict[str, object], group: str) -> bool:
+    """ANOVA p < 0.05 and the Tukey pair (NF, group) significant with group's mean lower."""
+    if not float(entry["p_value"]) < 0.05:  # type: ignore[arg-type]
+        return False
+    for pair in entry["pairwise"]:  # type: ignore[attr-defined]
+        if {pair["first"], pair["second"]} == {"NF", group}:
+            below = (pair["mean_difference"] > 0) == (pair["first"] == "NF")
+            return bool(pair["p_value"] < 0.05 and below)
+    return False
 
 
 def write_summary(summary: dict[str, object], out: Path) -> Path:
