@@ -48,7 +48,8 @@ def _team_demo(out: Path) -> str:
         result = run_experiment(name, None, duration)
         write_result(result, out / name)
         value = result.summary.get(keys[name])
-        shown = (np.array2string(np.asarray(value), precision=2) if value is not None else "-")
+        shown = "-" if value is None else np.array2string(
+            np.asarray(value, dtype=float), formatter={"float_kind": lambda x: f"{x:.2e}"})
         lines.append(f"{name:<32} {keys[name]:<39} {shown}")
     return "\n".join(lines)
 
