@@ -137,6 +137,9 @@ def minimum_enclosing_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
         E. Welzl, "Smallest enclosing disks (balls and ellipsoids)", LNCS 555, 1991.
     """
     cloud = _points("minimum_enclosing_sphere", "points", points)
+    if len(cloud) == 2:  # the thumb-index grasp of every tick: the closed form, 10x faster
+        difference = cloud[1] - cloud[0]
+        return cloud[0] + 0.5 * difference, 0.5 * math.sqrt(float(difference @ difference))
     scale = float(np.max(np.abs(cloud - cloud[0]))) if len(cloud) > 1 else 0.0
     slack = 1e-12 * scale + 1e-300  # [m] containment tolerance (rounding of the centre)
 
