@@ -1,7 +1,8 @@
 """Command-line interface ``haptic-codegen``.
 
 Subcommands:
-    demo: the model's figures and paper P's four experiments with defaults, claims table.
+    demo: the model's figures, paper P's four experiments with defaults (claims table), and
+        short runs of paper T's experiments (i)-(iv).
     pantograph EXPERIMENT --out DIR: one experiment of paper P (force-generation, observer,
         force-feeling, positioning) or the settings sweep (sweep).
     team EXPERIMENT --out DIR: one experiment of paper T (coop-translation, coop-rotation,
@@ -65,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="haptic-codegen", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
-    demo = commands.add_parser("demo", help="model figures and paper P's experiments")
+    demo = commands.add_parser("demo", help="model figures and both papers' experiments")
     demo.add_argument("--out", type=Path, default=Path("out/demo"))
     demo.set_defaults(run=_demo)
     pantograph = commands.add_parser("pantograph", help="paper P's experiments")
