@@ -58,7 +58,7 @@ from runtime.team.feedback_mapping import (
 )
 from runtime.team.mocap import HoldConfig, HoldThenStop, MocapConfig, MotionCapture
 from runtime.team.operator import Operator, OperatorConfig, Phase
-from runtime.team.simulation import TeamSimulation, TeamSimulationConfig, _new_log
+from runtime.team.simulation import TeamSimulation, TeamSimulationConfig, new_team_log
 from runtime.team.thimble_device import (
     LinkConfig,
     ThimbleDevice,
@@ -217,7 +217,7 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
         simulation.tick((k - round(sim_config.settle_s / period)) * period)
     ticks = round(config.max_duration_s / period)
     feedback_every = max(1, round(1.0 / (config.link.rate_hz * period)))
-    log = _new_log(ticks, 2)
+    log = new_team_log(ticks, 2)
     _add_operator_columns(log)
     felt, desired_index, radius, commanding = 0.0, 0.0, math.nan, 0.0
     held_positions: np.ndarray | None = None

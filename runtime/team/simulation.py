@@ -58,7 +58,7 @@ from runtime.team.impedance import (
 )
 
 __all__ = ["CommandProfile", "SimulationResult", "TeamSimulation", "TeamSimulationConfig",
-           "hold_still", "simulate"]
+           "hold_still", "new_team_log", "simulate"]
 
 #: t [s] -> (v_c^d (6,) [m/s | rad/s], v_r^d (6(N-1),)), world components.
 CommandProfile = Callable[[float], tuple[np.ndarray, np.ndarray]]
@@ -155,7 +155,8 @@ class SimulationResult:
     stopped_early: bool
 
 
-def _new_log(rows: int, robots: int) -> RunLog:
+def new_team_log(rows: int, robots: int) -> RunLog:
+    """The RunLog that :meth:`TeamSimulation.tick` writes into: ``rows`` ticks, N robots."""
     log = RunLog(rows)
     pairs = 3 * (robots - 1)
     for name, unit, width in (
@@ -367,7 +368,7 @@ def simulate(config: TeamSimulationConfig, progress: Callable[[int, int], None] 
     simulation = TeamSimulation(config)
     period = config.control_period_s
     settle, ticks = round(config.settle_s / period), round(config.duration_s / period)
-    log = _new_log(ticks, 2)
+    log = new_team_log(ticks, 2)
     stopped_early = False
     for k in range(settle + ticks):
         row = k - settle
