@@ -50,13 +50,44 @@ def _buffer(name: str, port: Port) -> str:
     return f"{name} = buffer_view({port.shape!r})"
 
 
+def _store_lines(exported: ExportedFunction, index: int, port: Port) -> list[str]:
+    """Lines copying input ``index`` into its preallocated buffer.
+
+    Inline for a float64-convertible ndarray of the right shape, else through the
+    validating ``store_input``.
+    """
+    buffer = f"_{exported.quantity}_in{index}"
+    return [
+        f"    if {port.name}.__class__ is _ndarray and {port.name}.shape == {port.shape!r}:",
+        f"        {buffer}[...] = {port.name}",
+        "    else:",
+        f"        store_input({buffer}, {port.name}, {port.shape!r}, "
+        f"'{exported.quantity}', '{port.name}', {port.kind == 'parameters'})",
+    ]
+
+
+def _call_lines(exported: ExportedFunction, variant: str, arguments: str) -> list[str]:
+    """Call the kernel of ``hc_<name><variant>`` and raise the typed error of its status."""
+    prefix, function = f"_{exported.quantity}", f"{exported.quantity}{variant}"
+    names = ", ".join(f"'{port.name}'" for port in exported.inputs)
+    values = ", ".join(port.name for port in exported.inputs)
+    return [
+        f"    status = {prefix}{variant}_kernel({arguments})",
+        "    if status:",
+        f"        raise_for_status(status, '{function}', ({names},), ({values},), "
+        f"{exported.domain_hint!r})",
+    ]
+
+
+def _kernel_lines(exported: ExportedFunction, variant: str) -> list[str]:
+    prefix = f"_{exported.quantity}"
+    return [f"{prefix}{variant}_kernel = _LIBRARY.hc_{exported.name}{variant}",
+            f"{prefix}{variant}_kernel.restype = ctypes.c_int"]
+
+
 def _binding(exported: ExportedFunction) -> list[str]:
     prefix = f"_{exported.quantity}"
-    lines = [
-        "",
-        f"{prefix}_kernel = _LIBRARY.hc_{exported.name}",
-        f"{prefix}_kernel.restype = ctypes.c_int",
-    ]
+    lines = ["", *_kernel_lines(exported, "")]
     buffers = [f"{prefix}_in{k}" for k in range(len(exported.inputs))]
     buffers += [f"{prefix}_out{k}" for k in range(len(exported.outputs))]
     ports = list(exported.inputs) + list(exported.outputs)
@@ -64,88 +95,54 @@ def _binding(exported: ExportedFunction) -> list[str]:
     pointers = ", ".join(f"ctypes.c_void_p({name}.ctypes.data)" for name in buffers)
     lines.append(f"{prefix}_pointers = ({pointers},)")
     lines += ["", "", python_signature(exported), docstring(exported)]
-    body_start = len(lines)
-    for index, port in enumerate(exported.inputs):
-        # fast path inline (a float64-convertible ndarray of the right shape), else validate
-        lines += [
-            f"    if {port.name}.__class__ is _ndarray and {port.name}.shape == {port.shape!r}:",
-            f"        {prefix}_in{index}[...] = {port.name}",
-            "    else:",
-            f"        store_input({prefix}_in{index}, {port.name}, {port.shape!r}, "
-            f"'{exported.quantity}', '{port.name}', {port.kind == 'parameters'})",
-        ]
-    body_stores = lines[body_start:]
-    lines.append(f"    status = {prefix}_kernel(*{prefix}_pointers)")
-    names = ", ".join(f"'{port.name}'" for port in exported.inputs)
-    values = ", ".join(port.name for port in exported.inputs)
-    lines += [
-        "    if status:",
-        f"        raise_for_status(status, '{exported.quantity}', ({names},), ({values},), "
-        f"{exported.domain_hint!r})",
-    ]
+    stores = [line for index, port in enumerate(exported.inputs)
+              for line in _store_lines(exported, index, port)]
+    lines += stores
+    lines += _call_lines(exported, "", f"*{prefix}_pointers")
     results = [
         f"float({prefix}_out{k}[()])" if port.shape == () else f"{prefix}_out{k}.copy()"
         for k, port in enumerate(exported.outputs)
     ]
     lines.append(f"    return {', '.join(results)}")
     if exported.repeatable:
-        lines += [
-            "",
-            f"{prefix}_repeat_kernel = _LIBRARY.hc_{exported.name}_repeat",
-            f"{prefix}_repeat_kernel.restype = ctypes.c_int",
-            "", "", repeat_signature(exported), repeat_docstring(exported),
-            f"    count = check_count(count, '{exported.quantity}_repeat')",
-        ]
-        lines += body_stores
-        lines += [
-            f"    status = {prefix}_repeat_kernel(ctypes.c_long(count), *{prefix}_pointers)",
-            "    if status:",
-            f"        raise_for_status(status, '{exported.quantity}_repeat', ({names},), "
-            f"({values},), {exported.domain_hint!r})",
-            f"    return {', '.join(results)}",
-        ]
+        lines += ["", *_kernel_lines(exported, "_repeat"),
+                  "", "", repeat_signature(exported), repeat_docstring(exported),
+                  f"    count = check_count(count, '{exported.quantity}_repeat')",
+                  *stores,
+                  *_call_lines(exported, "_repeat", f"ctypes.c_long(count), *{prefix}_pointers"),
+                  f"    return {', '.join(results)}"]
     if exported.scan_inputs:
-        lines += _scan_binding(exported, body_stores)
+        lines += _scan_binding(exported)
     return lines
 
 
-def _scan_binding(exported: ExportedFunction, body_stores: list[str]) -> list[str]:
+def _scan_binding(exported: ExportedFunction) -> list[str]:
     """Lines of ``<quantity>_scan``.
 
     Constant inputs go to the preallocated buffers; sequences and outputs to arrays
     allocated per call (one call runs the whole scan).
     """
     prefix = f"_{exported.quantity}"
-    lines = ["", f"{prefix}_scan_kernel = _LIBRARY.hc_{exported.name}_scan",
-             f"{prefix}_scan_kernel.restype = ctypes.c_int", "", "",
+    lines = ["", *_kernel_lines(exported, "_scan"), "", "",
              scan_signature(exported), scan_docstring(exported),
              f"    count = check_count(count, '{exported.quantity}_scan')"]
-    stores = iter(body_stores)
     pointers = []
     for index, port in enumerate(exported.inputs):
-        block = [next(stores) for _ in range(4)]
         if port.name in exported.scan_inputs:
             lines.append(f"    {port.name}_steps = read_sequence({port.name}, count, "
                          f"{port.shape!r}, '{exported.quantity}_scan', '{port.name}')")
             pointers.append(f"ctypes.c_void_p({port.name}_steps.ctypes.data)")
         else:
-            lines += block
+            lines += _store_lines(exported, index, port)
             pointers.append(f"{prefix}_pointers[{index}]")
     lines.append(f"    state_out = {prefix}_out0")
     pointers.append(f"{prefix}_pointers[{len(exported.inputs)}]")
     for index, port in enumerate(exported.outputs[1:], start=1):
         lines.append(f"    steps{index} = np.empty((count, {max(1, port.numel)}))")
         pointers.append(f"ctypes.c_void_p(steps{index}.ctypes.data)")
-    names = ", ".join(f"'{port.name}'" for port in exported.inputs)
-    values = ", ".join(port.name for port in exported.inputs)
-    lines += [
-        f"    status = {prefix}_scan_kernel(ctypes.c_long(count), {', '.join(pointers)})",
-        "    if status:",
-        f"        raise_for_status(status, '{exported.quantity}_scan', ({names},), ({values},), "
-        f"{exported.domain_hint!r})",
-        "    return (state_out.copy(), "
-        + ", ".join(f"steps{index}" for index in range(1, len(exported.outputs))) + ")",
-    ]
+    lines += _call_lines(exported, "_scan", f"ctypes.c_long(count), {', '.join(pointers)}")
+    lines.append("    return (state_out.copy(), "
+                 + ", ".join(f"steps{index}" for index in range(1, len(exported.outputs))) + ")")
     return lines
 
 
