@@ -17,8 +17,6 @@ import numpy as np
 from generated.exceptions import ConfigurationError
 from generated.native import pantograph
 from runtime.log import RunLog
-from runtime.pantograph.controller import initial_state
-from runtime.pantograph.hand import Stationary
 from runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FAST_PLANT_SUBSTEPS", "simulate_fast"]
@@ -64,18 +62,13 @@ def simulate_fast(config: SimulationConfig) -> SimulationResult:
     p = np.array(config.parameters)
     ticks = round(config.duration_s / period)
     times = np.arange(ticks) * period
-    trajectory = config.hand_trajectory or Stationary(np.array(config.start_position_m))
+    trajectory = config.trajectory
     forces = np.array([config.force_reference(t, None) for t in times])
     sample = getattr(trajectory, "sample", None)
     hands = sample(times) if sample is not None else np.array(
         [np.concatenate([trajectory.position(t), trajectory.velocity(t)]) for t in times])
-    theta0 = pantograph.inverse_kinematics(np.array(config.start_position_m), p)
-    velocity0 = trajectory.velocity(0.0) if config.hand_trajectory is not None else np.zeros(2)
-    thetadot0 = np.linalg.solve(pantograph.jacobian(theta0, p), velocity0)
-    controller_state = initial_state(theta0)
-    controller_state[2:4] = thetadot0
-    state = np.concatenate([theta0, thetadot0, trajectory.position(0.0), velocity0,
-                            controller_state, [0.0]])
+    plant, controller_state = config.initial_conditions()
+    state = np.concatenate([plant, controller_state, [0.0]])  # not latched
     _, felt, estimate, inertia, currents, position, flags = pantograph.closed_loop_tick_scan(
         ticks, state, forces, hands, config.environment(), controller.gains(),
         _hardware(config), p)

@@ -117,6 +117,28 @@ class SimulationConfig:
         """Plant substeps per control period."""
         return round(self.controller.period_s / self.plant_step_s)
 
+    @property
+    def trajectory(self) -> HandTrajectory:
+        """The hand's reference: the configured one, or the start position held still."""
+        return self.hand_trajectory or Stationary(np.array(self.start_position_m))
+
+    def initial_conditions(self) -> tuple[np.ndarray, np.ndarray]:
+        """The plant state (8,) and the controller state (16,) at t = 0.
+
+        The device starts at ``start_position_m``; the operator grasps the handle moving with
+        it, so the device starts at the hand's velocity, and the controller's velocity
+        estimate at that true rate.
+        """
+        p = np.array(self.parameters)
+        theta = pantograph.inverse_kinematics(np.array(self.start_position_m), p)
+        trajectory = self.trajectory
+        hand, hand_velocity = trajectory.position(0.0), trajectory.velocity(0.0)
+        thetadot = (np.linalg.solve(pantograph.jacobian(theta, p), hand_velocity)
+                    if self.hand_trajectory is not None else np.zeros(2))
+        controller = initial_state(theta)
+        controller[2:4] = thetadot
+        return np.concatenate([theta, thetadot, hand, hand_velocity]), controller
+
     def environment(self) -> np.ndarray:
         """The (14,) environment vector of the generated plant step."""
         hand, sensor, motor = self.hand, self.force_sensor, self.motor
@@ -174,18 +196,11 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
                   CurrentAmplifier(config.amplifier, None))
     motors = (Motor(config.motor), Motor(config.motor))
     sensor = ForceSensor(config.force_sensor, faults.force_sensor)
-    trajectory = config.hand_trajectory or Stationary(np.array(config.start_position_m))
+    trajectory = config.trajectory
     controller = Controller(config.controller, p)
     watchdog = Watchdog(config.safety, period)
     environment, substeps, step = config.environment(), config.substeps, config.plant_step_s
-    theta0 = pantograph.inverse_kinematics(np.array(config.start_position_m), p)
-    hand0, hand_velocity0 = trajectory.position(0.0), trajectory.velocity(0.0)
-    # the operator grasps the handle moving with it: the device starts at the hand's velocity
-    thetadot0 = (np.linalg.solve(pantograph.jacobian(theta0, p), hand_velocity0)
-                 if config.hand_trajectory is not None else np.zeros(2))
-    plant = np.concatenate([theta0, thetadot0, hand0, hand_velocity0])
-    state = initial_state(theta0)
-    state[2:4] = thetadot0  # the velocity estimate starts at the true rate
+    plant, state = config.initial_conditions()
     log = _new_log(ticks)
     alpha = config.amplifier.gain_a_per_v
     hand_force = sensor_force = np.zeros(2)
