@@ -11,11 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from generated.native import pantograph
+from runtime.pantograph.safety import WORKSPACE_X_M, WORKSPACE_Y_M
 
-__all__ = ["SummaryRow", "format_table", "pantograph_summary", "workspace_grid"]
+__all__ = ["SummaryRow", "format_table", "pantograph_summary", "workspace_grid",
+           "worst_direction_underestimate"]
 
-#: The 30-degree transmission-angle rectangle of SPEC 1.2, x and y ranges [m].
-WORKSPACE_RECTANGLE = ((-0.087, 0.062), (0.039, 0.101))
 HOME_THETA = np.deg2rad([37.59, 142.41])  # [rad], SPEC 1.1
 
 
@@ -31,13 +31,21 @@ class SummaryRow:
 def workspace_grid(nx: int = 60, ny: int = 40) -> np.ndarray:
     """Motor angles on a regular grid of the workspace rectangle, shape (nx ny, 2) [rad]."""
     p = pantograph.DEFAULT_PARAMETERS
-    (x0, x1), (y0, y1) = WORKSPACE_RECTANGLE
+    (x0, x1), (y0, y1) = WORKSPACE_X_M, WORKSPACE_Y_M
     return np.array([pantograph.inverse_kinematics(np.array([x, y]), p)
                      for x in np.linspace(x0, x1, nx) for y in np.linspace(y0, y1, ny)])
 
 
-def _underestimate(theta: np.ndarray, p: np.ndarray) -> float:
-    """Worst-direction underestimate 1 - min_u (u^T M_paper u)/(u^T M_n u) of eqs. 16-17."""
+def worst_direction_underestimate(theta: np.ndarray, p: np.ndarray) -> float:
+    """Worst-direction underestimate 1 - min_u (u^T M_paper u)/(u^T M_n u) of eqs. 16-17.
+
+    Args:
+        theta: Motor angles, (2,) [rad].
+        p: Parameter vector, (18,).
+
+    Returns:
+        The fraction [-] (0.3 = the paper's M_n is 30 % too small in some direction).
+    """
     exact, paper = pantograph.task_inertia(theta, p), pantograph.task_inertia_paper(theta, p)
     cholesky = np.linalg.cholesky(exact)
     ratio = np.linalg.solve(cholesky, np.linalg.solve(cholesky, paper).T)
@@ -53,8 +61,8 @@ def pantograph_summary() -> list[SummaryRow]:
     eigen = np.array([np.linalg.eigvalsh(pantograph.task_inertia(t, p)) for t in grid]) * 1e3
     condition = [np.linalg.cond(pantograph.jacobian(t, p)) for t in grid]
     transmission = [np.rad2deg(pantograph.transmission_angles(t, p).min()) for t in grid]
-    under = [_underestimate(t, printed) * 100 for t in grid]
-    under_default = [_underestimate(t, p) * 100 for t in grid]
+    under = [worst_direction_underestimate(t, printed) * 100 for t in grid]
+    under_default = [worst_direction_underestimate(t, p) * 100 for t in grid]
     return [
         SummaryRow("E at home [mm]", "(-12.5, 80.0)",
                    f"({home_position[0]:.2f}, {home_position[1]:.2f})"),

@@ -5,10 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from generated import pantograph
-
-#: The 30-degree transmission-angle rectangle of SPEC 1.2 [m].
-WORKSPACE_X = (-0.087, 0.062)
-WORKSPACE_Y = (0.039, 0.101)
+from runtime.pantograph.safety import WORKSPACE_X_M as WORKSPACE_X
+from runtime.pantograph.safety import WORKSPACE_Y_M as WORKSPACE_Y
 
 
 def workspace_positions(count: int, seed: int) -> np.ndarray:
@@ -21,13 +19,6 @@ def workspace_configurations(count: int, seed: int) -> np.ndarray:
     """Motor angles of ``count`` random workspace positions, shape (count, 2) [rad]."""
     p = pantograph.DEFAULT_PARAMETERS
     return np.array([pantograph.inverse_kinematics(e, p) for e in workspace_positions(count, seed)])
-
-
-def workspace_grid(nx: int = 30, ny: int = 20) -> np.ndarray:
-    """Motor angles on a regular grid over the workspace rectangle, shape (nx ny, 2) [rad]."""
-    p = pantograph.DEFAULT_PARAMETERS
-    xs, ys = np.linspace(*WORKSPACE_X, nx), np.linspace(*WORKSPACE_Y, ny)
-    return np.array([pantograph.inverse_kinematics(np.array([x, y]), p) for x in xs for y in ys])
 
 
 def assert_close(actual: np.ndarray, expected: np.ndarray, rtol: float, label: str = "") -> None:

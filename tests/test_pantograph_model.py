@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import assert_close, workspace_configurations, workspace_grid
+from helpers import assert_close, workspace_configurations
 
 from generated.native import pantograph as native
 from modeling.registry import casadi_functions
 from modeling.sympy_reference import pantograph as reference
+from runtime.model_summary import workspace_grid, worst_direction_underestimate
 
 CASADI = casadi_functions("pantograph")
 CONFIGURATIONS = workspace_configurations(50, seed=2)
@@ -118,7 +119,7 @@ def _passive_joints(theta: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.nd
 
 def test_loop_closure(parameter_set: tuple[str, np.ndarray]) -> None:
     _, p = parameter_set
-    for theta in workspace_grid():
+    for theta in workspace_grid(30, 20):
         joint2, joint4 = _passive_joints(theta, p)
         position = native.forward_kinematics(theta, p)
         assert abs(np.linalg.norm(position - joint2) - p[1]) < 1e-12
@@ -141,7 +142,7 @@ def test_loop_closure_with_unequal_distal_links() -> None:
 
 def test_task_inertia_is_symmetric_positive_definite(parameter_set: tuple[str, np.ndarray]) -> None:
     _, p = parameter_set
-    for theta in workspace_grid():
+    for theta in workspace_grid(30, 20):
         inertia = native.task_inertia(theta, p)
         np.testing.assert_array_equal(inertia, inertia.T)
         assert np.linalg.eigvalsh(inertia).min() > 0.015  # [kg]
@@ -189,14 +190,6 @@ def test_kinetic_energy_is_conserved_in_free_motion() -> None:
     assert np.linalg.norm(theta - np.deg2rad([37.59, 142.41])) > 0.2  # it really moved
 
 
-def _worst_direction_underestimate(theta: np.ndarray, p: np.ndarray) -> tuple[float, float]:
-    """(1 - min, 1 - max) of u^T M_paper u / u^T M_n u over directions u."""
-    exact, paper = native.task_inertia(theta, p), native.task_inertia_paper(theta, p)
-    cholesky = np.linalg.cholesky(exact)
-    ratios = np.linalg.eigvalsh(np.linalg.solve(cholesky, np.linalg.solve(cholesky, paper).T))
-    return 1.0 - ratios[0], 1.0 - ratios[1]
-
-
 @pytest.mark.parametrize(
     ("name", "worst_range"),
     [("as_printed", (0.258, 0.534)), ("default", (0.158, 0.480))],
@@ -214,5 +207,5 @@ def test_paper_task_inertia_underestimates_the_exact_one(
     from modeling.pantograph_parameters import PARAMETER_SETS
 
     p = PARAMETER_SETS[name].as_vector()
-    worst = np.array([_worst_direction_underestimate(t, p)[0] for t in workspace_grid(60, 40)])
+    worst = np.array([worst_direction_underestimate(t, p) for t in workspace_grid(60, 40)])
     np.testing.assert_allclose([worst.min(), worst.max()], worst_range, atol=0.002)

@@ -23,6 +23,7 @@ import numpy as np
 from runtime.log import RunLog
 from runtime.pantograph.controller import ControllerConfig
 from runtime.pantograph.hand import Sinusoid, Sweep
+from runtime.pantograph.safety import WORKSPACE_X_M
 from runtime.pantograph.simulation import SimulationConfig, SimulationResult, simulate
 
 __all__ = [
@@ -35,7 +36,7 @@ __all__ = [
 ]
 
 HOME_M = (-0.0125, 0.080)  # [m] SPEC 1.1
-_LEFT_EDGE_M = -0.087  # [m] workspace rectangle, SPEC 1.2
+_LEFT_EDGE_M = WORKSPACE_X_M[0]  # [m] left edge of the workspace rectangle, SPEC 1.2
 _ZONES_MM = ((20.0, 30.0), (40.0, 50.0), (60.0, 100.0))
 Progress = Callable[[int, int], None] | None
 

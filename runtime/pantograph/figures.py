@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from runtime.pantograph.experiments import ExperimentResult
+from runtime.pantograph.safety import WORKSPACE_X_M
 
 __all__ = ["save_figures"]
 
@@ -72,7 +73,7 @@ def _force_feeling(result: ExperimentResult, folder: Path) -> list[Path]:
 def _positioning(result: ExperimentResult, folder: Path) -> list[Path]:
     paths = []
     for speed, log in result.logs.items():
-        x_mm = (log["position"][:, 0] + 0.087) * 1e3
+        x_mm = (log["position"][:, 0] - WORKSPACE_X_M[0]) * 1e3
         figure, axis = plt.subplots(figsize=(8, 3.5))
         axis.plot(x_mm, log["felt_force"][:, 1] * _MN, ".", ms=1.5, label="TRUE felt F_h,y")
         axis.plot(x_mm, log["force_estimate"][:, 1] * _MN, ".", ms=1.5, alpha=0.6,

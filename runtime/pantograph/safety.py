@@ -26,7 +26,11 @@ import numpy as np
 from generated.exceptions import ConfigurationError
 from runtime.pantograph.faults import Sample
 
-__all__ = ["FAULT_NAMES", "SafetyConfig", "Watchdog"]
+__all__ = ["FAULT_NAMES", "WORKSPACE_X_M", "WORKSPACE_Y_M", "SafetyConfig", "Watchdog"]
+
+#: The rectangle where all three transmission angles stay >= 30 deg (SPEC 1.2), x and y [m].
+WORKSPACE_X_M: tuple[float, float] = (-0.087, 0.062)
+WORKSPACE_Y_M: tuple[float, float] = (0.039, 0.101)
 
 FAULT_NAMES: tuple[str, ...] = ("encoder_stale", "encoder_nonfinite", "hand_force_limit",
                                 "workspace", "current_saturation")
@@ -46,8 +50,8 @@ class SafetyConfig:
 
     stale_periods: float = 2.0
     hand_force_limit_n: float = 5.0
-    workspace_x_m: tuple[float, float] = (-0.087, 0.062)
-    workspace_y_m: tuple[float, float] = (0.039, 0.101)
+    workspace_x_m: tuple[float, float] = WORKSPACE_X_M
+    workspace_y_m: tuple[float, float] = WORKSPACE_Y_M
     min_transmission_deg: float = 20.0
 
     def __post_init__(self) -> None:
