@@ -240,7 +240,7 @@ def _literal_tick(model: PantographSymbols, theta: ca.SX, state: ca.SX,
                  / (1 - decay) - correction - gain * momentum)
         observer_state = force_reference + gain * momentum
         motor_force = force + coriolis_force
-    force_estimate = force_reference + 0.0 * force
+    force_estimate = force_reference  # F_hat_h = F_ref: the solved loop
     inertia_force = force - force_estimate
     return _finish(model, theta, state, force_reference, gains, thetadot, jacobian, velocity,
                    acceleration, observer_state, inertia_force, force_estimate, motor_force)

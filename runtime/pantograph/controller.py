@@ -183,7 +183,7 @@ def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.
         motor = ((force_reference / gain - state[8:10] + momentum) / period
                  - coriolis.T @ velocity + state[14:16])
         observer_state = state[8:10] + period * (motor + coriolis.T @ velocity - state[14:16])
-        estimate = force_reference + 0.0 * motor
+        estimate = np.array(force_reference, dtype=float)
         inertia_force = (motor - coriolis_force) - estimate
     elif config.law == "literal":
         correction = np.zeros(2)
@@ -193,7 +193,7 @@ def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.
                  - correction - gain * momentum)
         observer_state = force_reference + gain * momentum
         motor = force + coriolis_force
-        estimate = force_reference + 0.0 * force
+        estimate = np.array(force_reference, dtype=float)
         inertia_force = force - estimate
     elif config.observer == "momentum":
         observer_state = state[8:10] + period * (state[10:12] + coriolis.T @ velocity
