@@ -88,25 +88,34 @@ def _work_arrays(exported: ExportedFunction) -> list[str]:
             f"  casadi_real w[{max(1, function.sz_w())}];"]
 
 
+def _input_checks(exported: ExportedFunction, lengths: list[str]) -> list[str]:
+    """Status bit i for a non-finite input i (``lengths[i]`` entries), then return it."""
+    lines = [f"  if (!hc_all_finite({port.name}, {length})) status |= 1 << {index};"
+             for index, (port, length) in enumerate(zip(exported.inputs, lengths, strict=True))]
+    return [*lines, "  if (status != HC_STATUS_OK) return status;"]
+
+
+def _output_checks(exported: ExportedFunction, lengths: list[str]) -> list[str]:
+    """HC_STATUS_NONFINITE_OUTPUT unless every output (``lengths[i]`` entries) is finite."""
+    checks = " || ".join(f"!hc_all_finite({port.name}_out, {length})"
+                         for port, length in zip(exported.outputs, lengths, strict=True))
+    return [f"  if ({checks}) return HC_STATUS_NONFINITE_OUTPUT;", "  return HC_STATUS_OK;", "}"]
+
+
 def _api_definition(exported: ExportedFunction) -> str:
     lines = [
         f"/* {exported.summary} ({exported.reference}) */",
         _api_signature(exported) + " {",
         *_work_arrays(exported),
         "  int status = HC_STATUS_OK;",
+        *_input_checks(exported, [str(port.numel) for port in exported.inputs]),
     ]
-    for index, port in enumerate(exported.inputs):
-        lines.append(f"  if (!hc_all_finite({port.name}, {port.numel})) status |= 1 << {index};")
-    lines.append("  if (status != HC_STATUS_OK) return status;")
     for index, port in enumerate(exported.inputs):
         lines.append(f"  arg[{index}] = {port.name};")
     for index, port in enumerate(exported.outputs):
         lines.append(f"  res[{index}] = {port.name}_out;")
     lines.append(f"  if ({exported.name}(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;")
-    checks = " || ".join(
-        f"!hc_all_finite({port.name}_out, {port.numel})" for port in exported.outputs
-    )
-    lines += [f"  if ({checks}) return HC_STATUS_NONFINITE_OUTPUT;", "  return HC_STATUS_OK;", "}"]
+    lines += _output_checks(exported, [str(port.numel) for port in exported.outputs])
     return "\n".join(lines)
 
 
@@ -132,26 +141,25 @@ def _mark_parameters_used(source: str) -> str:
     return _DEFINITION.sub(mark, source)
 
 
-def _repeat_signature(exported: ExportedFunction) -> str:
+def _counted_signature(exported: ExportedFunction, variant: str) -> str:
+    """``int hc_<name><variant>(long count, inputs..., outputs...)``."""
     arguments = ["long count"] + [f"const double *{port.name}" for port in exported.inputs]
     arguments += [f"double *{port.name}_out" for port in exported.outputs]
-    return f"int hc_{exported.name}_repeat({', '.join(arguments)})"
+    return f"int hc_{exported.name}{variant}({', '.join(arguments)})"
 
 
 def _repeat_definition(exported: ExportedFunction) -> str:
     state = exported.inputs[0]
     lines = [
         f"/* {exported.summary} Repeated `count` >= 1 times, the state fed back. */",
-        _repeat_signature(exported) + " {",
+        _counted_signature(exported, "_repeat") + " {",
         *_work_arrays(exported),
         f"  double current[{state.numel}];",
         "  long k;",
         "  int i, status = HC_STATUS_OK;",
         "  if (count < 1) return HC_STATUS_BAD_COUNT;",
+        *_input_checks(exported, [str(port.numel) for port in exported.inputs]),
     ]
-    for index, port in enumerate(exported.inputs):
-        lines.append(f"  if (!hc_all_finite({port.name}, {port.numel})) status |= 1 << {index};")
-    lines.append("  if (status != HC_STATUS_OK) return status;")
     lines.append(f"  for (i = 0; i < {state.numel}; ++i) current[i] = {state.name}[i];")
     lines.append("  arg[0] = current;")
     for index, port in enumerate(exported.inputs[1:], start=1):
@@ -165,17 +173,8 @@ def _repeat_definition(exported: ExportedFunction) -> str:
         f"    for (i = 0; i < {state.numel}; ++i) current[i] = {first}_out[i];",
         "  }",
     ]
-    checks = " || ".join(
-        f"!hc_all_finite({port.name}_out, {port.numel})" for port in exported.outputs
-    )
-    lines += [f"  if ({checks}) return HC_STATUS_NONFINITE_OUTPUT;", "  return HC_STATUS_OK;", "}"]
+    lines += _output_checks(exported, [str(port.numel) for port in exported.outputs])
     return "\n".join(lines)
-
-
-def _scan_signature(exported: ExportedFunction) -> str:
-    arguments = ["long count"] + [f"const double *{port.name}" for port in exported.inputs]
-    arguments += [f"double *{port.name}_out" for port in exported.outputs]
-    return f"int hc_{exported.name}_scan({', '.join(arguments)})"
 
 
 def _scan_definition(exported: ExportedFunction) -> str:
@@ -184,7 +183,7 @@ def _scan_definition(exported: ExportedFunction) -> str:
     lines = [
         f"/* {exported.summary} Scanned over `count` >= 1 steps: per-step inputs "
         f"{', '.join(exported.scan_inputs)} and every output but the state are (count, n). */",
-        _scan_signature(exported) + " {",
+        _counted_signature(exported, "_scan") + " {",
         *_work_arrays(exported),
         f"  double current[{state.numel}];",
         "  long k;",
@@ -192,14 +191,10 @@ def _scan_definition(exported: ExportedFunction) -> str:
         "  if (count < 1) return HC_STATUS_BAD_COUNT;",
     ]
 
-    def length(port_name: str, numel: int) -> str:
-        return f"(int)(count * {numel})" if port_name in exported.scan_inputs else str(numel)
-
-    for index, port in enumerate(exported.inputs):
-        lines.append(f"  if (!hc_all_finite({port.name}, {length(port.name, port.numel)})) "
-                     f"status |= 1 << {index};")
-    lines += ["  if (status != HC_STATUS_OK) return status;",
-              f"  for (i = 0; i < {state.numel}; ++i) current[i] = {state.name}[i];",
+    lines += _input_checks(exported, [
+        f"(int)(count * {port.numel})" if port.name in exported.scan_inputs else str(port.numel)
+        for port in exported.inputs])
+    lines += [f"  for (i = 0; i < {state.numel}; ++i) current[i] = {state.name}[i];",
               "  for (k = 0; k < count; ++k) {", "    arg[0] = current;"]
     for index, port in enumerate(exported.inputs[1:], start=1):
         offset = f" + k * {port.numel}" if port.name in exported.scan_inputs else ""
@@ -212,11 +207,8 @@ def _scan_definition(exported: ExportedFunction) -> str:
         f"    for (i = 0; i < {state.numel}; ++i) current[i] = {exported.outputs[0].name}_out[i];",
         "  }",
     ]
-    checks = [f"!hc_all_finite({exported.outputs[0].name}_out, {state.numel})"]
-    checks += [f"!hc_all_finite({port.name}_out, (int)(count * {port.numel}))"
-               for port in exported.outputs[1:]]
-    lines += [f"  if ({' || '.join(checks)}) return HC_STATUS_NONFINITE_OUTPUT;",
-              "  return HC_STATUS_OK;", "}"]
+    lines += _output_checks(exported, [str(state.numel)] + [
+        f"(int)(count * {port.numel})" for port in exported.outputs[1:]])
     return "\n".join(lines)
 
 
@@ -245,11 +237,11 @@ def emit_c_sources(system: SystemExport, stamp: str) -> dict[str, str]:
         f"/* {exported.summary} */\n{_api_signature(exported)};" for exported in system.functions
     )
     declarations += "".join(
-        f"\n/* {exported.summary} Repeated. */\n{_repeat_signature(exported)};"
+        f"\n/* {exported.summary} Repeated. */\n{_counted_signature(exported, '_repeat')};"
         for exported in system.functions if exported.repeatable
     )
     declarations += "".join(
-        f"\n/* {exported.summary} Scanned. */\n{_scan_signature(exported)};"
+        f"\n/* {exported.summary} Scanned. */\n{_counted_signature(exported, '_scan')};"
         for exported in system.functions if exported.scan_inputs
     )
     api_header = _API_HEADER.format(
