@@ -1,40 +1,78 @@
 # haptic-codegen: the commands of the README. Everything runs in .venv/ of this folder.
+#
+# Builds are incremental: `make install` compiles each generated C file once (the CPython
+# extensions, in place); afterwards `make demo` or `make test` compile nothing, and
+# `make codegen` recompiles only the systems whose C changed.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
+CONSTRAINTS := requirements/constraints.txt
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install native codegen check-generated test test-fast lint bench demo figures clean
+# The static library of the generated C, for C projects (`make lib`).
+CC ?= cc
+C_STRICT := -std=c99 -pedantic -Wall -Wextra -Werror
+C_OPTIMISE := -O2
+C_BUILD := build/c
+KERNELS := $(sort $(wildcard generated/c/*.c))
+HEADERS := $(sort $(wildcard generated/c/*.h))
+OBJECTS := $(patsubst generated/c/%.c,$(C_BUILD)/obj/%.o,$(KERNELS))
+LIBRARY := $(C_BUILD)/libhaptic_codegen.a
 
-$(VENV)/.installed: pyproject.toml
+.PHONY: install codegen check-generated test lint bench demo lib embedded lock clean
+
+$(VENV)/.installed: pyproject.toml setup.py $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,pinocchio]'
+	$(PY) -m pip install --quiet -c $(CONSTRAINTS) pip setuptools numpy
+	$(PY) -m pip install --quiet --no-build-isolation -c $(CONSTRAINTS) -e '.[dev,pinocchio]'
 	touch $@
 
-install: $(VENV)/.installed native  ## create .venv, install the project editable, build the C
+install: $(VENV)/.installed  ## create .venv, install the project editable with its compiled extensions
+	@$(PY) setup.py --quiet build_ext --inplace
 
-native: $(VENV)/.installed  ## compile generated/c into generated/build
-	$(PY) -m generated.native.build
-
-codegen: $(VENV)/.installed  ## regenerate generated/ from the symbolic models, then compile
-	$(PY) -m modeling.codegen
+codegen: $(VENV)/.installed  ## regenerate generated/ from the symbolic models, rebuild what changed
+	$(PY) -m haptic_codegen.modeling.codegen
 
 check-generated: $(VENV)/.installed  ## fail if the committed generated sources are stale
-	$(PY) -m modeling.codegen.check
+	$(PY) -m haptic_codegen.modeling.codegen.check
 
 test: install  ## the test suite
 	$(PY) -m pytest -q
 
 lint: $(VENV)/.installed  ## ruff and mypy
-	$(VENV)/bin/ruff check modeling generated runtime tests bench
+	$(VENV)/bin/ruff check setup.py modeling generated runtime tests bench
 	$(VENV)/bin/mypy modeling generated runtime
 
-bench: install  ## benchmarks (not tests): timings and ratios measured in one run
+bench: install $(C_BUILD)/c_loop  ## benchmarks (not tests): timings and ratios measured in one run
 	$(PY) -m bench
 
-demo: install  ## the main job: models, code generation check and a benchmark summary
-	$(PY) -m runtime.cli demo
+demo: install  ## the main job: both papers' experiments, short, with figures and summaries
+	$(PY) -m haptic_codegen.runtime.cli demo
+
+lock:  ## rewrite requirements/constraints.txt from pyproject.toml (pip-tools)
+	$(PY) -m pip install --quiet pip-tools
+	$(VENV)/bin/pip-compile --quiet --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links --extra dev --extra pinocchio \
+	    --output-file $(CONSTRAINTS) pyproject.toml
+
+# --- the generated C as a static library, and the programs that link it --------------------
+$(C_BUILD)/obj/%.o: generated/c/%.c $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(C_STRICT) $(C_OPTIMISE) -Igenerated/c -c $< -o $@
+
+$(LIBRARY): $(OBJECTS)
+	rm -f $@
+	ar rcs $@ $^
+
+lib: $(LIBRARY)  ## build/c/libhaptic_codegen.a: link with -Igenerated/c build/c/libhaptic_codegen.a -lm
+
+$(C_BUILD)/pantograph_tick_demo: runtime/embedded/pantograph_tick_demo.c $(LIBRARY)
+	$(CC) $(C_STRICT) $(C_OPTIMISE) -Igenerated/c $< $(LIBRARY) -lm -o $@
+
+$(C_BUILD)/c_loop: bench/c_loop.c $(LIBRARY)
+	$(CC) $(C_STRICT) $(C_OPTIMISE) -Igenerated/c $< $(LIBRARY) -lm -o $@
+
+embedded: $(C_BUILD)/pantograph_tick_demo  ## the fused tick in a C program without Python
+	$(C_BUILD)/pantograph_tick_demo
 
 clean:
-	rm -rf generated/build .pytest_cache .mypy_cache .ruff_cache
+	rm -rf build generated/native/*.so .pytest_cache .mypy_cache .ruff_cache

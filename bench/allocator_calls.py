@@ -33,7 +33,7 @@ import numpy as np
 import qpsolvers
 from scipy.spatial.transform import Rotation
 
-from runtime.team.allocator import Allocator, AllocatorConfig, limit_violation
+from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig, limit_violation
 
 __all__ = ["measure"]
 

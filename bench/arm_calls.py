@@ -8,19 +8,15 @@ as called, and Pinocchio also with the copy-and-symmetrise a caller needs for a 
 from __future__ import annotations
 
 import sys
-import timeit
 from pathlib import Path
 
 import numpy as np
 
-from generated.native import lwr4
-from modeling.registry import casadi_functions
+from bench.timing import per_call_ns
+from haptic_codegen.generated.native import lwr4
+from haptic_codegen.modeling.registry import casadi_functions
 
 __all__ = ["measure"]
-
-
-def _ns(call: object, number: int = 50000) -> float:
-    return min(timeit.repeat(call, number=number, repeat=5)) / number * 1e9  # type: ignore[arg-type]
 
 
 def measure() -> list[dict[str, object]]:
@@ -34,12 +30,12 @@ def measure() -> list[dict[str, object]]:
     def add(operation: str, implementation: str, ns: float) -> None:
         rows.append({"operation": operation, "implementation": implementation, "ns_per_call": ns})
 
-    add("mass matrix", "CasADi Function", _ns(lambda: functions["mass_matrix"](q), 5000))
-    add("mass matrix", "native generated C", _ns(lambda: lwr4.mass_matrix(q)))
-    add("bias forces", "CasADi Function", _ns(lambda: functions["bias_forces"](q, qdot), 5000))
-    add("bias forces", "native generated C", _ns(lambda: lwr4.bias_forces(q, qdot)))
-    add("Cartesian inertia", "native generated C", _ns(lambda: lwr4.cartesian_inertia(q)))
-    from generated.native import team
+    add("mass matrix", "CasADi Function", per_call_ns(functions["mass_matrix"], (q), 5000))
+    add("mass matrix", "native generated C", per_call_ns(lwr4.mass_matrix, (q), 50000))
+    add("bias forces", "CasADi Function", per_call_ns(functions["bias_forces"], (q, qdot), 5000))
+    add("bias forces", "native generated C", per_call_ns(lwr4.bias_forces, (q, qdot), 50000))
+    add("Cartesian inertia", "native generated C", per_call_ns(lwr4.cartesian_inertia, (q), 50000))
+    from haptic_codegen.generated.native import team
 
     rng = np.random.default_rng(0)
     blocks = [rng.normal(size=(6, 6)) for _ in range(2)]
@@ -48,14 +44,14 @@ def measure() -> list[dict[str, object]]:
         inertia[6 * index:6 * index + 6, 6 * index:6 * index + 6] = block @ block.T + 6 * np.eye(6)
     r1, r2 = np.array([0.0, 0.2, 0.0]), np.array([0.0, -0.2, 0.0])
     add("team N=2 relative Jacobian J_sr", "native generated C",
-        _ns(lambda: team.n2_relative_jacobian(r1 - r2)))
+        per_call_ns(team.n2_relative_jacobian, (r1 - r2), 50000))
     add("team N=2 cooperative projection P_sc", "native generated C",
-        _ns(lambda: team.n2_cooperative_projection(r1, r2)))
+        per_call_ns(team.n2_cooperative_projection, (r1, r2), 50000))
     add("team N=2 relative projection P_sr (eq. 12)", "native generated C",
-        _ns(lambda: team.n2_relative_projection(inertia, r1 - r2)))
+        per_call_ns(team.n2_relative_projection, (inertia, r1 - r2), 50000))
     relative_projection = casadi_functions("team")["n2_relative_projection"]
-    add("team N=2 relative projection P_sr (eq. 12)", "CasADi Function", _ns(
-        lambda: relative_projection(inertia, r1 - r2), 2000))
+    add("team N=2 relative projection P_sr (eq. 12)", "CasADi Function",
+        per_call_ns(relative_projection, (inertia, r1 - r2), 2000))
     try:
         import pinocchio as pin
     except ImportError:
@@ -74,10 +70,11 @@ def measure() -> list[dict[str, object]]:
         return inertia
 
     add("mass matrix", "pinocchio.crba (upper triangle, internal buffer)",
-        _ns(lambda: pin.crba(model, data, q)))
-    add("mass matrix", "pinocchio.crba + symmetrised copy", _ns(full_mass_matrix))
-    add("bias forces", "pinocchio.nonLinearEffects", _ns(lambda: pin.nonLinearEffects(
-        model, data, q, qdot)))
-    add("bias forces", "pinocchio.rnea (qddot = 0)", _ns(lambda: pin.rnea(
-        model, data, q, qdot, zeros)))
+        per_call_ns(pin.crba, (model, data, q), 50000))
+    add("mass matrix", "pinocchio.crba + symmetrised copy",
+        per_call_ns(full_mass_matrix, (), 50000))
+    add("bias forces", "pinocchio.nonLinearEffects",
+        per_call_ns(pin.nonLinearEffects, (model, data, q, qdot), 50000))
+    add("bias forces", "pinocchio.rnea (qddot = 0)",
+        per_call_ns(pin.rnea, (model, data, q, qdot, zeros), 50000))
     return rows

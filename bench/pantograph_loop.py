@@ -8,23 +8,23 @@ plant substeps, safety, logging) in simulated seconds per wall second.
 from __future__ import annotations
 
 import time
-import timeit
 
 import numpy as np
 
-import generated.pantograph as generated_python
+import haptic_codegen.generated.pantograph as generated_python
 from bench.model_calls import c_loop_ns
-from generated.native import pantograph
-from runtime.pantograph.controller import ControllerConfig, initial_state, step_by_step_tick
-from runtime.pantograph.fast_loop import simulate_fast
-from runtime.pantograph.hand import Sinusoid
-from runtime.pantograph.simulation import SimulationConfig, simulate
+from bench.timing import per_call_ns
+from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.pantograph.controller import (
+    ControllerConfig,
+    initial_state,
+    step_by_step_tick,
+)
+from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
+from haptic_codegen.runtime.pantograph.hand import Sinusoid
+from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 __all__ = ["measure"]
-
-
-def _us(call: object, number: int) -> float:
-    return min(timeit.repeat(call, number=number, repeat=3)) / number * 1e6  # type: ignore[arg-type]
 
 
 def measure() -> dict[str, list[dict[str, object]]]:
@@ -36,12 +36,12 @@ def measure() -> dict[str, list[dict[str, object]]]:
     ticks = [
         {"form": "fused tick, generated C in a C loop",
          "us_per_tick": c_loop_ns()["control_tick"] / 1000},
-        {"form": "fused tick, native from Python", "us_per_tick": _us(
-            lambda: pantograph.control_tick(theta, state, force, gains, p), 20000)},
-        {"form": "fused tick, generated Python", "us_per_tick": _us(
-            lambda: generated_python.control_tick(theta, state, force, gains, p), 500)},
-        {"form": "step-by-step path (4 generated calls + numpy)", "us_per_tick": _us(
-            lambda: step_by_step_tick(theta, state, force, config, p), 2000)},
+        {"form": "fused tick, native from Python", "us_per_tick": per_call_ns(
+            pantograph.control_tick, (theta, state, force, gains, p), 20000) / 1000},
+        {"form": "fused tick, generated Python", "us_per_tick": per_call_ns(
+            generated_python.control_tick, (theta, state, force, gains, p), 500) / 1000},
+        {"form": "step-by-step path (4 generated calls + numpy)", "us_per_tick": per_call_ns(
+            step_by_step_tick, (theta, state, force, config, p), 2000) / 1000},
     ]
     loops = []
     home = (-0.0125, 0.080)

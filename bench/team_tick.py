@@ -1,6 +1,6 @@
 """One robot-team controller tick from Python (issue 5 item 8; target <= 200 us).
 
-Parts measured in one run: the team controller of ``runtime.team.simulation`` (wrench
+Parts measured in one run: the team controller of ``haptic_codegen.runtime.team.simulation`` (wrench
 estimation, subtask projections, both impedance updates, resolved-rate IK, joint servo:
 ``TeamSimulation.tick`` with its plant step removed), the feedback mapping (DF) and the QP
 allocator; and their sum. The plant (arms and box integration) is simulation, not
@@ -13,14 +13,14 @@ import time
 
 import numpy as np
 
-from runtime.team.allocator import Allocator, AllocatorConfig
-from runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
+from haptic_codegen.runtime.team.feedback_mapping import (
     FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,
     thimble_rotations,
 )
-from runtime.team.simulation import TeamSimulation, TeamSimulationConfig
+from haptic_codegen.runtime.team.simulation import TeamSimulation, TeamSimulationConfig
 
 __all__ = ["measure"]
 

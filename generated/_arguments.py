@@ -10,45 +10,76 @@ import math
 
 import numpy as np
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     DomainError,
     InputShapeError,
+    InputTypeError,
     NonFiniteInputError,
     ParameterError,
 )
 
-__all__ = ["check_count", "domain_error", "read_input", "read_sequence", "shape_output",
-           "store_input"]
+__all__ = ["MAXIMUM_COUNT", "as_float_array", "check_count", "domain_error", "read_input",
+           "read_sequence", "shape_output"]
 
 
 def read_sequence(value: object, count: int, shape: tuple[int, ...], function: str,
                   argument: str) -> np.ndarray:
     """A per-step input of a ``*_scan`` function: C-contiguous float64 (count, *shape)."""
     expected = (count, *shape)
-    array = _as_array(value, expected, function, argument, False)
+    array = as_float_array(value, expected, function, argument, False)
     if not np.all(np.isfinite(array)):
         raise NonFiniteInputError(function, argument, "an array with NaN or inf")
     return np.ascontiguousarray(array)
 
 
-def check_count(count: object, function: str) -> int:
-    """The repeat count of a ``*_repeat`` function, an integer >= 1."""
-    if isinstance(count, bool) or not isinstance(count, int | np.integer) or count < 1:
-        raise ArgumentRangeError(function, "count", count, "an integer >= 1")
+#: Largest count of a ``*_repeat`` or ``*_scan`` call (a 64-bit C ``long``); the compiled
+#: forms pass their own, smaller bound where a count times a step's size would overflow.
+MAXIMUM_COUNT = 2**63 - 1
+
+
+def check_count(count: object, function: str, maximum: int = MAXIMUM_COUNT) -> int:
+    """The count of a ``*_repeat`` or ``*_scan`` call, an integer in [1, ``maximum``].
+
+    Raises:
+        ArgumentRangeError: a bool, a non-integer, a count < 1, or one above ``maximum``
+            (a count that would overflow the C types of the compiled form).
+    """
+    expected = f"an integer in [1, {maximum}]"
+    if isinstance(count, bool) or not isinstance(count, int | np.integer):
+        raise ArgumentRangeError(function, "count", count, expected)
+    if not 1 <= count <= maximum:
+        raise ArgumentRangeError(function, "count", count, expected)
     return int(count)
 
 
-def _as_array(value: object, shape: tuple[int, ...], function: str, argument: str,
-              parameters: bool) -> np.ndarray:
+#: numpy dtype kinds read as real numbers: signed and unsigned integers, floats.
+_REAL_KINDS = "iuf"
+
+
+def as_float_array(value: object, shape: tuple[int, ...], function: str, argument: str,
+                   parameters: bool) -> np.ndarray:
+    """An argument as an aligned, native-order float64 array of ``shape``.
+
+    Integers and floats of any width are converted; booleans, complex numbers (whose
+    imaginary part would be dropped), strings, ``None`` and other objects are refused.
+
+    Raises:
+        InputTypeError: the value is not made of real numbers.
+        InputShapeError: it has another shape (ParameterError for a parameter vector).
+    """
     try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise InputShapeError(function, argument, (), shape) from error
+        array = np.asarray(value)
+    except (TypeError, ValueError) as error:  # ragged nesting
+        raise InputTypeError(function, argument, value, "a ragged or unreadable sequence",
+                             shape) from error
+    if array.dtype.kind not in _REAL_KINDS:
+        raise InputTypeError(function, argument, value, f"dtype {array.dtype}", shape)
     if array.shape != shape:
         error_type = ParameterError if parameters else InputShapeError
         raise error_type(function, argument, array.shape, shape)
-    return array
+    return np.require(array, dtype=np.float64, requirements="A")
+
 
 
 def read_input(value: object, shape: tuple[int, ...], function: str, argument: str,
@@ -69,26 +100,11 @@ def read_input(value: object, shape: tuple[int, ...], function: str, argument: s
         InputShapeError: wrong shape (ParameterError for a parameter vector).
         NonFiniteInputError: NaN or inf in the argument.
     """
-    array = _as_array(value, shape, function, argument, parameters)
+    array = as_float_array(value, shape, function, argument, parameters)
     flat: list[float] = array.ravel(order="F").tolist()
     if not all(math.isfinite(entry) for entry in flat):
         raise NonFiniteInputError(function, argument, array)
     return flat
-
-
-def store_input(buffer: np.ndarray, value: object, shape: tuple[int, ...], function: str,
-                argument: str, parameters: bool) -> None:
-    """Copy a validated-shape argument into a preallocated (column-major) buffer view.
-
-    Finiteness is checked by the native code itself, which reports it in its status.
-    """
-    try:
-        if value.shape == shape:  # type: ignore[attr-defined]
-            buffer[...] = value
-            return
-    except AttributeError:
-        pass
-    buffer[...] = _as_array(value, shape, function, argument, parameters)
 
 
 def domain_error(function: str, arguments: dict[str, object], hint: str) -> DomainError:

@@ -3,7 +3,7 @@
 It lives in ``generated`` because this is the one package that every other part imports
 without importing CasADi: the generated Python, the native loader, ``modeling`` and
 ``runtime`` all raise these. Every message names the value, what was expected and how to
-fix it. ``runtime.exceptions`` re-exports them and adds the runtime's own.
+fix it. ``haptic_codegen.runtime.exceptions`` re-exports them and adds the runtime's own.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ __all__ = [
     "DomainError",
     "HapticCodegenError",
     "InputShapeError",
+    "InputTypeError",
     "NativeLibraryError",
     "NonFiniteInputError",
     "ParameterError",
@@ -42,6 +43,30 @@ class InputShapeError(HapticCodegenError, ValueError):
         super().__init__(
             f"{function}: argument '{argument}' has shape {shape}, expected {expected}; "
             f"pass a float64 array of shape {expected}"
+        )
+
+
+class InputTypeError(InputShapeError, TypeError):
+    """An argument is not made of real numbers (bool, complex, string, None, object).
+
+    Attributes:
+        argument: Name of the offending argument.
+        value: The value received.
+        expected: The shape that was expected.
+    """
+
+    def __init__(self, function: str, argument: str, value: object, found: str,
+                 expected: tuple[int, ...]) -> None:
+        self.argument, self.value, self.expected = argument, value, expected
+        self.shape = ()
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        HapticCodegenError.__init__(
+            self,
+            f"{function}: argument '{argument}' = {shown} ({type(value).__name__}, {found}) is "
+            f"not real numbers; pass a float64 array of shape {expected} (booleans, complex "
+            f"numbers, strings and None are refused: convert explicitly, e.g. "
+            f"np.asarray(x, dtype=float), if that is what you mean)"
         )
 
 

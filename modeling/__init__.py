@@ -1,6 +1,8 @@
 """Symbolic derivations in CasADi SX and the code-generation choke point.
 
-``modeling.lagrange`` (the Euler-Lagrange toolkit), ``modeling.pantograph`` (the Pantograph
-model), ``modeling.registry`` (every exported function), ``modeling.codegen`` (the emitters),
-``modeling.sympy_reference`` (independent sympy derivations used by the tests).
+``haptic_codegen.modeling.lagrange`` (the Euler-Lagrange toolkit),
+``haptic_codegen.modeling.pantograph`` (the Pantograph
+model), ``haptic_codegen.modeling.registry`` (every exported function),
+``haptic_codegen.modeling.codegen`` (the emitters),
+``haptic_codegen.modeling.sympy_reference`` (independent sympy derivations used by the tests).
 """

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from modeling.lwr4 import (
+from haptic_codegen.modeling.lwr4 import (
     DEFAULT_INERTIAL_PARAMETERS,
     DH,
     INERTIAL_PARAMETER_NAMES,
@@ -12,8 +12,8 @@ from modeling.lwr4 import (
     POSITION_LIMITS,
     TORQUE_LIMITS,
 )
-from modeling.registry import ExportedFunction, Port, SystemExport, register_system
-from modeling.serial_arm import SerialArmSymbols, build_serial_arm
+from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, register_system
+from haptic_codegen.modeling.serial_arm import SerialArmSymbols, build_serial_arm
 
 __all__ = ["lwr4_export"]
 

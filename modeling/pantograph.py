@@ -4,7 +4,7 @@ Kinematics from the circle intersection (eq. 5 of the DOBC paper, generalised to
 the exact closed-chain Euler-Lagrange dynamics reduced onto the motor angles, and the
 task-space inertia M_n and Coriolis matrix C_n, all as CasADi SX graphs of the motor angles
 theta = [theta1, theta5] [rad], their rates, and the (18,) parameter vector p of
-:mod:`modeling.pantograph_parameters`.
+:mod:`haptic_codegen.modeling.pantograph_parameters`.
 
 Frame: origin at motor 1 (joint 1), motor 2 at (-l5, 0), x right, y up; every position and
 force here is in this base frame. Assembly mode: elbows out, E above the base.
@@ -16,14 +16,14 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from modeling.lagrange import (
+from haptic_codegen.modeling.lagrange import (
     JointSpaceModel,
     joint_space_model,
     project_to_task_space,
     reduce_closed_chain,
     time_derivative,
 )
-from modeling.pantograph_parameters import PARAMETER_NAMES
+from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES
 
 __all__ = ["PantographSymbols", "build_pantograph"]
 

@@ -4,7 +4,8 @@ One tick at period T takes the measured motor angles, the controller state, F_re
 parameters, and returns the motor currents, the next state, the operator-force estimate
 F_hat_h and the inertia force F_inertia. It is built as one SX graph so that ``make codegen``
 exports it as a single fused C function (the default law and observer), while
-``runtime.pantograph.controller`` implements the same steps with separate generated calls
+``haptic_codegen.runtime.pantograph.controller`` implements the same steps with separate generated
+calls
 (the step-by-step path the tests compare it with).
 
 Sign convention (SPEC 1.4): M_n xddot + C_n xdot = F_m - F_h, F_h the force the handle
@@ -40,7 +41,7 @@ from typing import Literal
 
 import casadi as ca
 
-from modeling.pantograph import PantographSymbols
+from haptic_codegen.modeling.pantograph import PantographSymbols
 
 __all__ = [
     "GAIN_NAMES",
@@ -126,7 +127,7 @@ def build_control_tick(
     """One control tick as an SX graph (module docstring, steps 1-5).
 
     Args:
-        model: The Pantograph model of :func:`modeling.pantograph.build_pantograph`.
+        model: The Pantograph model of :func:`haptic_codegen.modeling.pantograph.build_pantograph`.
         law: Control law.
         observer: Disturbance observer.
 

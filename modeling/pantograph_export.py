@@ -6,8 +6,8 @@ from functools import partial
 
 import casadi as ca
 
-from modeling.pantograph import build_pantograph, inverse_kinematics_expression
-from modeling.pantograph_control import (
+from haptic_codegen.modeling.pantograph import build_pantograph, inverse_kinematics_expression
+from haptic_codegen.modeling.pantograph_control import (
     GAIN_NAMES,
     LAWS,
     OBSERVERS,
@@ -16,15 +16,21 @@ from modeling.pantograph_control import (
     ObserverName,
     build_control_tick,
 )
-from modeling.pantograph_loop import (
+from haptic_codegen.modeling.pantograph_loop import (
     HARDWARE_NAMES,
     LOOP_STATE_SIZE,
     PLANT_SUBSTEPS,
     build_closed_loop_tick,
 )
-from modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
-from modeling.pantograph_plant import ENVIRONMENT_NAMES, build_plant_step
-from modeling.registry import ExportedFunction, Port, SystemExport, exported, register_system
+from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
+from haptic_codegen.modeling.pantograph_plant import ENVIRONMENT_NAMES, build_plant_step
+from haptic_codegen.modeling.registry import (
+    ExportedFunction,
+    Port,
+    SystemExport,
+    exported,
+    register_system,
+)
 
 __all__ = ["pantograph_export"]
 
@@ -57,7 +63,7 @@ def _control_ticks(model: object, export: object) -> tuple[ExportedFunction, ...
         ticks.append(export(  # type: ignore[operator]
             quantity,
             f"One fused DOBC control tick: law '{law}', observer '{observer}'.",
-            "SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control",
+            "SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control",
             ((Port("theta", (2,), "rad", "measured motor angles"), tick.theta),
              (Port("state", (STATE_SIZE,), "SI", "controller state, STATE_LAYOUT"), tick.state),
              (Port("force_reference", (2,), "N", "F_ref, base frame"), tick.force_reference),
@@ -176,7 +182,7 @@ def pantograph_export() -> SystemExport:
     plant = build_plant_step(model)
     functions += (export(
         "plant_step", "One RK4 step of the simulated device and the operator's hand.",
-        "SPEC 1.3 and 1.5; modeling.pantograph_plant",
+        "SPEC 1.3 and 1.5; haptic_codegen.modeling.pantograph_plant",
         ((Port("state", (8,), "rad, rad/s, m, m/s", "[theta, thetadot, hand pos, hand vel]"),
           plant.state),
          (Port("motor_torque", (2,), "N m", "held over the step"), plant.motor_torque),
@@ -195,7 +201,7 @@ def pantograph_export() -> SystemExport:
     functions += (export(
         "closed_loop_tick",
         "One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.",
-        "SPEC 1.4-1.5 and 5; modeling.pantograph_loop (default law and observer)",
+        "SPEC 1.4-1.5 and 5; haptic_codegen.modeling.pantograph_loop (default law and observer)",
         ((Port("state", (LOOP_STATE_SIZE,), "SI", "[plant (8), controller (16), latched]"),
           loop.state),
          (Port("force_reference", (2,), "N", "F_ref of this tick"), loop.force_reference),

@@ -3,7 +3,8 @@
 Encoders (quantised to counts), workspace and singularity guard, the fused DOBC tick (default
 law and observer), 16-bit DAC, current amplifier, Maxon RE 25 torques and PLANT_SUBSTEPS RK4
 steps of the device and the operator's hand: the fault-free fast path of
-``runtime.pantograph.simulation``, exported with a C ``_scan`` that runs a whole experiment in
+``haptic_codegen.runtime.pantograph.simulation``, exported with a C ``_scan`` that runs a whole
+experiment in
 one call. Safety in the graph: no current outside the workspace rectangle or below the
 minimum transmission angle (the controller restarts from rest there), and a latch once the
 hand force exceeds its limit. The device-object loop remains the reference (and the only
@@ -16,9 +17,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from modeling.pantograph import PantographSymbols
-from modeling.pantograph_control import STATE_SIZE, build_control_tick
-from modeling.pantograph_plant import build_plant_step
+from haptic_codegen.modeling.pantograph import PantographSymbols
+from haptic_codegen.modeling.pantograph_control import STATE_SIZE, build_control_tick
+from haptic_codegen.modeling.pantograph_plant import build_plant_step
 
 __all__ = ["HARDWARE_NAMES", "LOOP_STATE_SIZE", "PLANT_SUBSTEPS", "LoopSymbols",
            "build_closed_loop_tick"]
@@ -80,7 +81,7 @@ class LoopSymbols:
 
 
 def _quantise_angle(angle: ca.SX, counts_per_turn: ca.SX) -> ca.SX:
-    """Encoder read-back: centre of the count's interval (runtime.pantograph.hardware)."""
+    """Encoder read-back: centre of the count's interval (as the runtime's encoder device)."""
     counts = ca.floor(angle / (2 * ca.pi) * counts_per_turn)
     return (counts + 0.5) * (2 * ca.pi) / counts_per_turn
 

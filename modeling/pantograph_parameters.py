@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, ParameterError
+from haptic_codegen.generated.exceptions import ConfigurationError, ParameterError
 
 __all__ = [
     "PARAMETER_NAMES",

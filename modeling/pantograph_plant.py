@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from modeling.pantograph import PantographSymbols
+from haptic_codegen.modeling.pantograph import PantographSymbols
 
 __all__ = ["ENVIRONMENT_NAMES", "PlantSymbols", "build_plant_step"]
 
@@ -75,7 +75,7 @@ def build_plant_step(model: PantographSymbols) -> PlantSymbols:
     """One RK4 step of the coupled device-hand system (module docstring).
 
     Args:
-        model: The Pantograph model of :func:`modeling.pantograph.build_pantograph`.
+        model: The Pantograph model of :func:`haptic_codegen.modeling.pantograph.build_pantograph`.
 
     Returns:
         The step's symbols and expressions.

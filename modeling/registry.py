@@ -21,7 +21,7 @@ from typing import Literal
 
 import casadi as ca
 
-from generated.exceptions import CodegenError
+from haptic_codegen.generated.exceptions import CodegenError
 
 __all__ = [
     "CODEGEN_OPTIONS",
@@ -277,10 +277,10 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
 
 #: Modules whose import registers a system (each ends with a ``@register_system`` builder).
 EXPORT_MODULES: tuple[str, ...] = (
-    "modeling.pantograph_export",
-    "modeling.lwr4_export",
-    "modeling.team_export",
-    "modeling.thimble_export",
+    "haptic_codegen.modeling.pantograph_export",
+    "haptic_codegen.modeling.lwr4_export",
+    "haptic_codegen.modeling.team_export",
+    "haptic_codegen.modeling.thimble_export",
 )
 
 

@@ -1,6 +1,7 @@
 """Registration of the robot team's subtask functions (SPEC 2.1, 3) in the codegen choke point.
 
-The system ``team`` carries every quantity of :mod:`modeling.team` for N = 2 and N = 3 robots,
+The system ``team`` carries every quantity of :mod:`haptic_codegen.modeling.team` for N = 2 and N =
+3 robots,
 named ``n{N}_{quantity}`` (``team.n2_relative_jacobian``, ``team.n3_subtask_projection``, ...).
 Argument order: the inertia M first, then the offsets, then rates or wrenches. Functions of
 J_sr alone take the pair offsets r_{i,i+1}; functions of P_sc (and of both projections) take
@@ -12,12 +13,13 @@ from __future__ import annotations
 
 import casadi as ca
 
-from modeling.registry import ExportedFunction, Port, SystemExport, register_system
-from modeling.team import TeamSymbols, build_team
+from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, register_system
+from haptic_codegen.modeling.team import TeamSymbols, build_team
 
 __all__ = ["ROBOT_COUNTS", "team_export"]
 
-#: Team sizes N exported (SPEC 3); other sizes are built with :func:`modeling.team.build_team`.
+#: Team sizes N exported (SPEC 3); other sizes are built with
+#: :func:`haptic_codegen.modeling.team.build_team`.
 ROBOT_COUNTS: tuple[int, ...] = (2, 3)
 
 _INERTIA_UNIT = "kg | kg m | kg m^2"

@@ -31,7 +31,7 @@ from dataclasses import astuple, dataclass
 import casadi as ca
 import numpy as np
 
-from generated.exceptions import ConfigurationError, ParameterError
+from haptic_codegen.generated.exceptions import ConfigurationError, ParameterError
 
 __all__ = [
     "ATTACHMENT_ANGLES",

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from functools import partial
 
-from modeling.registry import Port, SystemExport, exported, register_system
-from modeling.thimble import (
+from haptic_codegen.modeling.registry import Port, SystemExport, exported, register_system
+from haptic_codegen.modeling.thimble import (
     DISPLACEMENT_RANGE,
     NEWTON_STEPS,
     PARAMETER_NAMES,

@@ -1,4 +1,4 @@
 """Thin runtime: observers, controllers, allocator, simulated hardware, experiments, CLI.
 
-Hot paths call the generated functions (``generated.native``), never CasADi graphs.
+Hot paths call the generated functions (``haptic_codegen.generated.native``), never CasADi graphs.
 """

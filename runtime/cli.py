@@ -22,8 +22,8 @@ __all__ = ["main"]
 
 
 def _demo(arguments: argparse.Namespace) -> int:
-    from runtime import model_summary
-    from runtime.pantograph.demo import run_demo
+    from haptic_codegen.runtime import model_summary
+    from haptic_codegen.runtime.pantograph.demo import run_demo
 
     print(model_summary.format_table(model_summary.pantograph_summary()))
     print()
@@ -36,7 +36,7 @@ def _demo(arguments: argparse.Namespace) -> int:
 
 def _team_demo(out: Path) -> str:
     """Short runs of paper T's experiments (i)-(iv); their headline metrics."""
-    from runtime.team.cli import run_experiment, write_result
+    from haptic_codegen.runtime.team.cli import run_experiment, write_result
 
     short = {"coop-translation": 4.0, "coop-rotation": 3.0, "relative-approach": 1.0,
              "pick-and-place": None}
@@ -56,7 +56,7 @@ def _team_demo(out: Path) -> str:
 
 
 def _pantograph(arguments: argparse.Namespace) -> int:
-    from runtime.pantograph.cli import main as pantograph_main
+    from haptic_codegen.runtime.pantograph.cli import main as pantograph_main
 
     return pantograph_main(arguments)
 
@@ -70,19 +70,19 @@ def main(argv: list[str] | None = None) -> int:
     demo.add_argument("--out", type=Path, default=Path("out/demo"))
     demo.set_defaults(run=_demo)
     pantograph = commands.add_parser("pantograph", help="paper P's experiments")
-    from runtime.pantograph.cli import add_arguments
+    from haptic_codegen.runtime.pantograph.cli import add_arguments
 
     pantograph.add_argument("experiment", choices=("force-generation", "observer",
                                                    "force-feeling", "positioning", "sweep"))
     add_arguments(pantograph)
     pantograph.add_argument("--quick", action="store_true", help="sweep: a reduced grid")
     pantograph.set_defaults(run=_pantograph)
-    from runtime.team import cli as team_cli
+    from haptic_codegen.runtime.team import cli as team_cli
 
     team = commands.add_parser("team", help="paper T's experiments (i)-(iii)")
     team_cli.add_arguments(team)
     team.set_defaults(run=team_cli.main)
-    from runtime.study import cli as study_cli
+    from haptic_codegen.runtime.study import cli as study_cli
 
     study = commands.add_parser("study", help="paper T's simulated user study")
     study_cli.add_arguments(study)

@@ -1,6 +1,6 @@
-"""The runtime's errors: the package hierarchy of :mod:`generated.exceptions`, re-exported."""
+"""The runtime's errors: the package's one hierarchy (``generated.exceptions``), re-exported."""
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     CodegenError,
     ConfigurationError,
     DomainError,

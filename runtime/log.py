@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from generated.exceptions import InputShapeError
+from haptic_codegen.generated.exceptions import InputShapeError
 
 __all__ = ["RunLog", "load"]
 
@@ -89,7 +89,8 @@ def load(path: Path) -> RunLog:
         columns = {name: archive[name] for name in archive.files if name != "__meta__"}
     rows = {len(array) for array in columns.values()}
     if len(rows) > 1:
-        raise InputShapeError("runtime.log.load", str(path), tuple(sorted(rows)), (max(rows),))
+        raise InputShapeError("haptic_codegen.runtime.log.load", str(path),
+                              tuple(sorted(rows)), (max(rows),))
     log = RunLog(rows.pop() if rows else 0, dict(meta["units"]), dict(meta["metadata"]))
     log._columns = columns
     return log

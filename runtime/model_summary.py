@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from generated.native import pantograph
-from runtime.pantograph.safety import WORKSPACE_X_M, WORKSPACE_Y_M
+from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M, WORKSPACE_Y_M
 
 __all__ = ["SummaryRow", "format_table", "pantograph_summary", "workspace_grid",
            "worst_direction_underestimate"]

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from generated import pantograph
-from runtime.pantograph.safety import WORKSPACE_X_M as WORKSPACE_X
-from runtime.pantograph.safety import WORKSPACE_Y_M as WORKSPACE_Y
+from haptic_codegen.generated import pantograph
+from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M as WORKSPACE_X
+from haptic_codegen.runtime.pantograph.safety import WORKSPACE_Y_M as WORKSPACE_Y
 
 
 def workspace_positions(count: int, seed: int) -> np.ndarray:
@@ -47,13 +47,13 @@ def assert_forms_agree(system_name: str, quantity: str, arguments: list[np.ndarr
     """
     import importlib
 
-    from modeling.registry import system
+    from haptic_codegen.modeling.registry import system
 
     exported = system(system_name).function(quantity)
     values = exported.casadi_function()(*arguments)
     values = values if isinstance(values, tuple | list) else [values]
-    in_python = importlib.import_module(f"generated.{system_name}")
-    in_native = importlib.import_module(f"generated.native.{system_name}")
+    in_python = importlib.import_module(f"haptic_codegen.generated.{system_name}")
+    in_native = importlib.import_module(f"haptic_codegen.generated.native.{system_name}")
     results_python = getattr(in_python, quantity)(*arguments)
     results_native = getattr(in_native, quantity)(*arguments)
     if len(exported.outputs) == 1:

@@ -14,13 +14,13 @@ import osqp
 import pytest
 from scipy.spatial.transform import Rotation
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from runtime.team.allocator import (
+from haptic_codegen.runtime.team.allocator import (
     Allocation,
     Allocator,
     AllocatorConfig,

@@ -7,16 +7,16 @@ from types import ModuleType
 import numpy as np
 import pytest
 
-import generated.pantograph as generated_python
-from generated.exceptions import (
+import haptic_codegen.generated.pantograph as generated_python
+from haptic_codegen.generated.exceptions import (
     ConfigurationError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
     ParameterError,
 )
-from generated.native import pantograph as native
-from modeling.pantograph_parameters import PARAMETER_SETS, PantographParameters
+from haptic_codegen.generated.native import pantograph as native
+from haptic_codegen.modeling.pantograph_parameters import PARAMETER_SETS, PantographParameters
 
 HOME = np.deg2rad([37.59, 142.41])
 P = native.DEFAULT_PARAMETERS

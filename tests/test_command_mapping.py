@@ -8,14 +8,14 @@ from itertools import combinations
 import numpy as np
 import pytest
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
-from runtime.team.command_mapping import (
+from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.team.command_mapping import (
     CommandMapping,
     CommandMappingConfig,
     TeamCommand,
@@ -25,7 +25,7 @@ from runtime.team.command_mapping import (
     relative_translation_directions,
     virtual_object_twist,
 )
-from runtime.team.mocap import HoldThenStop, MocapConfig, MotionCapture
+from haptic_codegen.runtime.team.mocap import HoldThenStop, MocapConfig, MotionCapture
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # robot 1 on +y, robot 2 on -y

@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     ConfigurationError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
 )
-from runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.feedback_mapping import (
     SCALE_HAND,
     FeedbackMapping,
     FeedbackMappingConfig,

@@ -13,13 +13,12 @@ import numpy as np
 import pytest
 from helpers import assert_close, assert_forms_agree, workspace_configurations
 
-import generated.pantograph as generated_python
-from generated.exceptions import InputShapeError
-from generated.native import pantograph as native
-from generated.native.build import build_library
-from modeling.codegen.check import stale_files
-from modeling.codegen.driver import DEFAULT_OUTPUT, generated_files
-from modeling.registry import system
+import haptic_codegen.generated.pantograph as generated_python
+from haptic_codegen.generated.exceptions import InputShapeError
+from haptic_codegen.generated.native import pantograph as native
+from haptic_codegen.modeling.codegen.check import stale_files
+from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT, generated_files
+from haptic_codegen.modeling.registry import system
 
 PANTOGRAPH = system("pantograph")
 CONFIGURATIONS = workspace_configurations(30, seed=5)
@@ -77,7 +76,7 @@ def test_repeat_variants_feed_the_state_back() -> None:
         results = module.plant_step_repeat(20, *arguments)
         for value, reference in zip(results, expected, strict=True):
             assert_close(value, reference, RTOL_FORMS, "plant_step_repeat")
-    from generated.exceptions import ArgumentRangeError
+    from haptic_codegen.generated.exceptions import ArgumentRangeError
 
     for count in (0, -1, 2.0):
         with pytest.raises(ArgumentRangeError, match="'count'"):
@@ -109,7 +108,7 @@ def test_scan_variants_run_a_whole_sequence() -> None:
 
 
 def test_constants_are_shared_by_both_forms() -> None:
-    from modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
+    from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
 
     assert generated_python.PARAMETER_NAMES == native.PARAMETER_NAMES == PARAMETER_NAMES
     assert len(PARAMETER_NAMES) == 18 and PARAMETER_NAMES[-1] == "I_motor"
@@ -118,12 +117,6 @@ def test_constants_are_shared_by_both_forms() -> None:
                                   PARAMETER_SETS["as_printed"].as_vector())
     with pytest.raises(ValueError, match="read-only"):
         native.DEFAULT_PARAMETERS[0] = 1.0
-
-
-def test_generated_c_compiles_with_strict_flags(tmp_path: Path) -> None:
-    """gcc -std=c99 -pedantic -Wall -Wextra -Werror (build_library's flags) succeeds."""
-    library = build_library("pantograph", DEFAULT_OUTPUT / "c", tmp_path, compiler="gcc")
-    assert library.stat().st_size > 0
 
 
 def test_codegen_is_deterministic_and_committed_sources_are_fresh(tmp_path: Path) -> None:
@@ -155,29 +148,9 @@ def _run_python(code: str, **environment: str) -> subprocess.CompletedProcess[st
 
 def test_native_import_leaves_casadi_unimported() -> None:
     result = _run_python(
-        "import sys\nfrom generated.native import pantograph\nimport generated.pantograph\n"
+        "import sys\nfrom haptic_codegen.generated.native import pantograph\n"
+        "import haptic_codegen.generated.pantograph\n"
         "print('casadi' in sys.modules)"
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "False"
-
-
-def test_native_loader_refuses_a_stale_build(tmp_path: Path) -> None:
-    sources = tmp_path / "c"
-    sources.mkdir()
-    for name in ("pantograph.c", "pantograph.h", "pantograph_api.h"):
-        (sources / name).write_text((DEFAULT_OUTPUT / "c" / name).read_text())
-    api = (DEFAULT_OUTPUT / "c" / "pantograph_api.c").read_text()
-    (sources / "pantograph_api.c").write_text(api.replace(native.STAMP, "0" * 32))
-    build_library("pantograph", sources, tmp_path / "build")
-    result = _run_python("from generated.native import pantograph",
-                         HAPTIC_CODEGEN_BUILD_DIR=str(tmp_path / "build"))
-    assert result.returncode != 0
-    assert "StaleBuildError" in result.stderr and "make install" in result.stderr
-
-
-def test_native_loader_explains_a_missing_build(tmp_path: Path) -> None:
-    result = _run_python("from generated.native import pantograph",
-                         HAPTIC_CODEGEN_BUILD_DIR=str(tmp_path))
-    assert result.returncode != 0
-    assert "NativeLibraryError" in result.stderr and "make install" in result.stderr

@@ -9,13 +9,18 @@ import numpy as np
 import pytest
 from helpers import assert_close, assert_forms_agree
 
-import generated.lwr4 as generated_python
-from generated.exceptions import DomainError, InputShapeError, NonFiniteInputError, ParameterError
-from generated.native import lwr4
-from modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH, POSITION_LIMITS
-from modeling.registry import system
-from modeling.serial_arm import lagrangian_model, rnea_mass_matrix
-from modeling.sympy_reference import serial_arm as reference
+import haptic_codegen.generated.lwr4 as generated_python
+from haptic_codegen.generated.exceptions import (
+    DomainError,
+    InputShapeError,
+    NonFiniteInputError,
+    ParameterError,
+)
+from haptic_codegen.generated.native import lwr4
+from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH, POSITION_LIMITS
+from haptic_codegen.modeling.registry import system
+from haptic_codegen.modeling.serial_arm import lagrangian_model, rnea_mass_matrix
+from haptic_codegen.modeling.sympy_reference import serial_arm as reference
 
 DH_TABLE = np.column_stack([DH.a, DH.d, DH.alpha])
 RNG = np.random.default_rng(11)
@@ -61,7 +66,7 @@ def test_generated_arm_matches_sympy(index: int) -> None:
 
 
 def test_rnea_and_crba_match_the_euler_lagrange_toolkit() -> None:
-    """The exported RNEA/CRBA against modeling.lagrange (Hessian of T, Christoffel C)."""
+    """The exported RNEA/CRBA against the Euler-Lagrange toolkit (Hessian of T, Christoffel C)."""
     q, qdot = ca.SX.sym("q", 7), ca.SX.sym("qdot", 7)
     inertial = ca.SX.sym("inertial", 70)
     lagrange = lagrangian_model(DH, q, qdot, inertial)

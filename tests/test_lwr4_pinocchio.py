@@ -9,7 +9,7 @@ from helpers import assert_close
 from pinocchio_model import build_pinocchio_arm
 from test_lwr4_model import CONFIGURATIONS, INERTIAL_SETS, RATES
 
-from generated.native import lwr4
+from haptic_codegen.generated.native import lwr4
 
 pin = pytest.importorskip("pinocchio")
 pytestmark = pytest.mark.pinocchio

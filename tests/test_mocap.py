@@ -7,9 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from generated.exceptions import ConfigurationError, InputShapeError, NonFiniteInputError
-from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
-from runtime.team.mocap import (
+from haptic_codegen.generated.exceptions import (
+    ConfigurationError,
+    InputShapeError,
+    NonFiniteInputError,
+)
+from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.team.mocap import (
     HoldConfig,
     HoldThenStop,
     MocapConfig,

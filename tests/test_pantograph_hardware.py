@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from generated.exceptions import ConfigurationError, NonFiniteInputError
-from runtime.pantograph import (
+from haptic_codegen.generated.exceptions import ConfigurationError, NonFiniteInputError
+from haptic_codegen.runtime.pantograph import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from helpers import assert_close, workspace_configurations
 
-from generated.native import pantograph as native
-from modeling.registry import casadi_functions
-from modeling.sympy_reference import pantograph as reference
-from runtime.model_summary import workspace_grid, worst_direction_underestimate
+from haptic_codegen.generated.native import pantograph as native
+from haptic_codegen.modeling.registry import casadi_functions
+from haptic_codegen.modeling.sympy_reference import pantograph as reference
+from haptic_codegen.runtime.model_summary import workspace_grid, worst_direction_underestimate
 
 CASADI = casadi_functions("pantograph")
 CONFIGURATIONS = workspace_configurations(50, seed=2)
@@ -204,7 +204,7 @@ def test_paper_task_inertia_underestimates_the_exact_one(
     reading of TABLE II (the spec's figure) and 15.8-48.0 % with the default reading; in the
     best direction the paper's M_n is up to 46 % too large with the default reading.
     """
-    from modeling.pantograph_parameters import PARAMETER_SETS
+    from haptic_codegen.modeling.pantograph_parameters import PARAMETER_SETS
 
     p = PARAMETER_SETS[name].as_vector()
     worst = np.array([worst_direction_underestimate(t, p) for t in workspace_grid(60, 40)])

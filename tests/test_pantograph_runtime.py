@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from generated.exceptions import ConfigurationError
-from generated.native import pantograph
-from runtime.pantograph import experiments
-from runtime.pantograph.controller import (
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.pantograph import experiments
+from haptic_codegen.runtime.pantograph.controller import (
     LAWS,
     OBSERVERS,
     Controller,
@@ -24,7 +24,7 @@ from runtime.pantograph.controller import (
     initial_state,
     step_by_step_tick,
 )
-from runtime.pantograph.simulation import SimulationConfig, simulate
+from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 P = pantograph.DEFAULT_PARAMETERS
 HOME_THETA = pantograph.inverse_kinematics(np.array([-0.0125, 0.080]), P)
@@ -153,14 +153,15 @@ def test_configuration_errors_name_the_field() -> None:
 
 def test_cli_writes_summary_log_and_figures(tmp_path: Path) -> None:
     result = subprocess.run(
-        [sys.executable, "-m", "runtime.cli", "pantograph", "observer", "--out", str(tmp_path),
+        [sys.executable, "-m", "haptic_codegen.runtime.cli", "pantograph", "observer",
+         "--out", str(tmp_path),
          "--gain", "25"], capture_output=True, text=True, check=False)
     assert result.returncode == 0, result.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["configuration"]["controller"]["observer_gain_radps"] == 25.0
     assert "observer_bias_N" in summary["metrics"]["F_ref_0.10_N"]["corrected"]
     assert (tmp_path / "observer.png").stat().st_size > 10_000
-    from runtime.log import load
+    from haptic_codegen.runtime.log import load
 
     log = load(tmp_path / "logs" / "corrected_0.10N" / "log.npz")
     assert log.units["felt_force"] == "N" and log.rows > 100
@@ -168,8 +169,8 @@ def test_cli_writes_summary_log_and_figures(tmp_path: Path) -> None:
 
 def test_fast_path_equals_the_device_loop_bit_for_bit() -> None:
     """closed_loop_tick_scan (one C call) == the device-object loop, same plant step."""
-    from runtime.pantograph.fast_loop import simulate_fast
-    from runtime.pantograph.hand import Sinusoid
+    from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
+    from haptic_codegen.runtime.pantograph.hand import Sinusoid
 
     config = SimulationConfig(
         duration_s=1.5, plant_step_s=2.5e-4,
@@ -182,7 +183,7 @@ def test_fast_path_equals_the_device_loop_bit_for_bit() -> None:
 
 
 def test_fast_path_refuses_what_it_does_not_model() -> None:
-    from runtime.pantograph.fast_loop import simulate_fast
+    from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
 
     with pytest.raises(ConfigurationError, match="'controller'"):
         simulate_fast(SimulationConfig(duration_s=0.1, plant_step_s=2.5e-4,

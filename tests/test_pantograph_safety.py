@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runtime.pantograph.controller import ControllerConfig
-from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
-from runtime.pantograph.hand import Sinusoid
-from runtime.pantograph.safety import SafetyConfig
-from runtime.pantograph.simulation import DeviceFaults, SimulationConfig, simulate
+from haptic_codegen.runtime.pantograph.controller import ControllerConfig
+from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.pantograph.hand import Sinusoid
+from haptic_codegen.runtime.pantograph.safety import SafetyConfig
+from haptic_codegen.runtime.pantograph.simulation import DeviceFaults, SimulationConfig, simulate
 
 HOME = (-0.0125, 0.080)
 PERIOD = 1e-3

@@ -10,12 +10,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
-from runtime.study.runner import TrialRecord, TrialSpec, subject_parameters
-from runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
-from runtime.team.feedback_mapping import FeedbackType
-from runtime.team.operator import Operator, Phase
-from runtime.team.pick_and_place import REFERENCE_SUBJECT, pick_and_place, study_trial
+from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec, subject_parameters
+from haptic_codegen.runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
+from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.operator import Operator, Phase
+from haptic_codegen.runtime.team.pick_and_place import (
+    REFERENCE_SUBJECT,
+    pick_and_place,
+    study_trial,
+)
 
 
 def _spec(group: str, subject: int = 0, trial: int = 0) -> TrialSpec:
@@ -61,16 +65,15 @@ def test_feedback_lowers_the_grip_against_no_feedback(
 
 def test_run_trial_gives_a_complete_record_per_group(
         records: dict[str, tuple[TrialRecord, float]]) -> None:
-    for group, (record, wall) in records.items():
+    for group, (record, _wall) in records.items():
         assert record.group == group and record.subject == 0 and record.trial == 0
-        assert record.excluded in ("", "lost_tracking", "closed_before_lifting", "dropped")
+        assert record.excluded == ""  # this operator lifts the box (below): nothing to exclude
         for item in fields(TrialRecord):
             value = getattr(record, item.name)
             if isinstance(value, float):
                 assert math.isfinite(value), (group, item.name)
         assert 4.0 < record.duration_s < 10.0
         assert record.max_relative_force_N > 9.0  # above the slip force: it lifted
-        assert wall < 6.0  # ~2.5 s here; generous for a loaded CI machine
 
 
 def test_same_spec_same_record(records: dict[str, tuple[TrialRecord, float]]) -> None:
@@ -107,9 +110,9 @@ def test_experiment_iv_summary_keys() -> None:
 
 def test_a_reduced_study_of_real_trials_runs_end_to_end(tmp_path: Path) -> None:
     """4 groups x 2 subjects x 1 trial of the real pick-and-place, in 2 processes."""
-    from runtime.study.analysis import analyse
-    from runtime.study.runner import StudyConfig, run_trials
-    from runtime.study.trial import run_trial
+    from haptic_codegen.runtime.study.analysis import analyse
+    from haptic_codegen.runtime.study.runner import StudyConfig, run_trials
+    from haptic_codegen.runtime.study.trial import run_trial
 
     records = run_trials(tmp_path, StudyConfig(subjects=2, trials=1, seed=0, jobs=2), run_trial,
                          show_progress=False)

@@ -8,8 +8,12 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from generated.exceptions import ArgumentRangeError, InputShapeError, NonFiniteInputError
-from runtime.study.measures import (
+from haptic_codegen.generated.exceptions import (
+    ArgumentRangeError,
+    InputShapeError,
+    NonFiniteInputError,
+)
+from haptic_codegen.runtime.study.measures import (
     MEASURE_NAMES,
     TrialMeasures,
     absement,

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from generated.exceptions import ConfigurationError
-from runtime.study.analysis import analyse, save_figures
-from runtime.study.runner import (
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.study.analysis import analyse, save_figures
+from haptic_codegen.runtime.study.runner import (
     GROUPS,
     StudyConfig,
     TrialRecord,
@@ -94,7 +94,7 @@ def test_bad_study_sizes_name_the_field() -> None:
 
 
 def test_paper_comparison_lists_the_printed_f_tests(tmp_path: Path) -> None:
-    from runtime.study.cli import paper_comparison
+    from haptic_codegen.runtime.study.cli import paper_comparison
 
     records = run_trials(tmp_path, StudyConfig(subjects=4, trials=2, seed=3, jobs=1),
                          synthetic_trial, show_progress=False)

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
 )
-from runtime.study.statistics import (
+from haptic_codegen.runtime.study.statistics import (
     FEEDBACK_GROUPS,
     PAPER_T_F_TESTS,
     StudyDesignError,

@@ -11,16 +11,16 @@ import numpy as np
 import pytest
 from helpers import assert_close
 
-import generated.team as generated_python
-from generated.exceptions import (
+import haptic_codegen.generated.team as generated_python
+from haptic_codegen.generated.exceptions import (
     ConfigurationError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
 )
-from generated.native import team as native
-from modeling.registry import system
-from modeling.team import build_team, cooperative_projection, relative_jacobian
+from haptic_codegen.generated.native import team as native
+from haptic_codegen.modeling.registry import system
+from haptic_codegen.modeling.team import build_team, cooperative_projection, relative_jacobian
 
 TEAM = system("team")
 SAMPLES = 20
@@ -91,7 +91,7 @@ INERTIAS = {"block_diagonal": lwr_like_inertia, "general": general_inertia}
 
 @cache
 def team_functions(robots: int) -> dict[str, ca.Function]:
-    """CasADi Functions of modeling.team for any N (N = 4 is not exported)."""
+    """CasADi Functions of haptic_codegen.modeling.team for any N (N = 4 is not exported)."""
     team = build_team(robots)
     m, coop, pair = team.inertia, list(team.cooperative_offsets), list(team.pair_offsets)
 
@@ -452,7 +452,7 @@ def test_symbolic_builders_reject_wrong_counts_and_shapes() -> None:
     with pytest.raises(ConfigurationError, match=r"'offsets\[1\]' = \(2, 1\)"):
         cooperative_projection([ca.SX.sym("r", 3), ca.SX.sym("s", 2)])
     team = build_team(2)
-    from modeling.team import relative_projection
+    from haptic_codegen.modeling.team import relative_projection
 
     with pytest.raises(ConfigurationError, match=r"'inertia' = \(6, 6\)"):
         relative_projection(ca.SX.sym("M", 6, 6), team.relative_jacobian)

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from generated.exceptions import ConfigurationError, DomainError, InputShapeError
-from generated.native import lwr4
-from runtime.log import load
-from runtime.team import cli, experiments
-from runtime.team.arms import (
+from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, InputShapeError
+from haptic_codegen.generated.native import lwr4
+from haptic_codegen.runtime.log import load
+from haptic_codegen.runtime.team import cli, experiments
+from haptic_codegen.runtime.team.arms import (
     Arm,
     ArmConfig,
     IKConfig,
@@ -26,7 +26,7 @@ from runtime.team.arms import (
     rotation_vector,
     spd_solve,
 )
-from runtime.team.grasped_object import (
+from haptic_codegen.runtime.team.grasped_object import (
     GRAVITY_MPS2,
     GRIP_FRICTION_COEFFICIENT,
     BoxConfig,
@@ -34,7 +34,7 @@ from runtime.team.grasped_object import (
     GraspedObject,
     TableConfig,
 )
-from runtime.team.impedance import (
+from haptic_codegen.runtime.team.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
     ImpedanceGains,
@@ -43,7 +43,7 @@ from runtime.team.impedance import (
     quaternion_from_rotation_vector,
     second_order_step_response,
 )
-from runtime.team.simulation import TeamSimulationConfig, simulate
+from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 
 NOISE_FREE = facing_pair(ServoConfig(torque_noise_std_nm=0.0))
 

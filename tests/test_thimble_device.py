@@ -7,11 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from generated.exceptions import ConfigurationError, InputShapeError, NonFiniteInputError
-from generated.native import thimble
-from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
-from runtime.team.feedback_mapping import FeedbackMapping
-from runtime.team.thimble_device import (
+from haptic_codegen.generated.exceptions import (
+    ConfigurationError,
+    InputShapeError,
+    NonFiniteInputError,
+)
+from haptic_codegen.generated.native import thimble
+from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.team.feedback_mapping import FeedbackMapping
+from haptic_codegen.runtime.team.thimble_device import (
     TILT_MAX,
     ForceSensingResistor,
     FsrConfig,

@@ -11,17 +11,17 @@ import numpy as np
 import pytest
 from helpers import assert_close
 
-import generated.thimble as generated_python
-from generated.exceptions import (
+import haptic_codegen.generated.thimble as generated_python
+from haptic_codegen.generated.exceptions import (
     ConfigurationError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
     ParameterError,
 )
-from generated.native import thimble as native
-from modeling.registry import system
-from modeling.thimble import (
+from haptic_codegen.generated.native import thimble as native
+from haptic_codegen.modeling.registry import system
+from haptic_codegen.modeling.thimble import (
     ATTACHMENT_ANGLES,
     DISPLACEMENT_RANGE,
     TILT_MAX,

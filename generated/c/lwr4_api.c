@@ -5,8 +5,8 @@
 #include "lwr4.h"
 #include "lwr4_api.h"
 
-static int hc_all_finite(const double *values, int count) {
-  int k;
+static int hc_all_finite(const double *values, long count) {
+  long k;
   for (k = 0; k < count; ++k) {
     if (!isfinite(values[k])) return 0;
   }

@@ -5,8 +5,8 @@
 #include "pantograph.h"
 #include "pantograph_api.h"
 
-static int hc_all_finite(const double *values, int count) {
-  int k;
+static int hc_all_finite(const double *values, long count) {
+  long k;
   for (k = 0; k < count; ++k) {
     if (!isfinite(values[k])) return 0;
   }
@@ -257,7 +257,7 @@ int hc_pantograph_task_inertia_paper(const double *theta, const double *p, doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -286,7 +286,7 @@ int hc_pantograph_control_tick(const double *theta, const double *state, const d
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_none_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -315,7 +315,7 @@ int hc_pantograph_control_tick_none_printed(const double *theta, const double *s
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_none_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -344,7 +344,7 @@ int hc_pantograph_control_tick_none_corrected(const double *theta, const double 
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_none_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -373,7 +373,7 @@ int hc_pantograph_control_tick_none_momentum(const double *theta, const double *
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_coriolis_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -402,7 +402,7 @@ int hc_pantograph_control_tick_coriolis_printed(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -431,7 +431,7 @@ int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const dou
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -460,7 +460,7 @@ int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_literal_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -489,7 +489,7 @@ int hc_pantograph_control_tick_literal_printed(const double *theta, const double
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_literal_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -518,7 +518,7 @@ int hc_pantograph_control_tick_literal_corrected(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_literal_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -547,7 +547,7 @@ int hc_pantograph_control_tick_literal_momentum(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_inertia_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -576,7 +576,7 @@ int hc_pantograph_control_tick_inertia_printed(const double *theta, const double
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_inertia_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -605,7 +605,7 @@ int hc_pantograph_control_tick_inertia_corrected(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_inertia_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -634,7 +634,7 @@ int hc_pantograph_control_tick_inertia_momentum(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One RK4 step of the simulated device and the operator's hand. (SPEC 1.3 and 1.5; modeling.pantograph_plant) */
+/* One RK4 step of the simulated device and the operator's hand. (SPEC 1.3 and 1.5; haptic_codegen.modeling.pantograph_plant) */
 int hc_pantograph_plant_step(const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out) {
   const casadi_real *arg[6];
   casadi_real *res[3];
@@ -662,7 +662,7 @@ int hc_pantograph_plant_step(const double *state, const double *motor_torque, co
   return HC_STATUS_OK;
 }
 
-/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (SPEC 1.4-1.5 and 5; modeling.pantograph_loop (default law and observer)) */
+/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (SPEC 1.4-1.5 and 5; haptic_codegen.modeling.pantograph_loop (default law and observer)) */
 int hc_pantograph_closed_loop_tick(const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
   const casadi_real *arg[7];
   casadi_real *res[7];
@@ -742,8 +742,8 @@ int hc_pantograph_closed_loop_tick_scan(long count, const double *state, const d
   int i, status = HC_STATUS_OK;
   if (count < 1) return HC_STATUS_BAD_COUNT;
   if (!hc_all_finite(state, 25)) status |= 1 << 0;
-  if (!hc_all_finite(force_reference, (int)(count * 2))) status |= 1 << 1;
-  if (!hc_all_finite(hand_reference, (int)(count * 4))) status |= 1 << 2;
+  if (!hc_all_finite(force_reference, count * 2)) status |= 1 << 1;
+  if (!hc_all_finite(hand_reference, count * 4)) status |= 1 << 2;
   if (!hc_all_finite(environment, 14)) status |= 1 << 3;
   if (!hc_all_finite(gains, 6)) status |= 1 << 4;
   if (!hc_all_finite(hardware, 11)) status |= 1 << 5;
@@ -768,6 +768,6 @@ int hc_pantograph_closed_loop_tick_scan(long count, const double *state, const d
     if (pantograph_closed_loop_tick(arg, res, iw, w, 0)) return HC_STATUS_KERNEL_FAILED;
     for (i = 0; i < 25; ++i) current[i] = next_state_out[i];
   }
-  if (!hc_all_finite(next_state_out, 25) || !hc_all_finite(felt_force_out, (int)(count * 2)) || !hc_all_finite(force_estimate_out, (int)(count * 2)) || !hc_all_finite(inertia_force_out, (int)(count * 2)) || !hc_all_finite(currents_out, (int)(count * 2)) || !hc_all_finite(position_out, (int)(count * 2)) || !hc_all_finite(flags_out, (int)(count * 3))) return HC_STATUS_NONFINITE_OUTPUT;
+  if (!hc_all_finite(next_state_out, 25) || !hc_all_finite(felt_force_out, count * 2) || !hc_all_finite(force_estimate_out, count * 2) || !hc_all_finite(inertia_force_out, count * 2) || !hc_all_finite(currents_out, count * 2) || !hc_all_finite(position_out, count * 2) || !hc_all_finite(flags_out, count * 3)) return HC_STATUS_NONFINITE_OUTPUT;
   return HC_STATUS_OK;
 }

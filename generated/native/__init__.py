@@ -1,6 +1,7 @@
-"""Native bindings of the generated C: ``from generated.native import pantograph``.
+"""Compiled form of the generated C: ``from haptic_codegen.generated.native import pantograph``.
 
 Each submodule has the names and signatures of the generated Python module of the same
-name, runs the compiled C through ctypes with preallocated buffers, and does not import
-CasADi. Build the libraries with ``make install``.
+name and calls a CPython extension compiled at install time from ``generated/c`` (no build
+step at import, no CasADi). The extension carries the SHA-256 of the sources it was built
+from; importing one that differs from ``MANIFEST.json`` raises ``StaleBuildError``.
 """

@@ -1,5 +1,5 @@
 """Code generation: the C, Python and native-binding emitters and the ``make codegen`` driver."""
 
-from modeling.codegen.driver import generate, generated_files, main
+from haptic_codegen.modeling.codegen.driver import generate, generated_files, main
 
 __all__ = ["generate", "generated_files", "main"]

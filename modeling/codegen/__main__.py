@@ -1,5 +1,5 @@
-"""``python -m modeling.codegen``: see :mod:`modeling.codegen.driver`."""
+"""``python -m haptic_codegen.modeling.codegen``: see :mod:`.driver`."""
 
-from modeling.codegen.driver import main
+from haptic_codegen.modeling.codegen.driver import main
 
 main()

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from modeling.registry import CODEGEN_OPTIONS, ExportedFunction, SystemExport
+from haptic_codegen.modeling.registry import CODEGEN_OPTIONS, ExportedFunction, SystemExport
 
 __all__ = ["emit_c_sources"]
 
@@ -61,8 +61,8 @@ _API_SOURCE_HEAD = """/* {system}_api.c: call API of the generated {system} func
 #include "{system}.h"
 #include "{system}_api.h"
 
-static int hc_all_finite(const double *values, int count) {{
-  int k;
+static int hc_all_finite(const double *values, long count) {{
+  long k;
   for (k = 0; k < count; ++k) {{
     if (!isfinite(values[k])) return 0;
   }}
@@ -192,7 +192,7 @@ def _scan_definition(exported: ExportedFunction) -> str:
     ]
 
     lines += _input_checks(exported, [
-        f"(int)(count * {port.numel})" if port.name in exported.scan_inputs else str(port.numel)
+        f"count * {port.numel}" if port.name in exported.scan_inputs else str(port.numel)
         for port in exported.inputs])
     lines += [f"  for (i = 0; i < {state.numel}; ++i) current[i] = {state.name}[i];",
               "  for (k = 0; k < count; ++k) {", "    arg[0] = current;"]
@@ -208,7 +208,7 @@ def _scan_definition(exported: ExportedFunction) -> str:
         "  }",
     ]
     lines += _output_checks(exported, [str(state.numel)] + [
-        f"(int)(count * {port.numel})" for port in exported.outputs[1:]])
+        f"count * {port.numel}" for port in exported.outputs[1:]])
     return "\n".join(lines)
 
 

@@ -11,11 +11,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from modeling.codegen.driver import DEFAULT_OUTPUT, generate
+from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT, generate
 
 __all__ = ["main", "stale_files"]
 
-_HAND_WRITTEN = {"__init__.py", "exceptions.py", "_arguments.py", "_loader.py", "build.py"}
+_HAND_WRITTEN = {"__init__.py", "exceptions.py", "_arguments.py", "_support.py"}
 
 
 def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
@@ -38,7 +38,7 @@ def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
                 excerpt = "\n".join(list(diff)[:12])
                 problems.append(f"{relative}: stale (run `make codegen` and commit)\n{excerpt}")
         candidates = [*committed.glob("*.py"), *committed.glob("native/*.py"),
-                      *committed.glob("c/*")]
+                      *committed.glob("native/*.c"), *committed.glob("c/*")]
         for path in sorted(candidates):
             relative = path.relative_to(committed)
             if path.name not in _HAND_WRITTEN and relative not in fresh:

@@ -1,7 +1,8 @@
 """``make codegen``: write every registered system's three forms and the manifest.
 
-Usage: ``python -m modeling.codegen [--out DIR] [--no-build]``. With the default ``--out``
-(the ``generated`` package) it also compiles the native libraries. Output is deterministic:
+Usage: ``python -m haptic_codegen.modeling.codegen [--out DIR] [--no-build]``. With the default
+``--out`` (the repository's ``generated/``) it also rebuilds, in place, the extensions whose
+C changed. Output is deterministic:
 two runs on the same graphs give byte-identical files, which ``make check-generated`` checks.
 """
 
@@ -10,14 +11,19 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import casadi as ca
 
-from modeling.codegen.c_emitter import emit_c_sources
-from modeling.codegen.native_emitter import emit_native_module
-from modeling.codegen.python_emitter import emit_python_module
-from modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
+from haptic_codegen.modeling.codegen.c_emitter import emit_c_sources
+from haptic_codegen.modeling.codegen.native_emitter import (
+    emit_extension_source,
+    emit_native_module,
+)
+from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
+from haptic_codegen.modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
 
 __all__ = ["CASADI_VERSION", "generate", "generated_files", "main"]
 
@@ -54,18 +60,23 @@ def generated_files(output: Path) -> dict[Path, str]:
     """Every generated file's path under ``output`` and its text."""
     files: dict[Path, str] = {}
     manifest: dict[str, object] = {
-        "generator": "haptic-codegen (modeling.codegen)",
+        "generator": "haptic-codegen (haptic_codegen.modeling.codegen)",
         "casadi_version": CASADI_VERSION,
         "codegen_options": CODEGEN_OPTIONS,
         "systems": {},
     }
     for system in systems():
         stamp, entry = _system_manifest(system)
+        compiled = {f"c/{name}": text for name, text in emit_c_sources(system, stamp).items()}
+        compiled[f"native/_{system.name}.c"] = emit_extension_source(system)
+        # The digests setup.py compiles into the extension; the loader compares the two.
+        entry["sources"] = {name: hashlib.sha256(text.encode()).hexdigest()
+                            for name, text in sorted(compiled.items())}
         manifest["systems"][system.name] = entry  # type: ignore[index]
         files[output / f"{system.name}.py"] = emit_python_module(system)
         files[output / "native" / f"{system.name}.py"] = emit_native_module(system, stamp)
-        for name, text in emit_c_sources(system, stamp).items():
-            files[output / "c" / name] = text
+        for name, text in compiled.items():
+            files[output / name] = text
     files[output / "MANIFEST.json"] = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
     return files
 
@@ -93,8 +104,8 @@ def main(argv: list[str] | None = None) -> None:
         return
     paths = generate(arguments.out)
     print(f"wrote {len(paths)} generated files under {arguments.out}")
-    if not arguments.no_build and arguments.out.resolve() == DEFAULT_OUTPUT.resolve():
-        from generated.native.build import build_all
-
-        for library in build_all():
-            print(f"built {library}")
+    building = not arguments.no_build and (REPOSITORY / "setup.py").exists()
+    if building and arguments.out.resolve() == DEFAULT_OUTPUT.resolve():
+        # Incremental: setup.py recompiles only the extensions whose sources changed.
+        subprocess.run([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace"],
+                       cwd=REPOSITORY, check=True)

@@ -4,7 +4,8 @@
  * hc_pantograph_control_tick (generated/c/pantograph_api.h), fixed-size arrays, no heap,
  * no CasADi runtime. The motor angles follow a 2 Hz, 20 mm circle-like motion about home,
  * quantised like 100 000 CPR encoders; F_ref = (50, 0) mN. Prints a few ticks and the
- * mean time per tick. Built by `make install` into generated/build/pantograph_tick_demo.
+ * mean time per tick. Built and run by `make embedded` (build/c/pantograph_tick_demo), linked
+ * against the static library of the generated C (`make lib`: build/c/libhaptic_codegen.a).
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>

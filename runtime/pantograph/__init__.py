@@ -4,8 +4,14 @@
 simulated devices of paper P section IV-A and the operator's hand (SPEC 1.5).
 """
 
-from runtime.pantograph.faults import Fault, FaultKind, FaultSchedule, Sample, SampleStream
-from runtime.pantograph.hand import (
+from haptic_codegen.runtime.pantograph.faults import (
+    Fault,
+    FaultKind,
+    FaultSchedule,
+    Sample,
+    SampleStream,
+)
+from haptic_codegen.runtime.pantograph.hand import (
     HandConfig,
     HandState,
     HandTrajectory,
@@ -14,7 +20,7 @@ from runtime.pantograph.hand import (
     Stationary,
     Sweep,
 )
-from runtime.pantograph.hardware import (
+from haptic_codegen.runtime.pantograph.hardware import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,

@@ -2,7 +2,7 @@
 
 Each experiment writes ``DIR/summary.json`` (metrics with units in their names, the
 configuration, the fault counts), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
-format of :mod:`runtime.log`) and the figures ``DIR/*.png``.
+format of :mod:`haptic_codegen.runtime.log`) and the figures ``DIR/*.png``.
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from runtime.pantograph import experiments
-from runtime.pantograph.controller import LAWS, OBSERVERS, ControllerConfig
-from runtime.pantograph.figures import save_figures
-from runtime.pantograph.hardware import EncoderConfig, ForceSensorConfig
-from runtime.pantograph.simulation import SimulationConfig
-from runtime.progress import ProgressBar
+from haptic_codegen.runtime.pantograph import experiments
+from haptic_codegen.runtime.pantograph.controller import LAWS, OBSERVERS, ControllerConfig
+from haptic_codegen.runtime.pantograph.figures import save_figures
+from haptic_codegen.runtime.pantograph.hardware import EncoderConfig, ForceSensorConfig
+from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
+from haptic_codegen.runtime.progress import ProgressBar
 
 __all__ = ["EXPERIMENTS", "add_arguments", "base_config", "run_experiment", "write_result"]
 
@@ -95,7 +95,7 @@ def main(arguments: argparse.Namespace) -> int:
     """Entry of ``haptic-codegen pantograph <experiment>``."""
     base = base_config(arguments)
     if arguments.experiment == "sweep":
-        from runtime.pantograph.sweep import run_sweep
+        from haptic_codegen.runtime.pantograph.sweep import run_sweep
 
         run_sweep(arguments.out, quick=arguments.quick)
         return 0

@@ -1,10 +1,11 @@
 """The DOBC controller of the Pantograph (SPEC 1.4): fused tick and step-by-step path.
 
 :class:`Controller` runs one fused generated C function per tick
-(``generated.native.pantograph.control_tick_<law>_<observer>``). :func:`step_by_step_tick`
+(``haptic_codegen.generated.native.pantograph.control_tick_<law>_<observer>``).
+:func:`step_by_step_tick`
 implements the same steps with separate generated calls (J, M_n, C_n, dM_n/dt) and numpy;
 the tests require both to agree to 1e-12. The step list is in
-:mod:`modeling.pantograph_control`.
+:mod:`haptic_codegen.modeling.pantograph_control`.
 """
 
 from __future__ import annotations
@@ -16,8 +17,8 @@ from typing import Literal
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from generated.native import pantograph
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.native import pantograph
 
 __all__ = [
     "LAWS",
@@ -164,7 +165,7 @@ def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.
         parameters: Pantograph parameter vector, (18,).
 
     Returns:
-        The tick's outputs (steps 1-5 of :mod:`modeling.pantograph_control`).
+        The tick's outputs (steps 1-5 of :mod:`haptic_codegen.modeling.pantograph_control`).
     """
     period, gain = config.period_s, config.observer_gain_radps
     velocity_pole = math.exp(-2 * math.pi * config.velocity_cutoff_hz * period)

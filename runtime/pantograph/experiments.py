@@ -20,11 +20,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from runtime.log import RunLog
-from runtime.pantograph.controller import ControllerConfig
-from runtime.pantograph.hand import Sinusoid, Sweep
-from runtime.pantograph.safety import WORKSPACE_X_M
-from runtime.pantograph.simulation import SimulationConfig, SimulationResult, simulate
+from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.pantograph.controller import ControllerConfig
+from haptic_codegen.runtime.pantograph.hand import Sinusoid, Sweep
+from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M
+from haptic_codegen.runtime.pantograph.simulation import (
+    SimulationConfig,
+    SimulationResult,
+    simulate,
+)
 
 __all__ = [
     "HOME_M",

@@ -1,9 +1,11 @@
 """The fault-free fast path of the Pantograph simulation: one generated C call per run.
 
-``generated.native.pantograph.closed_loop_tick_scan`` runs every tick of a run (encoders,
+``haptic_codegen.generated.native.pantograph.closed_loop_tick_scan`` runs every tick of a run
+(encoders,
 workspace guard, fused DOBC tick, DAC, amplifier, RK4 plant in LOOP_PLANT_SUBSTEPS steps,
 hand-force latch) in C. It serves runs whose F_ref depends on time only, with the default
-law and observer, and no injected faults; :func:`runtime.pantograph.simulation.simulate`
+law and observer, and no injected faults;
+:func:`haptic_codegen.runtime.pantograph.simulation.simulate`
 (the device-object loop) is the reference it is tested against and the path for everything
 else.
 """
@@ -14,10 +16,10 @@ import math
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from generated.native import pantograph
-from runtime.log import RunLog
-from runtime.pantograph.simulation import SimulationConfig, SimulationResult
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FAST_PLANT_SUBSTEPS", "simulate_fast"]
 

@@ -25,7 +25,7 @@ from typing import Generic, TypeVar, cast
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, NonFiniteInputError
+from haptic_codegen.generated.exceptions import ConfigurationError, NonFiniteInputError
 
 __all__ = ["Fault", "FaultKind", "FaultSchedule", "Sample", "SampleStream"]
 

@@ -15,8 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from runtime.pantograph.experiments import ExperimentResult
-from runtime.pantograph.safety import WORKSPACE_X_M
+from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
+from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M
 
 __all__ = ["save_figures"]
 

@@ -15,8 +15,8 @@ from typing import Protocol
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, InputShapeError
-from runtime.pantograph.hardware import _require, _vector2
+from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
+from haptic_codegen.runtime.pantograph.hardware import _require, _vector2
 
 __all__ = [
     "HandConfig",

@@ -1,11 +1,13 @@
 """Simulated hardware of the Pantograph haptic interface (SPEC 1.5, paper P section IV-A).
 
 Each device has the interface of its driver (``read`` for a sensor, ``write`` for an actuator)
-and returns a :class:`~runtime.pantograph.faults.Sample`; each is configured by a frozen,
-validated dataclass and takes an optional :class:`~runtime.pantograph.faults.FaultSchedule`.
+and returns a :class:`~haptic_codegen.runtime.pantograph.faults.Sample`; each is configured by a
+frozen,
+validated dataclass and takes an optional
+:class:`~haptic_codegen.runtime.pantograph.faults.FaultSchedule`.
 The signal chain of one joint is DAC (V) -> linear current amplifier (A) -> Maxon RE 25 (N m);
 the encoders read the joint angles and the Nano17 the force at the handle point E. The
-operator's hand and its trajectories are in :mod:`runtime.pantograph.hand`.
+operator's hand and its trajectories are in :mod:`haptic_codegen.runtime.pantograph.hand`.
 
 Everything is SI at the interfaces: V, A, N m, rad, m, N, s.
 """
@@ -17,8 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, InputShapeError, NonFiniteInputError
-from runtime.pantograph.faults import FaultSchedule, Sample, SampleStream
+from haptic_codegen.generated.exceptions import (
+    ConfigurationError,
+    InputShapeError,
+    NonFiniteInputError,
+)
+from haptic_codegen.runtime.pantograph.faults import FaultSchedule, Sample, SampleStream
 
 __all__ = [
     "CurrentAmplifier",

@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from runtime.pantograph.faults import Sample
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.pantograph.faults import Sample
 
 __all__ = ["FAULT_NAMES", "WORKSPACE_X_M", "WORKSPACE_Y_M", "SafetyConfig", "Watchdog"]
 

@@ -4,7 +4,8 @@ One control tick at T (SPEC 1.5, paper P Fig. 5): the encoders read the joint an
 the watchdog and the workspace guard check them, the fused generated control tick computes
 the currents, the DAC (16 bit) and the current amplifier turn them into motor currents, and
 the plant (generated RK4 of the device and the operator's hand) advances T in fixed substeps.
-Every tick is logged in the run-log format of :mod:`runtime.log`, with the TRUE hand-handle
+Every tick is logged in the run-log format of :mod:`haptic_codegen.runtime.log`, with the TRUE
+hand-handle
 force beside the observer's estimate.
 """
 
@@ -16,13 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, DomainError
-from generated.native import pantograph
-from runtime.log import RunLog
-from runtime.pantograph.controller import Controller, ControllerConfig, initial_state
-from runtime.pantograph.faults import FaultSchedule
-from runtime.pantograph.hand import HandConfig, HandTrajectory, Stationary
-from runtime.pantograph.hardware import (
+from haptic_codegen.generated.exceptions import ConfigurationError, DomainError
+from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state
+from haptic_codegen.runtime.pantograph.faults import FaultSchedule
+from haptic_codegen.runtime.pantograph.hand import HandConfig, HandTrajectory, Stationary
+from haptic_codegen.runtime.pantograph.hardware import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,
@@ -35,7 +36,7 @@ from runtime.pantograph.hardware import (
     MotorConfig,
     counts_to_angle,
 )
-from runtime.pantograph.safety import SafetyConfig, Watchdog
+from haptic_codegen.runtime.pantograph.safety import SafetyConfig, Watchdog
 
 __all__ = ["DeviceFaults", "SimulationConfig", "SimulationResult", "simulate"]
 

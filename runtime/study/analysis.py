@@ -3,7 +3,8 @@
 Excluded trials (lost tracking, fingers closed before lifting, dropped) are counted and left
 out; each subject's valid trials are averaged; the 4 groups' subject means go to a one-way
 ANOVA (F(3, 44) for 12 subjects per group), Tukey-Kramer and Cohen's d
-(:mod:`runtime.study.statistics`). The hypotheses of paper T: H1 feedback lowers the grip
+(:mod:`haptic_codegen.runtime.study.statistics`). The hypotheses of paper T: H1 feedback lowers the
+grip
 force (mean and max relative force), H2 feedback lowers the effort (power, work), H3 feedback
 improves the placement (absement). A hypothesis is supported by a feedback group when the
 ANOVA is significant and the group's Tukey pair with NF is significant in the hypothesised
@@ -23,8 +24,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord
-from runtime.study.statistics import analyse_measure, group_subject_means
+from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord
+from haptic_codegen.runtime.study.statistics import analyse_measure, group_subject_means
 
 __all__ = ["HYPOTHESES", "analyse", "save_figures", "write_summary"]
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from runtime.study.analysis import analyse, save_figures, write_summary
-from runtime.study.runner import StudyConfig, run_trials
-from runtime.study.statistics import check_paper_t
+from haptic_codegen.runtime.study.analysis import analyse, save_figures, write_summary
+from haptic_codegen.runtime.study.runner import StudyConfig, run_trials
+from haptic_codegen.runtime.study.statistics import check_paper_t
 
 __all__ = ["add_arguments", "main", "paper_comparison"]
 
@@ -47,7 +47,7 @@ def paper_comparison(summary: dict[str, object]) -> list[dict[str, object]]:
 
 def main(arguments: argparse.Namespace) -> int:
     """Entry of ``haptic-codegen study run``."""
-    from runtime.study.trial import run_trial
+    from haptic_codegen.runtime.study.trial import run_trial
 
     config = StudyConfig(subjects=arguments.subjects, trials=arguments.trials,
                          seed=arguments.seed, jobs=arguments.jobs)

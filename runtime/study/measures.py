@@ -26,7 +26,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import trapezoid
 from scipy.signal import butter, filtfilt
 
-from generated.exceptions import ArgumentRangeError, InputShapeError, NonFiniteInputError
+from haptic_codegen.generated.exceptions import (
+    ArgumentRangeError,
+    InputShapeError,
+    NonFiniteInputError,
+)
 
 __all__ = [
     "CUTOFF_HZ",

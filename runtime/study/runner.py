@@ -8,7 +8,8 @@ is appended (and flushed) to ``trials.csv``; a rerun reads the file and runs onl
 missing keys, so a killed study resumes without losing or repeating trials.
 
 The trial itself is a callable ``TrialSpec -> TrialRecord`` (the pick-and-place of
-``runtime.team``), so the runner, the exclusions and the statistics do not depend on how a
+``haptic_codegen.runtime.team``), so the runner, the exclusions and the statistics do not depend on
+how a
 trial is simulated.
 """
 
@@ -23,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from runtime.progress import ProgressBar
-from runtime.study.measures import MEASURE_NAMES
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.progress import ProgressBar
+from haptic_codegen.runtime.study.measures import MEASURE_NAMES
 
 __all__ = [
     "GROUPS",

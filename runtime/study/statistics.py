@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     DomainError,
     InputShapeError,

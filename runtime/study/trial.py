@@ -1,9 +1,11 @@
 """The user study's trial function: one simulated pick-and-place trial (paper T section V-C).
 
-:func:`run_trial` maps a :class:`~runtime.study.runner.TrialSpec` to a
-:class:`~runtime.study.runner.TrialRecord`: it runs :func:`runtime.team.pick_and_place.
+:func:`run_trial` maps a :class:`~haptic_codegen.runtime.study.runner.TrialSpec` to a
+:class:`~haptic_codegen.runtime.study.runner.TrialRecord`: it runs
+:func:`haptic_codegen.runtime.team.pick_and_place.
 study_trial` for the group's feedback type with the subject's parameters and the trial's
-seed, computes the measures of eqs. 25-28 (:func:`runtime.study.measures.trial_measures`,
+seed, computes the measures of eqs. 25-28
+(:func:`haptic_codegen.runtime.study.measures.trial_measures`,
 the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
 analysis"), in this order of precedence:
 
@@ -34,11 +36,11 @@ from __future__ import annotations
 
 import math
 
-from runtime.study.measures import trial_measures
-from runtime.study.runner import TrialRecord, TrialSpec
-from runtime.team.feedback_mapping import FeedbackType
-from runtime.team.pick_and_place import TrialSeries, study_trial
-from runtime.team.simulation import TeamSimulationConfig
+from haptic_codegen.runtime.study.measures import trial_measures
+from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
+from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.pick_and_place import TrialSeries, study_trial
+from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 
 __all__ = ["TRIAL_BASE", "exclusion", "record_from_series", "run_trial"]
 
@@ -64,7 +66,7 @@ def record_from_series(spec: TrialSpec, series: TrialSeries) -> TrialRecord:
 
     Args:
         spec: The trial's key and parameters.
-        series: Its series (:func:`runtime.team.pick_and_place.study_trial`).
+        series: Its series (:func:`haptic_codegen.runtime.team.pick_and_place.study_trial`).
 
     Returns:
         The record; NaN measures where a window was not reached.

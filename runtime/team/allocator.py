@@ -26,7 +26,8 @@ a strictly convex QP (Hessian 2 (w_d I + lambda G^T G), w_d > 0). When F* is wit
 limits the minimiser is F* itself (the closed-form mapping); when limits bind it trades
 distance for net-wrench fidelity, e.g. moving an internal (grip) force that is clipped on
 one finger onto the other. The QP is solved by OSQP through its own API (set up once, q
-and P updated per tick, warm-started; :mod:`runtime.team.allocator_backends`) or through
+and P updated per tick, warm-started; :mod:`haptic_codegen.runtime.team.allocator_backends`) or
+through
 qpsolvers; on a failed solve the allocator falls back to :func:`scaled_fallback`, always
 within the limits, and counts it (SPEC 5).
 """
@@ -39,13 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from runtime.team.allocator_backends import (
+from haptic_codegen.runtime.team.allocator_backends import (
     SOLVED,
     AllocatorError,
     OSQPBackend,
@@ -254,7 +255,8 @@ class Allocator:
 
     Attributes:
         config: The settings.
-        backend: The QP backend (:class:`~runtime.team.allocator_backends.QPBackend`).
+        backend: The QP backend
+            (:class:`~haptic_codegen.runtime.team.allocator_backends.QPBackend`).
         solves: Calls of :meth:`solve`.
         fallbacks: Solves that used :func:`scaled_fallback`.
         closed_form: Solves answered by F* itself (within the limits, no solver call).

@@ -34,7 +34,7 @@ import qpsolvers
 import scipy.sparse as sparse
 from qpsolvers.exceptions import QPError
 
-from generated.exceptions import HapticCodegenError
+from haptic_codegen.generated.exceptions import HapticCodegenError
 
 __all__ = [
     "SOLVED",

@@ -40,8 +40,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import lapack
 
-from generated.exceptions import ConfigurationError, DomainError, InputShapeError
-from generated.native import lwr4
+from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, InputShapeError
+from haptic_codegen.generated.native import lwr4
 
 __all__ = [
     "BASE_DISTANCE_M",
@@ -265,7 +265,8 @@ def facing_pair(servo: ServoConfig | None = None) -> tuple[ArmConfig, ArmConfig]
 class Arm:
     """Kinematics in world components, joint servo, forward dynamics and wrench estimate.
 
-    Hot paths call the generated native functions only (:mod:`generated.native.lwr4`).
+    Hot paths call the generated native functions only
+    (:mod:`haptic_codegen.generated.native.lwr4`).
     """
 
     def __init__(self, config: ArmConfig) -> None:

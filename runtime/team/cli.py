@@ -9,7 +9,8 @@
 
 Each writes ``DIR/summary.json`` (metrics with SI units in their names, the paper's numbers,
 the fault counts, the figure names), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
-format of :mod:`runtime.log`) and the figures ``DIR/*.png``. ``--duration`` is the logged
+format of :mod:`haptic_codegen.runtime.log`) and the figures ``DIR/*.png``. ``--duration`` is the
+logged
 motion of (i) and (ii) and the manipulation phase of (iii) [s]. Wire it into a parent parser
 with :func:`add_arguments` (which adds the ``experiment`` positional) and :func:`main`.
 """
@@ -24,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.progress import ProgressBar
-from runtime.team import experiments, pick_and_place
-from runtime.team.arms import ServoConfig, facing_pair
-from runtime.team.simulation import TeamSimulationConfig
+from haptic_codegen.runtime.progress import ProgressBar
+from haptic_codegen.runtime.team import experiments, pick_and_place
+from haptic_codegen.runtime.team.arms import ServoConfig, facing_pair
+from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 
 __all__ = ["DEFAULT_DURATIONS_S", "EXPERIMENTS", "add_arguments", "base_config", "main",
            "run_experiment", "write_result"]

@@ -37,7 +37,8 @@ Finally each block (cooperative translation, cooperative rotation, each relative
 rate limited: the change of the block between two frames has a norm <= limit dt (direction
 preserving). A held frame (a marker lost, SPEC 5) commands a zero hand velocity (the held
 positions do not move), which the filter and the rate limit ramp down; a stop (the hold
-timeout of :class:`~runtime.team.mocap.HoldThenStop`) sets both twists to zero at once and
+timeout of :class:`~haptic_codegen.runtime.team.mocap.HoldThenStop`) sets both twists to zero at
+once and
 restarts the differentiation on the next fresh frame.
 
 ASSUMPTIONS (the paper gives no values): the filter cut-off, the dead bands and the rate
@@ -51,13 +52,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from runtime.team.mocap import HeldFrame
+from haptic_codegen.runtime.team.mocap import HeldFrame
 
 __all__ = [
     "CommandMapping",

@@ -32,18 +32,18 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from runtime.log import RunLog
-from runtime.pantograph.experiments import ExperimentResult
-from runtime.team.arms import pad_rotation
-from runtime.team.grasped_object import (
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
+from haptic_codegen.runtime.team.arms import pad_rotation
+from haptic_codegen.runtime.team.grasped_object import (
     SLIP_ONSET_GRIP_N,
     BoxConfig,
     ContactConfig,
     GraspedObject,
     TableConfig,
 )
-from runtime.team.simulation import (
+from haptic_codegen.runtime.team.simulation import (
     CommandProfile,
     SimulationResult,
     TeamSimulationConfig,

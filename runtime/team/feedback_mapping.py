@@ -33,7 +33,7 @@ c_vo), r_i,vo = p_i^h - c_vo:
   the external part is added to DF, CF and BF unless ``include_external`` is False (the
   paper's user study rendered the relative force only).
 * eq. 24, thimble frame {t} of finger i (z into the pad, see
-  :mod:`runtime.team.thimble_device`; rotations world <- {t} given, or built by
+  :mod:`haptic_codegen.runtime.team.thimble_device`; rotations world <- {t} given, or built by
   :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
     TiltMapping.TOTAL_FORCE (default, SPEC 2.3): the platform's push direction along the
     TOTAL finger force, tilt clamped to +-30 deg keeping its azimuth, displacement
@@ -65,15 +65,15 @@ from typing import Literal
 
 import numpy as np
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from generated.native import team
-from runtime.team.command_mapping import minimum_enclosing_sphere
-from runtime.team.thimble_device import (
+from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.team.command_mapping import minimum_enclosing_sphere
+from haptic_codegen.runtime.team.thimble_device import (
     DISPLACEMENT_RANGE,
     TILT_MAX,
     pose_from_push_direction,

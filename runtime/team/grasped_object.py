@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from runtime.team.arms import rotation_from_vector
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.team.arms import rotation_from_vector
 
 __all__ = [
     "GRAVITY_MPS2",

@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from generated.exceptions import ConfigurationError, InputShapeError
-from runtime.team.arms import skew
+from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
+from haptic_codegen.runtime.team.arms import skew
 
 __all__ = [
     "COOPERATIVE_GAINS",

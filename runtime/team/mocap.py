@@ -16,7 +16,8 @@ hold, then stop commanding after a timeout".
   frame, both capped at 1), so that onsets arrive at ``dropout_rate_hz`` per second of
   visible time and last ``dropout_mean_duration_s`` on average (geometric, at least one
   frame), and (b) scheduled windows: the ``DROPOUT`` faults of
-  a :class:`~runtime.pantograph.faults.FaultSchedule` (``channel`` = marker index, None = all),
+  a :class:`~haptic_codegen.runtime.pantograph.faults.FaultSchedule` (``channel`` = marker index,
+  None = all),
   active at the capture instant. A lost marker reads NaN with ``valid`` False;
 * latency: a delay line: frame k is delivered by the first call with time >= t_k + latency.
   The frame keeps its capture timestamp (as Qualisys reports it) and its delivery time. With a
@@ -36,8 +37,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, InputShapeError, NonFiniteInputError
-from runtime.pantograph.faults import FaultKind, FaultSchedule
+from haptic_codegen.generated.exceptions import (
+    ConfigurationError,
+    InputShapeError,
+    NonFiniteInputError,
+)
+from haptic_codegen.runtime.pantograph.faults import FaultKind, FaultSchedule
 
 __all__ = [
     "HeldFrame",

@@ -1,7 +1,8 @@
 """A simulated human operator for paper T's pick-and-place (section V-B (iv), V-C; SPEC 2.5).
 
 The operator wears two thimbles (thumb, index) tracked by the motion capture and commands the
-team through the virtual object (:mod:`runtime.team.command_mapping`): the centre of the
+team through the virtual object (:mod:`haptic_codegen.runtime.team.command_mapping`): the centre of
+the
 fingertips moves the box (v_c^d), the aperture A = |p_index - p_thumb| closes and opens the
 grasp (v_r^d; d/dt(p_1 - p_2) = s_r dA/dt along the grip axis). :class:`Operator` produces
 the TRUE fingertip positions over time, phase by phase (:class:`Phase`):
@@ -57,9 +58,9 @@ from enum import IntEnum
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError
-from runtime.study.runner import SubjectParameters
-from runtime.team.feedback_mapping import SCALE_HAND, FeedbackType
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.study.runner import SubjectParameters
+from haptic_codegen.runtime.team.feedback_mapping import SCALE_HAND, FeedbackType
 
 __all__ = ["Operator", "OperatorConfig", "Phase", "minimum_jerk"]
 

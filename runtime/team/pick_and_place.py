@@ -3,7 +3,7 @@
 The full teleoperation loop, per control tick of the team (1 kHz, paper T section V-A), with
 the operator side at its own rates:
 
-    Operator (true fingertips, :mod:`runtime.team.operator`)
+    Operator (true fingertips, :mod:`haptic_codegen.runtime.team.operator`)
       -> MotionCapture (100 Hz, latency, noise, dropouts) -> HoldThenStop (SPEC 5)
       -> CommandMapping (eqs. 16-20: v_c^d, v_r^d, held between frames)
       -> TeamSimulation.tick (arms, box; its ``config.command`` reads the held references)
@@ -22,7 +22,7 @@ hold-then-stop policy run from t = 0.
 
 :func:`pick_and_place` is experiment (iv) (paper: mean |v_c - v_c^d| = [2.54, 9.94, 11]e-4
 m/s, Figs. 10-11); :func:`study_trial` runs one trial of the user study and returns the
-series its measures need (:mod:`runtime.study.trial`).
+series its measures need (:mod:`haptic_codegen.runtime.study.trial`).
 """
 
 from __future__ import annotations
@@ -38,28 +38,32 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
-from generated.native import team
-from runtime.log import RunLog
-from runtime.pantograph.experiments import ExperimentResult
-from runtime.pantograph.faults import FaultSchedule
-from runtime.study.runner import SubjectParameters
-from runtime.team.allocator import Allocator, AllocatorConfig
-from runtime.team.command_mapping import (
+from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
+from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
+from haptic_codegen.runtime.pantograph.faults import FaultSchedule
+from haptic_codegen.runtime.study.runner import SubjectParameters
+from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
+from haptic_codegen.runtime.team.command_mapping import (
     CommandMapping,
     CommandMappingConfig,
     normals_from_positions,
 )
-from runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.feedback_mapping import (
     FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,
     thimble_rotations,
 )
-from runtime.team.mocap import HoldConfig, HoldThenStop, MocapConfig, MotionCapture
-from runtime.team.operator import Operator, OperatorConfig, Phase
-from runtime.team.simulation import TeamSimulation, TeamSimulationConfig, new_team_log
-from runtime.team.thimble_device import (
+from haptic_codegen.runtime.team.mocap import HoldConfig, HoldThenStop, MocapConfig, MotionCapture
+from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase
+from haptic_codegen.runtime.team.simulation import (
+    TeamSimulation,
+    TeamSimulationConfig,
+    new_team_log,
+)
+from haptic_codegen.runtime.team.thimble_device import (
     LinkConfig,
     ThimbleDevice,
     WirelessLink,
@@ -72,7 +76,8 @@ __all__ = ["PAPER_COOP_VELOCITY_ERROR_MPS", "LoopConfig", "LoopResult", "TrialSe
 
 #: Paper T section V-B (iv): mean cooperative velocity errors [x, y, z] [m/s].
 PAPER_COOP_VELOCITY_ERROR_MPS = (2.54e-4, 9.94e-4, 11e-4)
-#: A reference subject (the centre of :func:`runtime.study.runner.subject_parameters`).
+#: A reference subject (the centre of
+#: :func:`haptic_codegen.runtime.study.runner.subject_parameters`).
 REFERENCE_SUBJECT = SubjectParameters(reaction_time_s=0.25, grip_gain=1.0,
                                       motor_noise_m=1.5e-3, speed_mps=0.08, learning_rate=0.2)
 Progress = Callable[[int, int], None] | None
@@ -468,7 +473,8 @@ def study_trial(parameters: SubjectParameters, feedback: FeedbackType, trial: in
         feedback: The group's feedback type.
         trial: Trial index k (0-based).
         seed: The trial's seed.
-        base: The team configuration (see :mod:`runtime.study.trial` for the fast one).
+        base: The team configuration (see :mod:`haptic_codegen.runtime.study.trial` for the fast
+            one).
         decimation: Keep every ``decimation``-th tick in the series (5: 200 Hz at 1 kHz,
             well above the 6 Hz filter of the measures).
         mocap_faults: Scheduled marker dropouts (tests, robustness runs).

@@ -38,11 +38,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
-from generated.native import team
-from runtime.log import RunLog
-from runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation, rotation_from_vector
-from runtime.team.grasped_object import (
+from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
+from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.team.arms import (
+    Arm,
+    ArmConfig,
+    facing_pair,
+    pad_rotation,
+    rotation_from_vector,
+)
+from haptic_codegen.runtime.team.grasped_object import (
     GRAVITY_MPS2,
     BoxConfig,
     ContactConfig,
@@ -50,7 +56,7 @@ from runtime.team.grasped_object import (
     GraspedObject,
     TableConfig,
 )
-from runtime.team.impedance import (
+from haptic_codegen.runtime.team.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
     ImpedanceGains,

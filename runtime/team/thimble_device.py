@@ -4,7 +4,8 @@ Paper T section V-A (Fig. 6): three motors pull three cables attached to the ver
 platform under the finger pad, giving roll, pitch and displacement; an FSR 400 measures the
 pad contact force; a Raspberry Pi links the devices wirelessly at 0.1 kHz.
 
-Frames. The kinematics (``generated.native.thimble``, :mod:`modeling.thimble`) use the base
+Frames. The kinematics (``haptic_codegen.generated.native.thimble``,
+:mod:`haptic_codegen.modeling.thimble`) use the base
 frame {b}: z from the base (nail side) through the finger towards the platform, x along the
 finger; pose x = (roll, pitch, displacement), platform orientation R = R_y(pitch) R_x(roll),
 displacement > 0 pulls the platform into the pad. Forces are given in the thimble frame {t}
@@ -29,7 +30,8 @@ Model of :class:`ThimbleDevice` (each piece configurable):
 * pad: a spring of compliance k_t = 2 mm/N (paper T eq. 24, its [33]): normal contact force
   F_n = max(d - contact_offset, 0) / k_t; the rendered force in {t} is F_n u_t / u_t,z (the
   force along the platform normal whose normal part is F_n), so that the default mapping of
-  :mod:`runtime.team.feedback_mapping` (tilt along the force, d = k_t F_z) renders the desired
+  :mod:`haptic_codegen.runtime.team.feedback_mapping` (tilt along the force, d = k_t F_z) renders
+  the desired
   force exactly when nothing saturates;
 * FSR 400 (:class:`ForceSensingResistor`): open below ~0.2 N, conductance proportional to
   F^0.9 above (R ~ F^-0.9), +-10 % hysteresis between loading and unloading.
@@ -51,13 +53,13 @@ from typing import Generic, TypeVar
 
 import numpy as np
 
-from generated.exceptions import (
+from haptic_codegen.generated.exceptions import (
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from generated.native import thimble
-from runtime.pantograph.faults import FaultKind, FaultSchedule
+from haptic_codegen.generated.native import thimble
+from haptic_codegen.runtime.pantograph.faults import FaultKind, FaultSchedule
 
 __all__ = [
     "DISPLACEMENT_RANGE",
@@ -76,13 +78,15 @@ __all__ = [
     "saturate_pose",
 ]
 
-#: Largest platform tilt [rad] (30 deg, SPEC 2.3; ``generated.native.thimble.TILT_MAX``).
+#: Largest platform tilt [rad] (30 deg, SPEC 2.3;
+#: ``haptic_codegen.generated.native.thimble.TILT_MAX``).
 TILT_MAX: float = float(thimble.TILT_MAX[0])
-#: Displacement range [m] (0 to 8 mm, ``generated.native.thimble.DISPLACEMENT_RANGE``).
+#: Displacement range [m] (0 to 8 mm,
+#: ``haptic_codegen.generated.native.thimble.DISPLACEMENT_RANGE``).
 DISPLACEMENT_RANGE: tuple[float, float] = (float(thimble.DISPLACEMENT_RANGE[0]),
                                            float(thimble.DISPLACEMENT_RANGE[1]))
 
-#: Default geometry (r_base, r_platform, h0) [m], ASSUMED in :mod:`modeling.thimble`.
+#: Default geometry (r_base, r_platform, h0) [m], ASSUMED in :mod:`haptic_codegen.modeling.thimble`.
 _DEFAULT_GEOMETRY: tuple[float, float, float] = (
     float(thimble.DEFAULT_PARAMETERS[0]), float(thimble.DEFAULT_PARAMETERS[1]),
     float(thimble.DEFAULT_PARAMETERS[2]))

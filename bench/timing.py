@@ -1,0 +1,21 @@
+"""Per-call timing shared by the benchmarks: the best of several repeats of a plain call.
+
+The call is timed as the statement ``function(a0, a1, ...)`` (no lambda around it), so the
+figure is what a caller's own loop pays: the call, argument reading, kernel and result.
+"""
+
+from __future__ import annotations
+
+import timeit
+from collections.abc import Callable, Sequence
+
+__all__ = ["per_call_ns"]
+
+
+def per_call_ns(function: Callable[..., object], arguments: Sequence[object],
+                number: int, repeat: int = 5) -> float:
+    """Best-of-``repeat`` time of ``function(*arguments)`` in ns per call."""
+    names = [f"a{index}" for index in range(len(arguments))]
+    namespace = {"function": function, **dict(zip(names, arguments, strict=True))}
+    timer = timeit.Timer(f"function({', '.join(names)})", globals=namespace)
+    return min(timer.repeat(number=number, repeat=repeat)) / number * 1e9

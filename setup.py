@@ -1,0 +1,105 @@
+"""Build of haptic-codegen: packages under ``haptic_codegen`` and the compiled extensions.
+
+The metadata is in ``pyproject.toml``; this file adds what setuptools cannot declare there:
+
+* the import names: the repository's ``modeling/``, ``generated/`` and ``runtime/`` install as
+  ``haptic_codegen.modeling``, ``haptic_codegen.generated`` and ``haptic_codegen.runtime``;
+* one CPython extension per generated system, ``haptic_codegen.generated.native._<system>``,
+  compiled from ``generated/c/<system>.c``, ``<system>_api.c`` (strict C99) and the generated
+  module ``generated/native/_<system>.c``. The SHA-256 of every source file is compiled in
+  (``HC_SOURCES``); the loader compares it with ``generated/MANIFEST.json`` at import.
+
+Builds are incremental: an extension newer than all its sources is not recompiled
+(``python setup.py build_ext --inplace``, run by ``make install``, compiles only what changed).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+from setuptools import Extension, find_packages, setup
+from setuptools.command.build_ext import build_ext
+
+ROOT = Path(__file__).resolve().parent
+FOLDERS = ("modeling", "generated", "runtime")
+
+#: Flags the generated C must pass (kernels and call API).
+STRICT_FLAGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"]
+#: Flags of the extension module source: numpy's headers are not ``-pedantic`` clean.
+MODULE_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror"]
+OPTIMISATION_FLAGS = ["-O2", "-g0"]  # no debug info: it triples the time of the large kernels
+
+
+def _packages() -> list[str]:
+    found = find_packages(where=str(ROOT), include=[f"{folder}*" for folder in FOLDERS])
+    return [f"haptic_codegen.{name}" for name in found]
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _extension(module_source: Path) -> Extension:
+    """The extension of one system, ``generated/native/_<system>.c``."""
+    system = module_source.stem[1:]
+    c_folder = Path("generated") / "c"
+    kernels = [c_folder / f"{system}.c", c_folder / f"{system}_api.c"]
+    headers = [c_folder / f"{system}.h", c_folder / f"{system}_api.h"]
+    relative_module = Path("generated") / "native" / module_source.name
+    # The names and digests of exactly the files compiled in, checked at import.
+    stamped = sorted([*kernels, *headers, relative_module])
+    sources = ";".join(f"{path.relative_to('generated').as_posix()}={_digest(ROOT / path)}"
+                       for path in stamped)
+    extension = Extension(
+        f"haptic_codegen.generated.native._{system}",
+        sources=[relative_module.as_posix()],
+        depends=[path.as_posix() for path in [*kernels, *headers]],
+        include_dirs=[c_folder.as_posix()],
+        define_macros=[("HC_SOURCES", f'"{sources}"'), ("HC_SYSTEM", f'"{system}"')],
+        libraries=["m"],
+    )
+    extension.kernel_sources = [path.as_posix() for path in kernels]  # type: ignore[attr-defined]
+    return extension
+
+
+class BuildGeneratedExtensions(build_ext):
+    """``build_ext`` that compiles the kernels with the strict flags and skips fresh builds."""
+
+    def finalize_options(self) -> None:
+        """Add numpy's headers (a build requirement) and build in parallel by default."""
+        super().finalize_options()
+        import numpy
+
+        self.include_dirs.append(numpy.get_include())
+        if self.parallel is None:
+            self.parallel = os.cpu_count() or 1
+
+    def build_extension(self, ext: Extension) -> None:
+        """Compile one system's extension unless it is newer than every source."""
+        from setuptools.modified import newer_group
+
+        target = self.get_ext_fullpath(ext.name)
+        if not (self.force or newer_group([*ext.sources, *ext.depends], target, "newer")):
+            print(f"{ext.name}: up to date, nothing compiled")
+            return
+        unix = self.compiler.compiler_type == "unix"
+        kernels = self.compiler.compile(
+            ext.kernel_sources,  # type: ignore[attr-defined]
+            output_dir=self.build_temp,
+            include_dirs=ext.include_dirs,
+            extra_postargs=[*STRICT_FLAGS, *OPTIMISATION_FLAGS] if unix else [],
+            depends=ext.depends,
+        )
+        ext.extra_objects = kernels
+        ext.extra_compile_args = [*MODULE_FLAGS, *OPTIMISATION_FLAGS] if unix else []
+        super().build_extension(ext)
+
+
+setup(
+    packages=_packages(),
+    package_dir={f"haptic_codegen.{folder}": folder for folder in FOLDERS},
+    ext_modules=[_extension(path) for path in sorted((ROOT / "generated" / "native").glob("_*.c"))],
+    cmdclass={"build_ext": BuildGeneratedExtensions},
+)

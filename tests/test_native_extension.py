@@ -1,0 +1,302 @@
+"""The native form is a compiled CPython extension: re-entrant, interruptible, stamped.
+
+Covers: thread safety (no shared buffers), the GIL released by long ``_repeat``/``_scan``
+calls and Ctrl-C within 0.1 s, counts that would overflow C types, argument types the
+extension must refuse, and the freshness check of the compiled-in source digests against
+``MANIFEST.json`` (a hand-edited C file, another system's extension, a corrupt manifest).
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from haptic_codegen.generated import pantograph as generated_python
+from haptic_codegen.generated.exceptions import (
+    ArgumentRangeError,
+    InputShapeError,
+    InputTypeError,
+)
+from haptic_codegen.generated.native import lwr4, pantograph, thimble
+from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT, REPOSITORY
+
+P = pantograph.DEFAULT_PARAMETERS
+HOME = np.deg2rad([37.59, 142.41])
+GAINS = np.array([1e-3, 23.0, 400.0, 40.0, 16.1e-3, 1.5])
+ENVIRONMENT = np.array([1.0, 0.2, 200.0, 3.5, 2000.0, 10.0, 1.0, 1e4, 2.0, -0.0125, 0.08,
+                        1e-3, 2e-3, 1e-2])
+HARDWARE = np.array([1e5, 20 / 65536, 32768, 0.5, 1.5, -0.087, 0.062, 0.039, 0.101, 0.35, 5.0])
+
+
+def _scan_arguments(count: int) -> tuple[object, ...]:
+    """A closed-loop scan at home: hand held still, F_ref = 50 mN along x."""
+    position = pantograph.forward_kinematics(HOME, P)
+    plant = np.concatenate([HOME, [0.0, 0.0], position, [0.0, 0.0]])
+    tick = np.concatenate([HOME, np.zeros(14)])
+    state = np.concatenate([plant, tick, [0.0]])
+    forces = np.tile([0.05, 0.0], (count, 1))
+    hands = np.tile(np.concatenate([position, [0.0, 0.0]]), (count, 1))
+    return (state, forces, hands, ENVIRONMENT, GAINS, HARDWARE, P)
+
+
+def test_signatures_match_the_generated_python() -> None:
+    for name in ("task_inertia", "control_tick", "plant_step_repeat", "closed_loop_tick_scan"):
+        native_names = list(inspect.signature(getattr(pantograph, name)).parameters)
+        python_names = list(inspect.signature(getattr(generated_python, name)).parameters)
+        assert native_names == python_names, name
+
+
+def test_keywords_and_positional_arguments_are_equivalent() -> None:
+    np.testing.assert_array_equal(pantograph.task_inertia(theta=HOME, p=P),
+                                  pantograph.task_inertia(HOME, P))
+    with pytest.raises(TypeError, match="missing required argument 'p'"):
+        pantograph.task_inertia(HOME)  # type: ignore[call-arg]
+    with pytest.raises(TypeError, match="unexpected keyword argument 'q'"):
+        pantograph.task_inertia(HOME, q=P)  # type: ignore[call-arg]
+    with pytest.raises(TypeError, match="multiple values for argument 'theta'"):
+        pantograph.task_inertia(HOME, theta=HOME)  # type: ignore[misc]
+
+
+def test_strided_and_transposed_inputs_are_read_by_value() -> None:
+    """Views (strides, Fortran order, byte-swapped, read-only) give the contiguous result."""
+    theta = np.array([HOME[0], 0.0, HOME[1], 0.0])[::2]
+    np.testing.assert_array_equal(pantograph.task_inertia(theta, P),
+                                  pantograph.task_inertia(HOME, P))
+    swapped = HOME.astype(">f8")
+    np.testing.assert_array_equal(pantograph.task_inertia(swapped, P),
+                                  pantograph.task_inertia(HOME, P))
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-1, 1, 7)
+    mass = lwr4.mass_matrix(q)
+    assert mass.flags.f_contiguous and mass.shape == (7, 7)
+    np.testing.assert_allclose(mass, mass.T, rtol=0, atol=1e-15)  # M is symmetric
+
+
+def test_two_threads_give_the_single_thread_results() -> None:
+    """Two threads x 20 000 calls, each on its own inputs, equal the serial results bit for bit.
+
+    The old ctypes bindings shared one static buffer per function and gave 683 wrong
+    results in 40 000 calls; the extension keeps every buffer on the caller's C stack.
+    """
+    rng = np.random.default_rng(11)
+    calls = 20_000
+    inputs = [HOME + rng.uniform(-0.05, 0.05, (calls, 2)) for _ in range(2)]
+    serial = [np.array([pantograph.task_inertia(theta, P) for theta in batch])
+              for batch in inputs]
+    results: list[np.ndarray | None] = [None, None]
+    barrier = threading.Barrier(2)
+
+    def work(index: int) -> None:
+        barrier.wait()
+        results[index] = np.array([pantograph.task_inertia(theta, P) for theta in inputs[index]])
+
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as CPython allows
+    try:
+        threads = [threading.Thread(target=work, args=(index,)) for index in range(2)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    finally:
+        sys.setswitchinterval(previous)
+    for index in range(2):
+        np.testing.assert_array_equal(results[index], serial[index])
+
+
+def test_long_scans_release_the_gil() -> None:
+    """While one thread runs a 20 s (simulated) scan, another thread keeps running Python."""
+    count = 20_000
+    arguments = _scan_arguments(count)
+    ticks = 0
+    done = threading.Event()
+
+    def scan() -> None:
+        pantograph.closed_loop_tick_scan(count, *arguments)
+        done.set()
+
+    thread = threading.Thread(target=scan)
+    start = time.perf_counter()
+    thread.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0)
+    thread.join()
+    elapsed = time.perf_counter() - start
+    # With the GIL held for the whole call the loop above would run about once.
+    assert ticks > 100, (ticks, elapsed)
+
+
+_INTERRUPTED_SCAN = """
+import sys, time
+import numpy as np
+sys.path.insert(0, {tests!r})
+from test_native_extension import _scan_arguments
+from haptic_codegen.generated.native import pantograph
+count = 5_000_000
+arguments = _scan_arguments(count)
+print("ready", flush=True)
+start = time.perf_counter()
+try:
+    pantograph.closed_loop_tick_scan(count, *arguments)
+except KeyboardInterrupt:
+    print(f"interrupted {{time.perf_counter() - start:.3f}}", flush=True)
+"""
+
+
+def test_ctrl_c_stops_a_long_scan_within_a_tenth_of_a_second() -> None:
+    code = _INTERRUPTED_SCAN.format(tests=str(Path(__file__).parent))
+    process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert process.stdout is not None
+    assert process.stdout.readline().strip() == "ready"
+    time.sleep(0.5)
+    sent = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    line = process.stdout.readline().strip()
+    stopped = time.perf_counter() - sent
+    process.wait(timeout=10)
+    assert line.startswith("interrupted"), line
+    # 5e6 ticks take far longer than 0.5 s: the scan was stopped, not finished.
+    assert stopped < 0.1 + 0.15, stopped  # 0.1 s requirement + process start-up jitter
+
+
+@pytest.mark.parametrize("count", [2**63, 2**70, -(2**63)])
+def test_counts_that_overflow_c_types_are_refused(count: int) -> None:
+    state = np.concatenate([HOME, np.zeros(6)])
+    with pytest.raises(ArgumentRangeError, match="'count'"):
+        pantograph.plant_step_repeat(count, state, np.zeros(2), np.zeros(4), ENVIRONMENT,
+                                     5e-5, P)
+
+
+def test_scan_counts_whose_arrays_would_overflow_are_refused() -> None:
+    """count x (entries per step) must fit a C long: 2**62 steps of 25 entries do not."""
+    arguments = _scan_arguments(2)
+    with pytest.raises(ArgumentRangeError, match=r"'count' = 4611686018427387904"):
+        pantograph.closed_loop_tick_scan(2**62, *arguments)
+
+
+@pytest.mark.parametrize("module", [generated_python, pantograph], ids=["python", "native"])
+@pytest.mark.parametrize(
+    ("value", "found"),
+    [(np.array([True, False]), "bool"), (np.array([1 + 1j, 2.0]), "complex128"),
+     (np.array(["0.6", "2.4"]), "<U3"), (None, "object"), ("abc", "<U3"),
+     (np.array([0.6, None], dtype=object), "object"), (True, "bool")],
+)
+def test_arguments_that_are_not_real_numbers_are_refused(
+        module: object, value: object, found: str) -> None:
+    with pytest.raises(InputTypeError, match=rf"'theta' = .*{found}.*not real numbers"):
+        module.task_inertia(value, P)  # type: ignore[attr-defined]
+
+
+def test_a_ragged_sequence_is_an_input_error() -> None:
+    with pytest.raises(InputShapeError, match="'theta'"):
+        pantograph.task_inertia([[1.0], [1.0, 2.0]], P)
+
+
+# --- freshness: the compiled-in digests against MANIFEST.json -------------------------------
+
+def _package_copy(tmp_path: Path) -> Path:
+    """An importable copy of haptic_codegen (generated/ copied, the rest linked)."""
+    package = tmp_path / "site" / "haptic_codegen"
+    package.mkdir(parents=True)
+    shutil.copytree(DEFAULT_OUTPUT, package / "generated",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    for folder in ("modeling", "runtime"):
+        (package / folder).symlink_to(REPOSITORY / folder)
+    return package
+
+
+def _import_in(site: Path, module: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True,
+                          text=True, cwd=site, env={**os.environ, "PYTHONPATH": str(site)},
+                          check=False)
+
+
+def _last_line(result: subprocess.CompletedProcess[str]) -> str:
+    return result.stderr.strip().splitlines()[-1]
+
+
+def test_an_extension_built_from_a_hand_edited_c_file_is_refused(tmp_path: Path) -> None:
+    """Edit generated/c/thimble.c, rebuild the extension with setup.py: the import refuses it."""
+    tree = tmp_path / "tree"
+    def only_thimble(folder: str, names: list[str]) -> set[str]:
+        """Skip builds, caches and the other systems' extension sources (not rebuilt here)."""
+        return {name for name in names if name.endswith(".so") or name == "__pycache__"
+                or (name.startswith("_") and name.endswith(".c") and name != "_thimble.c")}
+
+    shutil.copytree(REPOSITORY / "generated", tree / "generated", ignore=only_thimble)
+    shutil.copy(REPOSITORY / "setup.py", tree)
+    shutil.copy(REPOSITORY / "pyproject.toml", tree)
+    shutil.copy(REPOSITORY / "README.md", tree)
+    for folder in ("modeling", "runtime"):
+        (tree / folder).symlink_to(REPOSITORY / folder)
+    kernel = tree / "generated" / "c" / "thimble.c"
+    kernel.write_text(kernel.read_text() + "\n/* edited by hand */\n")
+    build = subprocess.run([sys.executable, "setup.py", "--quiet", "build_ext", "--inplace"],
+                           cwd=tree, capture_output=True, text=True, check=False)
+    assert build.returncode == 0, build.stderr
+    package = _package_copy(tmp_path)
+    for built in (tree / "generated" / "native").glob("_thimble.*.so"):
+        shutil.copy(built, package / "generated" / "native" / built.name)
+    result = _import_in(package.parent, "haptic_codegen.generated.native.thimble")
+    assert result.returncode != 0
+    message = result.stderr[result.stderr.index("StaleBuildError"):]
+    assert "c/thimble.c: compiled from sha256" in message
+    assert "c/thimble_api.c" not in message  # only the edited file is named
+    assert "make install" in message
+
+
+def test_another_systems_extension_is_refused(tmp_path: Path) -> None:
+    package = _package_copy(tmp_path)
+    native = package / "generated" / "native"
+    [thimble_build] = native.glob("_thimble.*.so")
+    [lwr4_build] = native.glob("_lwr4.*.so")
+    shutil.copy(thimble_build, lwr4_build)
+    result = _import_in(package.parent, "haptic_codegen.generated.native.lwr4")
+    assert result.returncode != 0
+    assert "NativeLibraryError" in _last_line(result)
+    assert "_lwr4 cannot be imported" in result.stderr
+
+
+@pytest.mark.parametrize("text", ["{not json", '{"systems": 3}', '{"systems": {"thimble": {}}}',
+                                  ""])
+def test_a_corrupt_manifest_is_one_typed_error(tmp_path: Path, text: str) -> None:
+    package = _package_copy(tmp_path)
+    (package / "generated" / "MANIFEST.json").write_text(text)
+    result = _import_in(package.parent, "haptic_codegen.generated.native.thimble")
+    assert result.returncode != 0
+    last = _last_line(result)
+    assert last.startswith("haptic_codegen.generated.exceptions.NativeLibraryError"), last
+    assert "make codegen" in last
+    assert "JSONDecodeError" not in last and "AttributeError" not in last
+
+
+def test_a_missing_extension_says_how_to_build_it(tmp_path: Path) -> None:
+    package = _package_copy(tmp_path)
+    for built in (package / "generated" / "native").glob("_thimble.*.so"):
+        built.unlink()
+    result = _import_in(package.parent, "haptic_codegen.generated.native.thimble")
+    assert result.returncode != 0
+    assert "NativeLibraryError" in _last_line(result)
+    assert "make install" in result.stderr
+
+
+def test_the_compiled_digests_are_the_manifests() -> None:
+    import json
+
+    manifest = json.loads((DEFAULT_OUTPUT / "MANIFEST.json").read_text())
+    for module in (pantograph, lwr4, thimble):
+        extension = module._extension  # type: ignore[attr-defined]
+        digests = dict(item.split("=") for item in extension.SOURCES.split(";"))
+        assert digests == manifest["systems"][extension.SYSTEM]["sources"]
+        assert extension.STAMP == manifest["systems"][extension.SYSTEM]["stamp"] == module.STAMP
