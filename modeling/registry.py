@@ -193,13 +193,15 @@ def exported(
     )
 
 
-_FUNCTION_CACHE: dict[str, ca.Function] = {}
+# By name, and valid only for the very object that built it: a user device may be rebuilt
+# under the same name with other parameters in one process.
+_FUNCTION_CACHE: dict[str, tuple[ExportedFunction, ca.Function]] = {}
 
 
 def _build_function(exported: ExportedFunction) -> ca.Function:
     cached = _FUNCTION_CACHE.get(exported.name)
-    if cached is not None:
-        return cached
+    if cached is not None and cached[0] is exported:
+        return cached[1]
     outputs = [ca.densify(expression) for expression in exported.output_expressions]
     outputs = ca.cse(outputs)
     function = ca.Function(
@@ -211,7 +213,7 @@ def _build_function(exported: ExportedFunction) -> ca.Function:
     )
     if function.has_free():
         raise CodegenError(f"{exported.name}: free symbols {function.get_free()}")
-    _FUNCTION_CACHE[exported.name] = function
+    _FUNCTION_CACHE[exported.name] = (exported, function)
     return function
 
 

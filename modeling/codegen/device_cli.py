@@ -1,0 +1,135 @@
+"""``haptic-codegen codegen`` and ``haptic-codegen check``: a user device, end to end.
+
+    haptic-codegen codegen --urdf PATH --tip LINK --name NAME --out DIR [--mimic independent]
+    haptic-codegen codegen --model module:function --out DIR   (function() -> DeviceModel)
+    haptic-codegen check NAME|DIR [--no-sympy]
+
+``codegen`` writes and compiles the package ``DIR/NAME/`` (see
+:mod:`haptic_codegen.modeling.codegen.package`); ``check`` runs the consistency suite
+(:mod:`haptic_codegen.modeling.consistency`) on a package folder or a built-in device
+(``lwr4``). Bad arguments print ``--flag: message`` and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from haptic_codegen.generated.exceptions import HapticCodegenError
+
+__all__ = ["add_check_arguments", "add_codegen_arguments", "check_main", "codegen_main"]
+
+
+class UsageError(Exception):
+    """A bad command-line value: printed as ``flag: message``, exit status 2."""
+
+    def __init__(self, flag: str, message: str) -> None:
+        super().__init__(f"{flag}: {message}")
+
+
+def add_codegen_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``haptic-codegen codegen``."""
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--urdf", type=Path, help="URDF file of the device")
+    source.add_argument("--model", help="module:function returning a DeviceModel "
+                        "(the module is imported with the current folder on sys.path)")
+    parser.add_argument("--tip", help="tip link of the URDF (where J and the task inertia act)")
+    parser.add_argument("--name", help="package name (required with --urdf)")
+    parser.add_argument("--out", type=Path, required=True, help="folder that receives NAME/")
+    parser.add_argument("--mimic", choices=("refuse", "independent"), default="refuse",
+                        help="URDF mimic joints: refuse (default) or independent coordinates")
+    parser.add_argument("--task-axes", help="translational task axes, e.g. xy (default: the "
+                        "axes the tip moves along)")
+    parser.add_argument("--no-build", action="store_true", help="write the sources only")
+
+
+def add_check_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``haptic-codegen check``."""
+    parser.add_argument("target", help="a package folder written by codegen, or a built-in "
+                        "device name (lwr4)")
+    parser.add_argument("--no-sympy", action="store_true",
+                        help="skip the sympy cross-derivation (minutes for n >= 6)")
+
+
+def _model(arguments: argparse.Namespace) -> object:
+    from haptic_codegen.modeling.devices import DeviceModel, device_from_urdf
+
+    axes = tuple(arguments.task_axes) if arguments.task_axes else None
+    if arguments.urdf is not None:
+        if not arguments.tip:
+            raise UsageError("--tip", "the tip link is required with --urdf")
+        if not arguments.name:
+            raise UsageError("--name", "the package name is required with --urdf")
+        if not arguments.urdf.is_file():
+            raise UsageError("--urdf", f"{arguments.urdf} is not a file")
+        try:
+            return device_from_urdf(arguments.name, arguments.urdf, arguments.tip,
+                                    arguments.mimic, axes)
+        except HapticCodegenError as error:
+            flag = str(getattr(error, "field", ""))
+            raise UsageError(flag if flag.startswith("--") else "--urdf", str(error)) from error
+    module_name, _, function_name = arguments.model.partition(":")
+    if not module_name or not function_name:
+        raise UsageError("--model", f"{arguments.model!r}: expected module:function")
+    sys.path.insert(0, str(Path.cwd()))
+    try:
+        function = getattr(importlib.import_module(module_name), function_name)
+        model = function()
+    except (ImportError, AttributeError) as error:
+        raise UsageError("--model", f"cannot load {arguments.model} ({error})") from error
+    except HapticCodegenError as error:
+        raise UsageError("--model", str(error)) from error
+    if not isinstance(model, DeviceModel):
+        raise UsageError("--model", f"{arguments.model}() returned {type(model).__name__}, "
+                         "expected a haptic_codegen.modeling.devices.DeviceModel")
+    if arguments.name and arguments.name != model.name:
+        raise UsageError("--name", f"{arguments.name!r} differs from the model's name "
+                         f"{model.name!r}; omit --name or rename the model")
+    return model
+
+
+def codegen_main(arguments: argparse.Namespace) -> int:
+    """Write (and compile) the package; print its folder."""
+    from haptic_codegen.modeling.codegen.package import write_package
+
+    try:
+        model = _model(arguments)
+        root = write_package(model, arguments.out, build=not arguments.no_build)  # type: ignore[arg-type]
+    except UsageError as error:
+        print(error, file=sys.stderr)
+        return 2
+    except HapticCodegenError as error:
+        print(f"--out: {error}", file=sys.stderr)
+        return 2
+    print(f"wrote {root} (import {root.name} / {root.name}.native with {root.parent} on "
+          f"sys.path)")
+    return 0
+
+
+def check_main(arguments: argparse.Namespace) -> int:
+    """Run the consistency suite; print one line per check; 1 if any fails."""
+    from haptic_codegen.modeling import consistency
+
+    target = Path(arguments.target)
+    try:
+        if target.is_dir():
+            model, forms = consistency.load_package(target)
+        elif arguments.target in consistency.BUILT_IN:
+            model, forms = consistency.BUILT_IN[arguments.target]()
+        else:
+            raise UsageError("target", f"{arguments.target!r} is neither a package folder nor "
+                             f"a built-in device ({', '.join(sorted(consistency.BUILT_IN))})")
+        results = consistency.check_device(model, forms, sympy=not arguments.no_sympy)
+    except UsageError as error:
+        print(error, file=sys.stderr)
+        return 2
+    except (HapticCodegenError, ImportError) as error:
+        print(f"target: {error}", file=sys.stderr)
+        return 2
+    for result in results:
+        verdict = "ok  " if result.passed else "FAIL"
+        print(f"{verdict} {result.name:<12} {result.error:9.2e} <= {result.tolerance:7.0e}  "
+              f"{result.detail}")
+    return 0 if all(result.passed for result in results) else 1

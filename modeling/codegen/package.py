@@ -1,0 +1,126 @@
+"""A self-contained Python package of one user device: ``haptic-codegen codegen --out DIR``.
+
+``write_package(model, DIR)`` writes ``DIR/<name>/``::
+
+    <name>/__init__.py          generated Python (``import <name>``), no CasADi
+    <name>/native/__init__.py   the compiled form (``import <name>.native``), same functions
+    <name>/native/_<name>.c     its CPython extension source; the built ``_<name>*.so``
+    <name>/c/<name>{,_api}.{c,h} the CasADi kernels and the C call API ``hc_<name>_<quantity>``
+    <name>/MANIFEST.json        graph hashes, per-file SHA-256 digests, stamp, the description
+    <name>/exceptions.py, _arguments.py, native/_support.py   support code, see below
+
+Support code: the package carries copies of ``haptic_codegen.generated.exceptions``,
+``._arguments`` and ``.native._support``, with their imports pointed at ``<name>``, instead
+of importing the installed ``haptic_codegen``. Reason: the folder is meant to be copied to the
+machine that runs the device (a lab PC with numpy only), and its extension must be checked
+against *its own* ``MANIFEST.json``, not the toolkit's. Consequence: its typed errors are
+``<name>.exceptions.*``, classes of the same names and messages as the toolkit's but not the
+same objects.
+
+The extension is compiled by setuptools' ``build_ext`` in a subprocess
+(:mod:`haptic_codegen.modeling.codegen.package_build`), with the strict flags of ``setup.py``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+import sys
+from importlib import resources
+from pathlib import Path
+
+from haptic_codegen.generated.exceptions import CodegenError
+from haptic_codegen.modeling.codegen.c_emitter import emit_c_sources
+from haptic_codegen.modeling.codegen.driver import CASADI_VERSION, _system_manifest
+from haptic_codegen.modeling.codegen.native_emitter import (
+    emit_extension_source,
+    emit_native_module,
+)
+from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
+from haptic_codegen.modeling.devices import DeviceModel, device_export
+from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
+
+__all__ = ["build_extension", "package_files", "write_package"]
+
+_TOOLKIT = "haptic_codegen.generated"
+_SUPPORT = {"exceptions.py": "exceptions.py", "_arguments.py": "_arguments.py",
+            "native/_support.py": "native/_support.py"}
+# Appended to the copied loader: its advice is about a device package, not the toolkit.
+_LOADER_ADVICE = '''
+# A device package is rebuilt by the command that wrote it (the copied advice is the toolkit's).
+_REBUILD = ("rebuild the package: rerun `haptic-codegen codegen ...` with the same --out "
+            "(it recompiles the extension)")
+_REGENERATE = "regenerate the package with `haptic-codegen codegen ...`"
+'''
+
+
+def _support_copy(relative: str, name: str) -> str:
+    text = (resources.files(_TOOLKIT) / relative).read_text()
+    text = text.replace(f"{_TOOLKIT}.", f"{name}.").replace(f'"{_TOOLKIT}"', f'"{name}"')
+    header = (f'# Copied by haptic-codegen from {_TOOLKIT}.{relative[:-3].replace("/", ".")}, '
+              f"imports pointed at the package '{name}'.\n")
+    if relative == "native/_support.py":
+        text += _LOADER_ADVICE
+    return header + text
+
+
+def package_files(model: DeviceModel, out: Path) -> dict[Path, str]:
+    """Every file of the package ``out/<name>/`` and its text (the extension not built)."""
+    name = model.name
+    system = device_export(model)
+    stamp, entry = _system_manifest(system)
+    compiled = {f"c/{file}": text for file, text in emit_c_sources(system, stamp).items()}
+    compiled[f"native/_{name}.c"] = emit_extension_source(system, package=name)
+    entry["sources"] = {file: hashlib.sha256(text.encode()).hexdigest()
+                        for file, text in sorted(compiled.items())}
+    manifest = {
+        "generator": "haptic-codegen (haptic_codegen.modeling.codegen.package)",
+        "casadi_version": CASADI_VERSION,
+        "codegen_options": CODEGEN_OPTIONS,
+        "systems": {name: entry},
+        "device": {"joint_names": list(model.joint_names), "task_axes": list(model.task_axes),
+                   "source": model.source},
+    }
+    root = out / name
+    files = {root / file: text for file, text in compiled.items()}
+    files[root / "__init__.py"] = emit_python_module(system, package=name,
+                                                     native_module=f"{name}.native")
+    files[root / "native" / "__init__.py"] = emit_native_module(
+        system, stamp, package=name, python_module=name, c_folder=f"{name}/c")
+    for relative in _SUPPORT:
+        files[root / relative] = _support_copy(relative, name)
+    files[root / "py.typed"] = ""
+    files[root / "MANIFEST.json"] = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+    return files
+
+
+def build_extension(root: Path) -> None:
+    """Compile ``root/native/_<name>.c`` with its kernels in place (a subprocess).
+
+    Raises:
+        CodegenError: the compiler failed; its output is in the message.
+    """
+    command = [sys.executable, "-m", "haptic_codegen.modeling.codegen.package_build",
+               str(root)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise CodegenError(f"compiling the extension of {root} failed:\n{done.stdout}\n"
+                           f"{done.stderr}")
+
+
+def write_package(model: DeviceModel, out: Path, build: bool = True) -> Path:
+    """Write (and by default compile) the package ``out/<name>/``; return its folder.
+
+    Files whose text is unchanged are not rewritten, so a rerun recompiles nothing when the
+    model did not change.
+    """
+    files = package_files(model, out)
+    for path, text in files.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.exists() or path.read_text() != text:
+            path.write_text(text)
+    root = out / model.name
+    if build:
+        build_extension(root)
+    return root
