@@ -8,6 +8,9 @@ Subcommands:
     team EXPERIMENT --out DIR: one experiment of paper T (coop-translation, coop-rotation,
         relative-approach, pick-and-place).
     study run --out DIR: the simulated user study (4 groups x subjects x trials).
+    codegen --urdf PATH --tip LINK --name NAME --out DIR (or --model module:function): a
+        self-contained package DIR/NAME for your own device.
+    check NAME|DIR: the consistency suite of a device package or built-in device.
 """
 
 from __future__ import annotations
@@ -87,6 +90,14 @@ def main(argv: list[str] | None = None) -> int:
     study = commands.add_parser("study", help="paper T's simulated user study")
     study_cli.add_arguments(study)
     study.set_defaults(run=study_cli.main)
+    from haptic_codegen.modeling.codegen import device_cli
+
+    codegen = commands.add_parser("codegen", help="generate a package for your own device")
+    device_cli.add_codegen_arguments(codegen)
+    codegen.set_defaults(run=device_cli.codegen_main)
+    check = commands.add_parser("check", help="consistency suite of a device package")
+    device_cli.add_check_arguments(check)
+    check.set_defaults(run=device_cli.check_main)
     arguments = parser.parse_args(argv)
     status: int = arguments.run(arguments)
     return status
