@@ -24,7 +24,7 @@ LIBRARY := $(C_BUILD)/libhaptic_codegen.a
 $(VENV)/.installed: pyproject.toml setup.py $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -c $(CONSTRAINTS) pip setuptools numpy
-	$(PY) -m pip install --quiet --no-build-isolation -c $(CONSTRAINTS) -e '.[dev,pinocchio]'
+	$(PY) -m pip install --quiet --no-build-isolation -c $(CONSTRAINTS) -e '.[dev,pinocchio,robots]'
 	touch $@
 
 install: $(VENV)/.installed  ## create .venv, install the project editable with its compiled extensions
@@ -51,7 +51,7 @@ demo: install  ## the main job: both papers' experiments, short, with figures an
 
 lock:  ## rewrite requirements/constraints.txt from pyproject.toml (pip-tools)
 	$(PY) -m pip install --quiet pip-tools
-	$(VENV)/bin/pip-compile --quiet --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links --extra dev --extra pinocchio \
+	$(VENV)/bin/pip-compile --quiet --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links --extra dev --extra pinocchio --extra robots \
 	    --output-file $(CONSTRAINTS) pyproject.toml
 
 # --- the generated C as a static library, and the programs that link it --------------------

@@ -89,7 +89,14 @@ def _joint_axis(joint: object, shortname: str, joint_name: str) -> tuple[str, tu
                  "JointModelRevoluteUnboundedUnaligned": "continuous",
                  "JointModelPrismaticUnaligned": "prismatic"}
     if shortname in unaligned:
-        axis = np.asarray(joint.extract().axis, dtype=np.float64).ravel()  # type: ignore[attr-defined]
+        # The axis from the motion subspace S = [linear; angular] at the zero configuration.
+        data = joint.createData()  # type: ignore[attr-defined]
+        zero = np.zeros(joint.nq)  # type: ignore[attr-defined]
+        if unaligned[shortname] == "continuous":
+            zero[0] = 1.0  # (cos, sin) of angle 0
+        joint.calc(data, zero)  # type: ignore[attr-defined]
+        subspace = np.asarray(data.S, dtype=np.float64).ravel()
+        axis = subspace[:3] if unaligned[shortname] == "prismatic" else subspace[3:]
         return unaligned[shortname], tuple(float(v) for v in axis / np.linalg.norm(axis))
     raise ConfigurationError(f"urdf joint '{joint_name}'", shortname,
                              "a revolute, continuous or prismatic joint (one coordinate)")

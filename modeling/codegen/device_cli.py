@@ -76,9 +76,13 @@ def _model(arguments: argparse.Namespace) -> object:
     sys.path.insert(0, str(Path.cwd()))
     try:
         function = getattr(importlib.import_module(module_name), function_name)
-        model = function()
     except (ImportError, AttributeError) as error:
         raise UsageError("--model", f"cannot load {arguments.model} ({error})") from error
+    if not callable(function):
+        raise UsageError("--model", f"{arguments.model} is not a function; expected "
+                         "module:function with function() -> DeviceModel")
+    try:
+        model = function()
     except HapticCodegenError as error:
         raise UsageError("--model", str(error)) from error
     if not isinstance(model, DeviceModel):
