@@ -6,7 +6,14 @@ import json
 import platform
 from pathlib import Path
 
-from bench import allocator_calls, arm_calls, model_calls, pantograph_loop, team_tick
+from bench import (
+    allocator_calls,
+    arm_calls,
+    model_calls,
+    pantograph_loop,
+    team_tick,
+    urdf_calls,
+)
 
 
 def main() -> None:
@@ -50,6 +57,12 @@ def main() -> None:
         shown = "-" if error is None else f"{float(error):.1e} N"  # type: ignore[arg-type]
         print(f"| {row['solver']} | {row['setting']} | "
               f"{float(row['us_per_solve']):.1f} us | {shown} |")  # type: ignore[arg-type]
+    results["urdf_calls"] = urdf_calls.measure()
+    print("\n| robot (URDF) | operation | implementation | time per call |")
+    print("|---|---|---|---:|")
+    for row in results["urdf_calls"]:
+        print(f"| {row['robot']} | {row['operation']} | {row['implementation']} | "
+              f"{float(row['ns_per_call']) / 1000:.2f} us |")  # type: ignore[arg-type]
     Path(__file__).with_name("results.json").write_text(json.dumps(results, indent=2) + "\n")
 
 
