@@ -1,4 +1,6 @@
-"""Per-solve time and accuracy of the thimble-force allocator (SPEC 2.4, 4), in one run.
+"""Per-solve time and accuracy of the thimble-force allocator, in one run.
+
+See docs/models.md#allocator.
 
 Problem: 2 thimbles (6 variables, 10 constraint rows), default weights (1, 10), f_max 6 N,
 tilt 30 deg. Two workloads:

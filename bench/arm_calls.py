@@ -47,10 +47,10 @@ def measure() -> list[dict[str, object]]:
         per_call_ns(team.n2_relative_jacobian, (r1 - r2), 50000))
     add("team N=2 cooperative projection P_sc", "native generated C",
         per_call_ns(team.n2_cooperative_projection, (r1, r2), 50000))
-    add("team N=2 relative projection P_sr (eq. 12)", "native generated C",
+    add("team N=2 relative projection P_sr (paper T eq. 12)", "native generated C",
         per_call_ns(team.n2_relative_projection, (inertia, r1 - r2), 50000))
     relative_projection = casadi_functions("team")["n2_relative_projection"]
-    add("team N=2 relative projection P_sr (eq. 12)", "CasADi Function",
+    add("team N=2 relative projection P_sr (paper T eq. 12)", "CasADi Function",
         per_call_ns(relative_projection, (inertia, r1 - r2), 2000))
     try:
         import pinocchio as pin

@@ -171,7 +171,8 @@ def reduce_closed_chain(
     """Reduce a model in dependent coordinates q(theta) onto the independent theta.
 
     The closed chain's kinetic energy is T = 1/2 qdot^T M_q(q) qdot with qdot = S thetadot and
-    S = dq/dtheta. The reduced inertia is I_red = S^T M_q S (SPEC 1.3); the reduced Coriolis
+    S = dq/dtheta. The reduced inertia is I_red = S^T M_q S (docs/models.md#dynamics); the reduced
+    Coriolis
     matrix is the Christoffel form of I_red(theta), whose product with thetadot equals
     h_red = S^T (M_q Sdot thetadot + C_q qdot), and dI_red/dt - 2 C_red is skew-symmetric.
 
@@ -204,7 +205,8 @@ def project_to_task_space(joint: JointSpaceModel, task_jacobian: ca.SX) -> TaskS
 
     M_x = J^-T M J^-1 and C_x = J^-T (C - M J^-1 Jdot) J^-1, so that
     M_x xddot + C_x xdot = J^-T (M qddot + C qdot) and dM_x/dt - 2 C_x stays skew-symmetric
-    ([Siciliano2009] eq. 7.161, with the Christoffel-consistent factorisation of SPEC 1.3).
+    ([Siciliano2009] eq. 7.161, with the Christoffel-consistent factorisation of
+    docs/models.md#dynamics).
 
     Args:
         joint: Joint-space model whose C is Christoffel-consistent.

@@ -1,10 +1,12 @@
-"""The KUKA LWR 4+ (SPEC 2.2): DH table, limits and documented default inertial parameters.
+"""The KUKA LWR 4+: DH table, limits and documented default inertial parameters.
 
-The DH table and the joint and torque limits are the manufacturer's (SPEC 2.2). The
+See docs/models.md#arms.
+
+The DH table and the joint and torque limits are the manufacturer's (docs/models.md#arms). The
 identified inertial parameters are not public in full, so the defaults are ASSUMPTIONS, built
-by :func:`assumed_inertial_parameters` from the SPEC's link masses:
+by :func:`assumed_inertial_parameters` from the link masses of docs/models.md#arms:
 
-* masses [4, 4, 3, 2.7, 1.7, 1.8, 0.3] kg (SPEC 2.2);
+* masses [4, 4, 3, 2.7, 1.7, 1.8, 0.3] kg (docs/models.md#arms);
 * each link is a solid cylinder on the segment that the DH table gives it: the segment from
   the origin of frame i-1 to that of frame i when it is not empty (links 1, 3, 5, 7), else the
   segment from frame i to frame i+1 (links 2, 4, 6, whose own DH segment is empty);
@@ -41,7 +43,7 @@ DH = DenavitHartenberg(
 POSITION_LIMITS = tuple(float(np.deg2rad(v)) for v in (170, 120, 170, 120, 170, 120, 170))
 #: Joint torque limits, symmetric, (7,) [N m].
 TORQUE_LIMITS = (176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0)
-#: Link masses, (7,) [kg] (SPEC 2.2).
+#: Link masses, (7,) [kg] (docs/models.md#arms).
 LINK_MASSES = (4.0, 4.0, 3.0, 2.7, 1.7, 1.8, 0.3)
 _RADII = (0.06, 0.06, 0.06, 0.06, 0.06, 0.06, 0.04)  # [m], assumption
 _MIN_LENGTH = 0.1  # [m], cylinder length used when the segment is shorter (assumption)

@@ -1,4 +1,4 @@
-"""Registration of the KUKA LWR 4+ functions (SPEC 2.2 and 3) in the codegen choke point."""
+"""Registration of the KUKA LWR 4+ functions (docs/models.md#arms) in the codegen choke point."""
 
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def _functions(model: SerialArmSymbols, suffix: str, extra: tuple[tuple[Port, ca
     if kinematics:
         functions += [
             export("forward_kinematics", "Flange pose T_{0,7} in the base frame.",
-                   "standard DH, SPEC 2.2", (q,),
+                   "standard DH, docs/models.md#arms", (q,),
                    (Port("flange_pose", (4, 4), "m", "homogeneous transform"),
                     model.flange_pose), _FINITE),
             export("jacobian", "Geometric Jacobian of the flange, [linear; angular].",
@@ -74,7 +74,7 @@ def _functions(model: SerialArmSymbols, suffix: str, extra: tuple[tuple[Port, ca
     if kinematics:
         functions += [
             export("cartesian_inertia", "Cartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange.",
-                   "[Khatib1987]; SPEC 2.2", (q,),
+                   "[Khatib1987]; docs/models.md#arms", (q,),
                    (Port("cartesian_inertia", (6, 6), "kg, kg m, kg m^2", "Lambda"),
                     model.cartesian_inertia), _SINGULAR),
             export("dynamically_consistent_inverse", "Dynamically consistent inverse of J.",
@@ -106,7 +106,8 @@ def lwr4_export() -> SystemExport:
     }
     return SystemExport(
         name="lwr4",
-        summary="Generated KUKA LWR 4+ model (SPEC 2.2): FK, Jacobian, M, bias, gravity.",
+        summary="Generated KUKA LWR 4+ model (docs/models.md#arms): FK, Jacobian, M, bias, "
+                "gravity.",
         functions=tuple(functions),
         constants=constants,
     )

@@ -1,6 +1,6 @@
-"""Symbolic model of the 5-bar Pantograph (SPEC 1.1-1.3; DOBC paper section III).
+"""Symbolic model of the 5-bar Pantograph (docs/models.md#pantograph; paper P section III).
 
-Kinematics from the circle intersection (eq. 5 of the DOBC paper, generalised to l2 != l3),
+Kinematics from the circle intersection (paper P eq. 5, generalised to l2 != l3),
 the exact closed-chain Euler-Lagrange dynamics reduced onto the motor angles, and the
 task-space inertia M_n and Coriolis matrix C_n, all as CasADi SX graphs of the motor angles
 theta = [theta1, theta5] [rad], their rates, and the (18,) parameter vector p of
@@ -72,7 +72,7 @@ class PantographSymbols:
         joint: Reduced model on theta: I_red [kg m^2] and Christoffel C_red [kg m^2/s].
         task_inertia: M_n = J^-T I_red J^-1, SX (2, 2) [kg].
         task_coriolis: C_n, SX (2, 2) [kg/s], C_n xdot in N.
-        task_inertia_paper: J^-T diag(I11, I44) J^-1 (eqs. 13, 16, 17 as printed) [kg].
+        task_inertia_paper: J^-T diag(I11, I44) J^-1 (paper P eqs. 13, 16, 17 as printed) [kg].
         kinetic_energy: T(theta, thetadot), SX scalar [J].
         transmission_angles: Folded angles in [0, pi/2] between links 1-2 (at P2),
             4-3 (at P4), 2-3 (at E), SX (3, 1) [rad]; 0 at a singularity.
@@ -115,7 +115,8 @@ def _open_tree_kinetic_energy(q: ca.SX, qdot: ca.SX, k: dict[str, ca.SX]) -> ca.
     """Kinetic energy of the four moving links in q = [theta1, theta2, theta3, theta5].
 
     T = 1/2 (Ip1 + I_motor) w1^2 + 1/2 (Ip4 + I_motor) w5^2
-        + sum over links 2, 3 of (1/2 Ic w^2 + 1/2 m |v_G|^2),  Ip = Ic + m c^2 (SPEC 1.3).
+        + sum over links 2, 3 of (1/2 Ic w^2 + 1/2 m |v_G|^2),  Ip = Ic + m c^2
+        (docs/models.md#dynamics).
     """
     theta1, theta2, theta3, theta5 = q[0], q[1], q[2], q[3]
     joint2 = k["l1"] * ca.vertcat(ca.cos(theta1), ca.sin(theta1))
@@ -137,7 +138,7 @@ def _open_tree_kinetic_energy(q: ca.SX, qdot: ca.SX, k: dict[str, ca.SX]) -> ca.
 
 
 def build_pantograph() -> PantographSymbols:
-    """Derive the whole Pantograph model symbolically (SPEC 1.1-1.3).
+    """Derive the whole Pantograph model symbolically (docs/models.md#pantograph).
 
     Returns:
         The symbols and every derived expression; see :class:`PantographSymbols`.
@@ -149,7 +150,7 @@ def build_pantograph() -> PantographSymbols:
 
     joint2 = k["l1"] * ca.vertcat(ca.cos(theta[0]), ca.sin(theta[0]))
     joint4 = ca.vertcat(-k["l5"], 0.0) + k["l4"] * ca.vertcat(ca.cos(theta[1]), ca.sin(theta[1]))
-    # E is on the clockwise side of P2 -> P4: above the base in the elbows-out mode (eq. 5).
+    # E is on the clockwise side of P2 -> P4: above the base in the elbows-out mode (paper P eq. 5).
     position = _circle_intersection(joint2, k["l2"], joint4, k["l3"], clockwise=True)
     passive = ca.vertcat(_angle(position - joint2), _angle(position - joint4))
     jacobian = ca.jacobian(position, theta)
@@ -190,7 +191,7 @@ def build_pantograph() -> PantographSymbols:
 
 
 def inverse_kinematics_expression(position: ca.SX, p: ca.SX) -> ca.SX:
-    """Motor angles that put E at ``position`` in the elbows-out mode (SPEC 1.1).
+    """Motor angles that put E at ``position`` in the elbows-out mode (docs/conventions.md).
 
     P2 is the intersection of the circle of radius l1 about joint 1 with the circle of radius
     l2 about E on the clockwise side of joint1 -> E; P4 likewise about joint 5 on the

@@ -1,4 +1,6 @@
-"""Symbolic control tick of the Pantograph DOBC (SPEC 1.4; DOBC paper eqs. 18-24, corrected).
+"""Symbolic control tick of the Pantograph DOBC (paper P eqs. 18-24, corrected).
+
+See docs/models.md#dobc.
 
 One tick at period T takes the measured motor angles, the controller state, F_ref and the
 parameters, and returns the motor currents, the next state, the operator-force estimate
@@ -8,7 +10,7 @@ exports it as a single fused C function (the default law and observer), while
 calls
 (the step-by-step path the tests compare it with).
 
-Sign convention (SPEC 1.4): M_n xddot + C_n xdot = F_m - F_h, F_h the force the handle
+Sign convention (docs/models.md#dobc): M_n xddot + C_n xdot = F_m - F_h, F_h the force the handle
 exerts on the operator's hand (what the operator feels). Goal: F_h = F_ref.
 
 Steps of one tick k:
@@ -16,16 +18,16 @@ Steps of one tick k:
    a_v = exp(-2 pi f_v T) (finite difference of the encoder angles, first-order low-pass);
    xdot = J thetadot;
 2. acceleration: xddot_k = a_a xddot_{k-1} + (1 - a_a) (xdot_k - xdot_{k-1}) / T;
-3. observer (exact ZOH of g/(s + g), SPEC 1.4), fed with the force applied over the last
-   period F = F_m,applied,k-1 - C_n xdot (eq. 21):
-   * ``printed`` (eq. 22): z_k = e^{-gT} z_{k-1} + (1 - e^{-gT}) (F + g M_n v),
+3. observer (exact ZOH of g/(s + g), docs/models.md#dobc), fed with the force applied over the last
+   period F = F_m,applied,k-1 - C_n xdot (paper P eq. 21):
+   * ``printed`` (paper P eq. 22): z_k = e^{-gT} z_{k-1} + (1 - e^{-gT}) (F + g M_n v),
      F_hat = z_k - g M_n v; it estimates F_h - dM_n/dt v when M_n varies;
    * ``corrected`` (default): the same with F + dM_n/dt v, unbiased;
    * ``momentum``: generalised-momentum observer on p = M_n v, with dM_n/dt = C_n + C_n^T,
      sigma_k = sigma_{k-1} + T (F_m,applied,k-1 + C_n^T v - F_hat_{k-1}),
      F_hat_k = g (sigma_k - p_k) (needs no acceleration);
-4. law: ``none`` F_m = F_ref; ``coriolis`` (eq. 24) F_m = F_ref + C_n xdot; ``literal``
-   (eqs. 20 + 22 + 23 solved exactly each tick, :func:`_literal_tick`): F_hat_h = F_ref by
+4. law: ``none`` F_m = F_ref; ``coriolis`` (paper P eq. 24) F_m = F_ref + C_n xdot; ``literal``
+   (paper P eqs. 20 + 22 + 23 solved exactly each tick, :func:`_literal_tick`): F_hat_h = F_ref by
    construction; ``inertia`` (default, well-posed) F_m = F_ref + M_n xddot_hat + C_n xdot.
    (Breaking the literal loop with a one-sample delay on F_inertia instead makes it a
    positive feedback of unit gain through the observer's high-pass: in closed loop with the
@@ -66,7 +68,7 @@ STATE_LAYOUT: dict[str, slice] = {
     "thetadot_estimate": slice(2, 4),  # [rad/s] filtered motor rates
     "velocity_previous": slice(4, 6),  # [m/s] last task velocity estimate
     "acceleration_estimate": slice(6, 8),  # [m/s^2] filtered task acceleration
-    "observer_state": slice(8, 10),  # [N] z of eq. 22, or sigma [N s] of the momentum form
+    "observer_state": slice(8, 10),  # [N] z of paper P eq. 22, or sigma [N s] of the momentum form
     "applied_force_previous": slice(10, 12),  # [N] J^-T K_t I of the last tick
     "inertia_force_previous": slice(12, 14),  # [N] F_inertia of the last tick (literal law)
     "force_estimate_previous": slice(14, 16),  # [N] F_hat_h of the last tick
@@ -214,9 +216,9 @@ def _literal_tick(model: PantographSymbols, theta: ca.SX, state: ca.SX,
                   observer: ObserverName) -> ControlTickSymbols:
     """Eqs. 20, 22 (or its variants) and 23 solved exactly at each tick.
 
-    With the observer fed the force F_k of the same tick, eq. 23 (F_inertia = F - F_hat)
-    and eq. 20 (F = F_ref + F_inertia) leave one solution: the F_k that makes
-    F_hat_h,k = F_ref. So the estimate equals F_ref by construction (SPEC 1.4), and F_k
+    With the observer fed the force F_k of the same tick, paper P eq. 23 (F_inertia = F - F_hat)
+    and paper P eq. 20 (F = F_ref + F_inertia) leave one solution: the F_k that makes
+    F_hat_h,k = F_ref. So the estimate equals F_ref by construction (docs/models.md#dobc), and F_k
     reduces to F_ref plus a one-sample finite difference of the momentum M_n v: what the
     operator feels must be read from the plant, not from F_hat_h.
     """

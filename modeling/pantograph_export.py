@@ -1,4 +1,7 @@
-"""Registration of the Pantograph's exported functions (SPEC 3) in the codegen choke point."""
+"""Registration of the Pantograph's exported functions in the codegen choke point.
+
+See docs/architecture.md#interface.
+"""
 
 from __future__ import annotations
 
@@ -42,7 +45,8 @@ _PARAMETERS = Port(
 )
 _ASSEMBLY = (
     "the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the "
-    "chain cannot be assembled; keep E inside the workspace rectangle (SPEC 1.2) or check theta"
+    "chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) "
+    "or check theta"
 )
 _SINGULAR = (
     "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or "
@@ -63,7 +67,8 @@ def _control_ticks(model: object, export: object) -> tuple[ExportedFunction, ...
         ticks.append(export(  # type: ignore[operator]
             quantity,
             f"One fused DOBC control tick: law '{law}', observer '{observer}'.",
-            "SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control",
+            "docs/models.md#dobc; paper P eqs. 18-24 corrected; "
+            "haptic_codegen.modeling.pantograph_control",
             ((Port("theta", (2,), "rad", "measured motor angles"), tick.theta),
              (Port("state", (STATE_SIZE,), "SI", "controller state, STATE_LAYOUT"), tick.state),
              (Port("force_reference", (2,), "N", "F_ref, base frame"), tick.force_reference),
@@ -95,38 +100,41 @@ def pantograph_export() -> SystemExport:
     functions: tuple[ExportedFunction, ...] = (
         export(
             "forward_kinematics", "End-effector position E in the base frame.",
-            "SPEC 1.2; eq. 5 of the DOBC paper (circle intersection, l2 != l3 allowed)",
+            "docs/models.md#kinematics; paper P eq. 5 (circle intersection, l2 != l3 allowed)",
             configuration,
             ((Port("position_in_base", (2,), "m", "E = (x, y)"), model.position),), _ASSEMBLY,
         ),
         export(
             "passive_angles", "Absolute angles of the passive links 2 and 3.",
-            "SPEC 1.1: theta2 = arg(E - P2), theta3 = arg(E - P4)", configuration,
+            "docs/conventions.md#pantograph: theta2 = arg(E - P2), theta3 = arg(E - P4)",
+               configuration,
             ((Port("passive_angles", (2,), "rad", "[theta2, theta3] from +x"),
               model.passive_angles),), _ASSEMBLY,
         ),
         export(
             "jacobian", "Jacobian dE/dtheta of the end effector.",
-            "SPEC 1.2; eq. 6 of the DOBC paper", configuration,
+            "docs/models.md#kinematics; paper P eq. 6", configuration,
             ((Port("jacobian", (2, 2), "m/rad", "J = dE/dtheta, base frame"),
               model.jacobian),), _ASSEMBLY,
         ),
         export(
             "velocity_map", "Map S of motor rates to all joint rates, qdot = S thetadot.",
-            "SPEC 1.2, q = [theta1, theta2, theta3, theta5]", configuration,
+            "docs/models.md#kinematics, q = [theta1, theta2, theta3, theta5]", configuration,
             ((Port("velocity_map", (4, 2), "1", "S = dq/dtheta"), model.velocity_map),),
             _SINGULAR,
         ),
         export(
             "transmission_angles", "Transmission angles at P2, P4 and E (singularity measure).",
-            "SPEC 1.2: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 is singular",
+            "docs/models.md#kinematics: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 "
+            "is singular",
             configuration,
             ((Port("transmission_angles", (3,), "rad", "in [0, pi/2]"),
               model.transmission_angles),), _ASSEMBLY,
         ),
         export(
             "inverse_kinematics", "Motor angles that put E at a position (elbows out).",
-            "SPEC 1.1 assembly mode; circle intersections about joints 1 and 5",
+            "docs/conventions.md#pantograph assembly mode; circle intersections about joints 1 and "
+            "5",
             ((Port("position_in_base", (2,), "m", "E = (x, y)"), position), (_PARAMETERS, p)),
             ((Port("theta", (2,), "rad", "[theta1, theta5]"),
               inverse_kinematics_expression(position, p)),),
@@ -135,44 +143,46 @@ def pantograph_export() -> SystemExport:
         ),
         export(
             "joint_inertia", "Reduced joint-space inertia I_red = S^T I_n S.",
-            "SPEC 1.3 (eqs. 11-13 of the DOBC paper corrected)", configuration,
+            "docs/models.md#dynamics (paper P eqs. 11-13 corrected)", configuration,
             ((Port("joint_inertia", (2, 2), "kg m^2", "I_red on theta"),
               model.joint.inertia),), _SINGULAR,
         ),
         export(
             "joint_coriolis", "Christoffel-form Coriolis matrix C_red of I_red.",
-            "SPEC 1.3; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot)", state,
+            "docs/models.md#dynamics; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot)",
+               state,
             ((Port("joint_coriolis", (2, 2), "kg m^2/s", "C_red thetadot in N m"),
               model.joint.coriolis),), _SINGULAR,
         ),
         export(
             "kinetic_energy", "Kinetic energy of the mechanism and both rotors.",
-            "SPEC 1.3: T = 1/2 thetadot^T I_red thetadot", state,
+            "docs/models.md#dynamics: T = 1/2 thetadot^T I_red thetadot", state,
             ((Port("kinetic_energy", (), "J", "T"), model.kinetic_energy),), _SINGULAR,
         ),
         export(
             "task_inertia", "Task-space inertia M_n = J^-T I_red J^-1.",
-            "SPEC 1.3; eq. 16 of the DOBC paper with the exact closed-chain I_red",
+            "docs/models.md#dynamics; paper P eq. 16 with the exact closed-chain I_red",
             configuration,
             ((Port("task_inertia", (2, 2), "kg", "M_n, base frame"), model.task_inertia),),
             _SINGULAR,
         ),
         export(
             "task_coriolis", "Task-space Coriolis matrix C_n (Christoffel-consistent).",
-            "SPEC 1.3: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n skew",
+            "docs/models.md#dynamics: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n "
+            "skew",
             state,
             ((Port("task_coriolis", (2, 2), "kg/s", "C_n, C_n xdot in N"),
               model.task_coriolis),), _SINGULAR,
         ),
         export(
             "task_inertia_rate", "Time derivative dM_n/dt along the motion.",
-            "SPEC 1.4: the term the corrected observer adds to eq. 22", state,
+            "docs/models.md#dobc: the term the corrected observer adds to paper P eq. 22", state,
             ((Port("task_inertia_rate", (2, 2), "kg/s", "dM_n/dt"),
               model.task_inertia_rate),), _SINGULAR,
         ),
         export(
-            "task_inertia_paper", "Task-space inertia as printed in the DOBC paper.",
-            "eqs. 13, 16, 17 of the DOBC paper as printed: J^-T diag(I11, I44) J^-1",
+            "task_inertia_paper", "Task-space inertia as printed in paper P.",
+            "paper P eqs. 13, 16, 17 as printed: J^-T diag(I11, I44) J^-1",
             configuration,
             ((Port("task_inertia_paper", (2, 2), "kg", "paper's M_n"),
               model.task_inertia_paper),), _SINGULAR,
@@ -182,7 +192,8 @@ def pantograph_export() -> SystemExport:
     plant = build_plant_step(model)
     functions += (export(
         "plant_step", "One RK4 step of the simulated device and the operator's hand.",
-        "SPEC 1.3 and 1.5; haptic_codegen.modeling.pantograph_plant",
+        "docs/models.md#dynamics, docs/hardware.md#pantograph; "
+        "haptic_codegen.modeling.pantograph_plant",
         ((Port("state", (8,), "rad, rad/s, m, m/s", "[theta, thetadot, hand pos, hand vel]"),
           plant.state),
          (Port("motor_torque", (2,), "N m", "held over the step"), plant.motor_torque),
@@ -201,7 +212,8 @@ def pantograph_export() -> SystemExport:
     functions += (export(
         "closed_loop_tick",
         "One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.",
-        "SPEC 1.4-1.5 and 5; haptic_codegen.modeling.pantograph_loop (default law and observer)",
+        "docs/models.md#dobc and docs/hardware.md#pantograph and #safety; "
+        "haptic_codegen.modeling.pantograph_loop (default law and observer)",
         ((Port("state", (LOOP_STATE_SIZE,), "SI", "[plant (8), controller (16), latched]"),
           loop.state),
          (Port("force_reference", (2,), "N", "F_ref of this tick"), loop.force_reference),
@@ -234,7 +246,7 @@ def pantograph_export() -> SystemExport:
     }
     return SystemExport(
         name="pantograph",
-        summary="Generated Pantograph model (SPEC 1.1-1.3): kinematics, M_n, C_n.",
+        summary="Generated Pantograph model (docs/models.md#pantograph): kinematics, M_n, C_n.",
         functions=functions,
         constants=constants,
     )

@@ -1,4 +1,6 @@
-"""Physical parameters of the 5-bar Pantograph (SPEC 1.1, TABLE II of the DOBC paper).
+"""Physical parameters of the 5-bar Pantograph (TABLE II of paper P).
+
+See docs/conventions.md#pantograph.
 
 The generated functions take the parameters as an (18,) vector, so that one build serves any
 Pantograph; this module names its entries, holds the two published readings of TABLE II, and
@@ -35,7 +37,7 @@ _G_CM2 = 1e-7  # kg m^2 per g cm^2
 
 @dataclass(frozen=True)
 class PantographParameters:
-    """Geometry and inertia of a Pantograph, SI units (SPEC 1.1).
+    """Geometry and inertia of a Pantograph, SI units (docs/conventions.md#pantograph).
 
     Links: 1 = motor 1 to P2, 2 = P2 to E, 3 = P4 to E, 4 = motor 2 to P4, 5 = the base
     (motor 1 to motor 2). c_i is the distance from the proximal joint of link i to its centre
@@ -102,7 +104,7 @@ class PantographParameters:
 
     @classmethod
     def from_table_ii(cls, reading: ParameterSetName = "default") -> PantographParameters:
-        """TABLE II of the DOBC paper, in one of its two readings (SPEC 1.1).
+        """TABLE II of paper P, in one of its two readings (docs/conventions.md#pantograph).
 
         Args:
             reading: ``"default"``: every TABLE II inertia I_i is about the proximal joint,

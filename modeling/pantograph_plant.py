@@ -3,16 +3,17 @@
 State x = [theta (2) rad, thetadot (2) rad/s, hand position (2) m, hand velocity (2) m/s].
 Forces on the handle point E (base frame): the grasp of the operator's hand, -F_h, with
 F_h = engaged_h (k_g (E - x_h) + b_g (Edot - v_h)) the force the handle exerts on the hand
-(SPEC 1.4's F_h: what the operator feels), and the Nano17 contact, a stiff spring-damper to
+(docs/models.md#dobc's F_h: what the operator feels), and the Nano17 contact, a stiff spring-damper
+to
 an anchor, F_s = -engaged_s (k_s (E - anchor) + b_s Edot). Joint friction
-tau_f = -(b_v thetadot + tau_c tanh(thetadot / w_eps)). Then (SPEC 1.3)
+tau_f = -(b_v thetadot + tau_c tanh(thetadot / w_eps)). Then (docs/models.md#dynamics)
 
     I_red thetaddot + C_red thetadot = tau_m + tau_f + J^T (F_s - F_h),
     m_h xddot_h = k_h (r - x_h) + b_h (rdot - v_h) + F_h,
 
 with the hand reference (r, rdot) and the motor torques held over the step (zero-order hold).
 The generated ``plant_step`` is exported with a C ``_repeat`` variant that runs many substeps
-in one call (SPEC 1.5: fixed small step, separate from the control rate).
+in one call (docs/hardware.md#pantograph: fixed small step, separate from the control rate).
 """
 
 from __future__ import annotations

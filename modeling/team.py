@@ -1,25 +1,27 @@
-"""Subtask model of a team of N >= 2 robots (SPEC 2.1; section III of the team paper).
+"""Subtask model of a team of N >= 2 robots (docs/conventions.md#team; section III of paper T).
 
 The team's stacked twist v = [v_1; ...; v_N] (6N,), v_i = [pdot_i; omega_i] in world components
 [m/s; rad/s], splits into a cooperative twist v_c (6,) of the frame {c} and a relative twist
-v_r (6(N-1),) of the consecutive robot pairs (eq. 11 of the team paper):
+v_r (6(N-1),) of the consecutive robot pairs (paper T eq. 11):
 
     v = P_s v_s = [P_sc  P_sr] [v_c; v_r],      v_s = P_s^-1 v = [J_sc; J_sr] v.
 
-Conventions of SPEC 2.1 (several printed signs of the paper are wrong): S(a) b = a x b;
+Conventions of docs/conventions.md#team (several printed signs of the paper are wrong): S(a) b = a
+x b;
 r_i = p_i - p_c (frame {c} to robot i), r_{i,i+1} = p_i - p_{i+1}, all in world components [m].
 
 * J_sr (6(N-1), 6N): block row i is [I S(r_{i,i+1}); 0 I] under robot i and -I_6 under robot
-  i+1 (eq. 7 generalised);
-* P_sc (6N, 6): block i is [I S^T(r_i); 0 I], i.e. pdot_i = pdot_c + omega_c x r_i (eq. 10);
-* P_sr = M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1, the inertia-weighted right inverse of J_sr (eq. 12),
+  i+1 (paper T eq. 7 generalised);
+* P_sc (6N, 6): block i is [I S^T(r_i); 0 I], i.e. pdot_i = pdot_c + omega_c x r_i (paper T eq. 10);
+* P_sr = M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1, the inertia-weighted right inverse of J_sr (paper T eq.
+12),
   and its unweighted twin J_sr^T (J_sr J_sr^T)^-1 (M = I, Remark 3);
-* J_sc = M_c^-1 P_sc^T M with M_c = P_sc^T M P_sc; M_r = (J_sr M^-1 J_sr^T)^-1 (eq. 14);
-* subtask wrenches [h_c; h_r] = P_s^T h of a stacked wrench h (6N,) [N; N m] (eq. 14);
-* dP_s/dt along the motion, the term of eq. 13: vdot = P_s vdot_s + Pdot_s v_s.
+* J_sc = M_c^-1 P_sc^T M with M_c = P_sc^T M P_sc; M_r = (J_sr M^-1 J_sr^T)^-1 (paper T eq. 14);
+* subtask wrenches [h_c; h_r] = P_s^T h of a stacked wrench h (6N,) [N; N m] (paper T eq. 14);
+* dP_s/dt along the motion, the term of paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s.
 
 With these, J_sr P_sc = 0, P_sc^T M P_sr = 0, J_sr P_sr = I and P_s^-1 P_s = I, so that
-P_s^T M P_s = blockdiag(M_c, M_r) (the inertia decoupling of eq. 14).
+P_s^T M P_s = blockdiag(M_c, M_r) (the inertia decoupling of paper T eq. 14).
 
 M is a general symmetric positive definite (6N, 6N) inertia (e.g. the stacked Cartesian
 inertias blockdiag(Lambda_1, ..., Lambda_N)). Every linear solve is of an SPD matrix (M,
@@ -32,8 +34,8 @@ expansion) is never used. An M that is not positive definite makes a Cholesky pi
 the generated functions raise DomainError instead of returning a meaningless projection.
 
 References:
-    The robot-team teleoperation paper ("paper T" of SPEC 2; ``seeds/001_*``), eqs. 7 and
-    10-14 and Remark 3, with the signs corrected as in SPEC 2.1.
+    Paper T (docs/README.md#papers), eqs. 7 and 10-14 and Remark 3, with the signs corrected as in
+    docs/conventions.md#team.
 """
 
 from __future__ import annotations
@@ -137,7 +139,7 @@ def relative_offsets(cooperative_offsets: Sequence[ca.SX]) -> list[ca.SX]:
 
 
 def relative_jacobian(offsets: Sequence[ca.SX], rate_only: bool = False) -> ca.SX:
-    """Relative Jacobian J_sr of the consecutive robot pairs (eq. 7 of the team paper, SPEC 2.1).
+    """Relative Jacobian J_sr of the consecutive robot pairs (paper T eq. 7, docs/conventions.md).
 
     v_r = J_sr v: the pair (i, i+1) contributes [pdot_i - pdot_{i+1} + S(r_{i,i+1}) omega_i;
     omega_i - omega_{i+1}]. The translational part is R_i d/dt(R_i^T r_{i,i+1}), the rate of the
@@ -165,7 +167,7 @@ def relative_jacobian(offsets: Sequence[ca.SX], rate_only: bool = False) -> ca.S
 
 
 def cooperative_projection(offsets: Sequence[ca.SX], rate_only: bool = False) -> ca.SX:
-    """Cooperative projection P_sc, v = P_sc v_c for a rigid team motion (eq. 10, SPEC 2.1).
+    """Cooperative projection P_sc, v = P_sc v_c for a rigid team motion (paper T eq. 10).
 
     Args:
         offsets: r_i = p_i - p_c, N SX (3, 1) in world components [m]; with ``rate_only``
@@ -194,7 +196,7 @@ def _relative_parts(inertia: ca.SX, jacobian: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 
 def relative_projection(inertia: ca.SX, jacobian: ca.SX) -> ca.SX:
-    """Inertia-weighted relative projection P_sr = M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1 (eq. 12).
+    """Inertia-weighted relative projection M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1 (paper T eq. 12).
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite [kg | kg m | kg m^2].
@@ -209,7 +211,7 @@ def relative_projection(inertia: ca.SX, jacobian: ca.SX) -> ca.SX:
 
 
 def relative_projection_unweighted(jacobian: ca.SX) -> ca.SX:
-    """Unweighted relative projection J_sr^T (J_sr J_sr^T)^-1 (eq. 12 with M = I, Remark 3).
+    """Unweighted relative projection J_sr^T (J_sr J_sr^T)^-1 (paper T eq. 12 with M = I, Remark 3).
 
     It is a right inverse of J_sr (the kinematics hold) but P_sc^T M P_sr != 0: it couples
     the cooperative and relative inertias.
@@ -224,7 +226,7 @@ def relative_projection_unweighted(jacobian: ca.SX) -> ca.SX:
 
 
 def cooperative_inertia(inertia: ca.SX, projection: ca.SX) -> ca.SX:
-    """Cooperative subtask inertia M_c = P_sc^T M P_sc (eq. 14), symmetrised.
+    """Cooperative subtask inertia M_c = P_sc^T M P_sc (paper T eq. 14), symmetrised.
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite.
@@ -239,7 +241,7 @@ def cooperative_inertia(inertia: ca.SX, projection: ca.SX) -> ca.SX:
 
 
 def relative_inertia(inertia: ca.SX, jacobian: ca.SX) -> ca.SX:
-    """Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1 (eq. 14), symmetrised.
+    """Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1 (paper T eq. 14), symmetrised.
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite.
@@ -255,7 +257,7 @@ def relative_inertia(inertia: ca.SX, jacobian: ca.SX) -> ca.SX:
 
 
 def cooperative_jacobian(inertia: ca.SX, projection: ca.SX) -> ca.SX:
-    """Cooperative Jacobian J_sc = (P_sc^T M P_sc)^-1 P_sc^T M, v_c = J_sc v (SPEC 2.1).
+    """Cooperative Jacobian J_sc = (P_sc^T M P_sc)^-1 P_sc^T M, v_c = J_sc v (docs/conventions.md).
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite.
@@ -269,7 +271,7 @@ def cooperative_jacobian(inertia: ca.SX, projection: ca.SX) -> ca.SX:
 
 
 def subtask_projection(inertia: ca.SX, offsets: Sequence[ca.SX]) -> ca.SX:
-    """Subtask projection P_s = [P_sc P_sr], v = P_s [v_c; v_r] (eq. 11).
+    """Subtask projection P_s = [P_sc P_sr], v = P_s [v_c; v_r] (paper T eq. 11).
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite.
@@ -283,7 +285,7 @@ def subtask_projection(inertia: ca.SX, offsets: Sequence[ca.SX]) -> ca.SX:
 
 
 def subtask_projection_inverse(inertia: ca.SX, offsets: Sequence[ca.SX]) -> ca.SX:
-    """Inverse of the subtask projection, P_s^-1 = [J_sc; J_sr] (SPEC 2.1).
+    """Inverse of the subtask projection, P_s^-1 = [J_sc; J_sr] (docs/conventions.md#team).
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite.
@@ -299,7 +301,7 @@ def subtask_projection_inverse(inertia: ca.SX, offsets: Sequence[ca.SX]) -> ca.S
 def subtask_wrenches(
     inertia: ca.SX, offsets: Sequence[ca.SX], wrench: ca.SX
 ) -> tuple[ca.SX, ca.SX]:
-    """Decoupled subtask wrenches [h_c; h_r] = P_s^T h (eq. 14 of the team paper).
+    """Decoupled subtask wrenches [h_c; h_r] = P_s^T h (paper T eq. 14).
 
     Args:
         inertia: M, SX (6N, 6N), symmetric positive definite.
@@ -325,7 +327,7 @@ def subtask_projection_rate(
     inertia_rate: ca.SX,
     offset_rates: Sequence[ca.SX],
 ) -> ca.SX:
-    """Time derivative dP_s/dt = [dP_sc/dt dP_sr/dt], the term Pdot_s v_s of eq. 13.
+    """Time derivative dP_s/dt = [dP_sc/dt dP_sr/dt], the term Pdot_s v_s of paper T eq. 13.
 
     With X = M^-1 J^T, A = J X (J = J_sr) and P_sr = X A^-1:
     Xdot = M^-1 (Jdot^T - Mdot X), Adot = Jdot X + J Xdot, Pdot_sr = (Xdot - P_sr Adot) A^-1,
@@ -437,7 +439,7 @@ class TeamSymbols:
 
 
 def build_team(robots: int) -> TeamSymbols:
-    """Create the symbols of a team of ``robots`` robots (SPEC 2.1).
+    """Create the symbols of a team of ``robots`` robots (docs/conventions.md#team).
 
     Args:
         robots: N >= 2.

@@ -1,4 +1,6 @@
-"""Registration of the robot team's subtask functions (SPEC 2.1, 3) in the codegen choke point.
+"""Registration of the robot team's subtask functions in the codegen choke point.
+
+See docs/conventions.md#team.
 
 The system ``team`` carries every quantity of :mod:`haptic_codegen.modeling.team` for N = 2 and N =
 3 robots,
@@ -18,7 +20,7 @@ from haptic_codegen.modeling.team import TeamSymbols, build_team
 
 __all__ = ["ROBOT_COUNTS", "team_export"]
 
-#: Team sizes N exported (SPEC 3); other sizes are built with
+#: Team sizes N exported (docs/architecture.md#interface); other sizes are built with
 #: :func:`haptic_codegen.modeling.team.build_team`.
 ROBOT_COUNTS: tuple[int, ...] = (2, 3)
 
@@ -85,53 +87,53 @@ def _team_functions(team: TeamSymbols) -> tuple[ExportedFunction, ...]:
     projection_ports = (m, *cooperative)
     return (
         export("relative_jacobian", f"Relative Jacobian J_sr of {n} robots, v_r = J_sr v.",
-               "SPEC 2.1; eq. 7 of the team paper generalised to N robots (signs corrected)",
+               "docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected)",
                pairs, ((Port("relative_jacobian", (relative_columns, 6 * n), "1 | m",
                              "J_sr: [I S(r_i,i+1); 0 I] under robot i, -I under robot i+1"),
                         team.relative_jacobian),), _POLYNOMIAL),
         export("cooperative_projection", f"Cooperative projection P_sc of {n} robots, "
-               "v = P_sc v_c.", "SPEC 2.1; eq. 10 of the team paper", cooperative,
+               "v = P_sc v_c.", "docs/conventions.md#team; paper T eq. 10", cooperative,
                ((Port("cooperative_projection", (6 * n, 6), "1 | m",
                       "P_sc: blocks [I S^T(r_i); 0 I]"), team.cooperative_projection),),
                _POLYNOMIAL),
         export("relative_projection", "Inertia-weighted relative projection P_sr.",
-               "SPEC 2.1; eq. 12 of the team paper: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1",
+               "docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1",
                (m, *pairs),
                ((Port("relative_projection", (6 * n, relative_columns), _TWIST_MAP_UNIT,
                       "P_sr, J_sr P_sr = I, P_sc^T M P_sr = 0"), team.relative_projection),),
                _SPD),
         export("relative_projection_unweighted", "Unweighted relative projection (M = I).",
-               "SPEC 2.1, Remark 3 of the team paper: J_sr^T (J_sr J_sr^T)^-1", pairs,
+               "docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1", pairs,
                ((Port("relative_projection_unweighted", (6 * n, relative_columns),
                       _TWIST_MAP_UNIT, "J_sr^T (J_sr J_sr^T)^-1; couples the subtask inertias"),
                  team.relative_projection_unweighted),), _POLYNOMIAL),
         export("cooperative_jacobian", "Cooperative Jacobian J_sc, v_c = J_sc v.",
-               "SPEC 2.1: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M", projection_ports,
+               "docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M", projection_ports,
                ((Port("cooperative_jacobian", (6, 6 * n), "1 | m | 1/m",
                       "J_sc, the M-weighted left inverse of P_sc"), team.cooperative_jacobian),),
                _SPD),
         export("subtask_projection", "Subtask projection P_s = [P_sc P_sr], v = P_s v_s.",
-               "SPEC 2.1; eq. 11 of the team paper", projection_ports,
+               "docs/conventions.md#team; paper T eq. 11", projection_ports,
                ((Port("subtask_projection", (6 * n, 6 * n), _TWIST_MAP_UNIT,
                       "P_s = [P_sc P_sr], r_i,i+1 = r_i - r_i+1"), team.subtask_projection),),
                _SPD),
         export("subtask_projection_inverse", "Inverse subtask projection [J_sc; J_sr].",
-               "SPEC 2.1: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v",
+               "docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v",
                projection_ports,
                ((Port("subtask_projection_inverse", (6 * n, 6 * n), _TWIST_MAP_UNIT,
                       "[J_sc; J_sr]"), team.subtask_projection_inverse),), _SPD),
         export("cooperative_inertia", "Cooperative subtask inertia M_c = P_sc^T M P_sc.",
-               "SPEC 2.1; eq. 14 of the team paper", projection_ports,
+               "docs/conventions.md#team; paper T eq. 14", projection_ports,
                ((Port("cooperative_inertia", (6, 6), _INERTIA_UNIT,
                       "M_c about p_c, world components, symmetric"), team.cooperative_inertia),),
                _SPD),
         export("relative_inertia", "Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1.",
-               "SPEC 2.1; eq. 14 of the team paper", (m, *pairs),
+               "docs/conventions.md#team; paper T eq. 14", (m, *pairs),
                ((Port("relative_inertia", (relative_columns, relative_columns), _INERTIA_UNIT,
                       "M_r of the consecutive pairs, symmetric"), team.relative_inertia),),
                _SPD),
         export("subtask_wrenches", "Decoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h.",
-               "SPEC 2.1; eq. 14 of the team paper ([h_c; h_r] = P_s^T h)",
+               "docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h)",
                (*projection_ports, wrench),
                ((Port("h_c", (6,), "N | N m", "cooperative wrench [f_c; t_c] about p_c, world"),
                  team.subtask_wrenches[0]),
@@ -139,7 +141,7 @@ def _team_functions(team: TeamSymbols) -> tuple[ExportedFunction, ...]:
                       "relative (internal) wrenches of the consecutive pairs, world"),
                  team.subtask_wrenches[1])), _SPD),
         export("subtask_projection_rate", "Time derivative dP_s/dt of the subtask projection.",
-               "SPEC 2.1; eq. 13 of the team paper: vdot = P_s vdot_s + Pdot_s v_s",
+               "docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s",
                (*projection_ports, mdot, *rates),
                ((Port("subtask_projection_rate", (6 * n, 6 * n), "1/s | m/s | 1/(m s)",
                       "dP_s/dt along (Mdot, r_i dot)"), team.subtask_projection_rate),), _SPD),
@@ -148,13 +150,14 @@ def _team_functions(team: TeamSymbols) -> tuple[ExportedFunction, ...]:
 
 @register_system("team")
 def team_export() -> SystemExport:
-    """The robot team's subtask functions for N = 2 and N = 3 (SPEC 2.1, 3)."""
+    """The robot team's subtask functions for N = 2 and N = 3 (docs/conventions.md#team)."""
     functions: tuple[ExportedFunction, ...] = ()
     for robots in ROBOT_COUNTS:
         functions += _team_functions(build_team(robots))
     return SystemExport(
         name="team",
-        summary="Generated robot-team subtask model (SPEC 2.1): J_sr, P_sc, P_sr, P_s, M_c, M_r.",
+        summary="Generated robot-team subtask model (docs/conventions.md#team): J_sr, P_sc, P_sr, "
+                "P_s, M_c, M_r.",
         functions=functions,
         constants={"ROBOT_COUNTS": tuple(float(n) for n in ROBOT_COUNTS)},
     )

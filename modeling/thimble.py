@@ -1,4 +1,4 @@
-"""Kinematics of the wearable 3-DoF fingertip thimble (SPEC 2.3; Fig. 6 of the team paper).
+"""Kinematics of the wearable 3-DoF fingertip thimble (docs/models.md#operator; Fig. 6 of paper T).
 
 A rigid body on the nail side (the *base*) houses three servos whose cables pull a platform
 against the finger pad. The platform's pose is x = (roll, pitch, displacement):
@@ -11,13 +11,13 @@ against the finger pad. The platform's pose is x = (roll, pitch, displacement):
 * the platform centre is at [0, 0, h0 - displacement]: displacement > 0 pulls the platform
   towards the base, i.e. into the finger pad; its orientation is R = R_y(pitch) R_x(roll)
   (Z-Y-X angles with zero yaw; the cables cannot yaw the platform);
-* cable length l_i = |b_i - (R q_i + [0, 0, h0 - displacement])| (SPEC 2.3).
+* cable length l_i = |b_i - (R q_i + [0, 0, h0 - displacement])| (docs/models.md#operator).
 
 The inverse map (lengths -> pose) has no closed form; it is exported as a fixed number of
 unrolled Newton steps from a given initial pose (the previous pose in a control loop, or rest),
 so that it is a straight-line generated function with a convergence residual.
 
-Geometry: the team paper gives no dimensions of the device ([31] of the paper). The defaults
+Geometry: paper T gives no dimensions of the device ([31] of the paper). The defaults
 below (r_base 12 mm, r_platform 10 mm, h0 20 mm) are ASSUMPTIONS sized like a fingertip; the
 generated functions take the geometry as a (3,) parameter vector so that a user can
 substitute the measured values.
@@ -49,14 +49,17 @@ __all__ = [
     "tilt_angle",
 ]
 
-#: Angles a_i of the cable attachment points about z, on base and platform [rad] (SPEC 2.3).
+#: Angles a_i of the cable attachment points about z, on base and platform [rad]
+#: (docs/models.md#operator).
 ATTACHMENT_ANGLES: tuple[float, ...] = tuple(math.radians(a) for a in (90.0, 210.0, 330.0))
 
 TILT_MAX: float = math.radians(30.0)
 """Largest tilt of the platform normal from z, acos(cos(roll) cos(pitch)) [rad].
 
-About 30 deg (SPEC 2.3: "up to ~30 deg tilt"); the QP allocator's friction-cone-like bound
-|F_x|, |F_y| <= tan(TILT_MAX) F_z uses it (SPEC 2.4). The Newton inverse is tested within it.
+About 30 deg (docs/models.md#operator: "up to ~30 deg tilt"); the QP allocator's
+friction-cone-like bound
+|F_x|, |F_y| <= tan(TILT_MAX) F_z uses it (docs/models.md#allocator). The Newton inverse is tested
+within it.
 """
 
 #: Displacement range of the platform along z [m]: from rest (0) to 8 mm into the pad.
@@ -79,7 +82,7 @@ PARAMETER_NAMES: tuple[str, ...] = ("r_base", "r_platform", "h0")
 class ThimbleGeometry:
     """Geometry of the thimble's cable platform, SI units.
 
-    The defaults are assumptions (the team paper gives no dimensions), see the module docstring.
+    The defaults are assumptions (paper T gives no dimensions), see the module docstring.
     """
 
     r_base: float = 0.012  # [m] radius of the cable exits on the base (assumed)
@@ -134,7 +137,7 @@ def tilt_angle(roll: float, pitch: float) -> float:
 
 
 def cable_lengths(pose: ca.SX, geometry: ca.SX) -> ca.SX:
-    """Cable lengths of a platform pose (SPEC 2.3).
+    """Cable lengths of a platform pose (docs/models.md#operator).
 
     l_i = |b_i - (R(roll, pitch) q_i + [0, 0, h0 - displacement])|.
 
@@ -216,7 +219,7 @@ class ThimbleSymbols:
 
 
 def build_thimble(steps: int = NEWTON_STEPS) -> ThimbleSymbols:
-    """Derive the thimble's kinematics symbolically (SPEC 2.3).
+    """Derive the thimble's kinematics symbolically (docs/models.md#operator).
 
     Args:
         steps: Unrolled Newton steps of the inverse.

@@ -1,4 +1,7 @@
-"""Registration of the fingertip thimble's kinematics (SPEC 2.3) in the codegen choke point."""
+"""Registration of the fingertip thimble's kinematics in the codegen choke point.
+
+See docs/models.md#operator.
+"""
 
 from __future__ import annotations
 
@@ -44,16 +47,18 @@ def thimble_export() -> SystemExport:
     configuration = ((_POSE, model.pose), (_GEOMETRY, model.geometry))
     functions = (
         export("cable_lengths", "Cable lengths of a platform pose.",
-               "SPEC 2.3: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|",
+               "docs/models.md#operator: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - "
+               "displacement])|",
                configuration, ((_LENGTHS, model.cable_lengths),), _FORWARD_HINT),
         export("cable_jacobian", "Jacobian dl/dpose of the cable lengths.",
-               "SPEC 2.3, derivative of cable_lengths", configuration,
+               "docs/models.md#operator, derivative of cable_lengths", configuration,
                ((Port("cable_jacobian", (3, 3), "m/rad | m/rad | 1",
                       "dl_i/d(roll, pitch, displacement)"), model.cable_jacobian),),
                _FORWARD_HINT),
         export("inverse_kinematics", f"Platform pose of given cable lengths ({NEWTON_STEPS} "
                "Newton steps).",
-               f"SPEC 2.3: {NEWTON_STEPS} unrolled steps x <- x - J(x)^-1 (l(x) - l*)",
+               f"docs/models.md#operator: {NEWTON_STEPS} unrolled steps x <- x - J(x)^-1 (l(x) - "
+               "l*)",
                ((_LENGTHS, model.lengths),
                 (Port("initial_pose", (3,), "rad | rad | m",
                       "Newton's start: the previous pose, or zeros (rest)"), model.initial_pose),
@@ -71,7 +76,8 @@ def thimble_export() -> SystemExport:
     }
     return SystemExport(
         name="thimble",
-        summary="Generated fingertip-thimble kinematics (SPEC 2.3): cable lengths and inverse.",
+        summary="Generated fingertip-thimble kinematics (docs/models.md#operator): cable lengths "
+                "and inverse.",
         functions=functions,
         constants=constants,
     )

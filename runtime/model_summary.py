@@ -1,6 +1,7 @@
 """Figures of the Pantograph model over its workspace, computed with the native binding.
 
-Used by ``make demo`` to print the spec's reference magnitudes (SPEC 1.2-1.3) beside the
+Used by ``make demo`` to print the spec's reference magnitudes (docs/models.md#pantograph) beside
+the
 values the generated C computes.
 """
 
@@ -16,7 +17,7 @@ from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M, WORKSPACE_Y_
 __all__ = ["SummaryRow", "format_table", "pantograph_summary", "workspace_grid",
            "worst_direction_underestimate"]
 
-HOME_THETA = np.deg2rad([37.59, 142.41])  # [rad], SPEC 1.1
+HOME_THETA = np.deg2rad([37.59, 142.41])  # [rad], docs/conventions.md#pantograph
 
 
 @dataclass(frozen=True)
@@ -37,7 +38,7 @@ def workspace_grid(nx: int = 60, ny: int = 40) -> np.ndarray:
 
 
 def worst_direction_underestimate(theta: np.ndarray, p: np.ndarray) -> float:
-    """Worst-direction underestimate 1 - min_u (u^T M_paper u)/(u^T M_n u) of eqs. 16-17.
+    """Worst-direction underestimate 1 - min_u (u^T M_paper u)/(u^T M_n u) of paper P eqs. 16-17.
 
     Args:
         theta: Motor angles, (2,) [rad].
@@ -76,9 +77,9 @@ def pantograph_summary() -> list[SummaryRow]:
         SummaryRow("cond(J) over workspace", "1.0-3.7",
                    f"{min(condition):.2f}-{max(condition):.2f}"),
         SummaryRow("min transmission angle [deg]", ">= 30", f"{min(transmission):.1f}"),
-        SummaryRow("eqs. 16-17 underestimate of M_n, paper's reading [%]", "25-53",
+        SummaryRow("paper P eqs. 16-17 underestimate of M_n, paper's reading [%]", "25-53",
                    f"{min(under):.1f}-{max(under):.1f}"),
-        SummaryRow("eqs. 16-17 underestimate of M_n, default reading [%]", "-",
+        SummaryRow("paper P eqs. 16-17 underestimate of M_n, default reading [%]", "-",
                    f"{min(under_default):.1f}-{max(under_default):.1f}"),
     ]
 

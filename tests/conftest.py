@@ -10,5 +10,5 @@ from haptic_codegen.modeling.pantograph_parameters import PARAMETER_SETS
 
 @pytest.fixture(params=sorted(PARAMETER_SETS))
 def parameter_set(request: pytest.FixtureRequest) -> tuple[str, np.ndarray]:
-    """Each named parameter set of SPEC 1.1, as (name, (18,) vector)."""
+    """Each named parameter set of docs/conventions.md#pantograph, as (name, (18,) vector)."""
     return request.param, PARAMETER_SETS[request.param].as_vector()

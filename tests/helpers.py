@@ -1,4 +1,7 @@
-"""Test helpers: seeded configurations over the Pantograph's workspace (SPEC 1.2)."""
+"""Test helpers: seeded configurations over the Pantograph's workspace.
+
+See docs/models.md#kinematics.
+"""
 
 from __future__ import annotations
 

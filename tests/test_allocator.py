@@ -1,4 +1,6 @@
-"""The QP thimble-force allocator (SPEC 2.4) and its faults (SPEC 5).
+"""The QP thimble-force allocator and its faults.
+
+See docs/models.md#allocator, docs/hardware.md#safety.
 
 The exact reference is DAQP (a dual active-set solver) through qpsolvers, itself checked
 against quadprog (Goldfarb-Idnani); both are dev dependencies.
@@ -47,7 +49,7 @@ def random_geometry(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.nd
 
 
 def pinch_geometry(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Thumb and index pads facing each other across a ~6 cm object (the team paper's grasp)."""
+    """Thumb and index pads facing each other across a ~6 cm object (paper T's grasp)."""
     facing = Rotation.from_euler("x", [[-90.0], [90.0]], degrees=True)
     wobble = Rotation.from_rotvec(rng.normal(0.0, 0.2, (2, 3)))
     hand = Rotation.from_rotvec(rng.normal(0.0, 0.5, 3))
@@ -138,7 +140,8 @@ def test_equals_the_closed_form_when_no_limit_binds(n: int) -> None:
     for _ in range(200):
         desired = slack_desired(rng, n)
         result = allocator.solve(desired, *random_geometry(rng, n))
-        # SPEC 2.4: <= 1e-9 N (F* itself is the QP's unique minimiser, returned exactly)
+        # docs/models.md#allocator: <= 1e-9 N (F* itself is the QP's unique minimiser, returned
+        # exactly)
         np.testing.assert_allclose(result.forces, desired, rtol=0, atol=1e-9)
         assert (result.status, result.used_fallback, result.net_wrench_error) == ("solved",
                                                                                   False, 0.0)
@@ -187,7 +190,8 @@ def test_osqp_tight_agrees_with_the_active_set_reference() -> None:
         assert result.status == "solved" and not result.used_fallback
         worst = max(worst, float(np.abs(result.forces - exact.solve(desired, *geometry).forces)
                                  .max()))
-    # SPEC 2.4 / brief: <= 1e-7 N with eps 1e-9 + polishing (measured max ~3e-9 N here; the
+    # docs/models.md#allocator / brief: <= 1e-7 N with eps 1e-9 + polishing (measured max ~3e-9 N
+    # here; the
     # cases whose polishing fails are ADMM-accurate)
     assert worst <= 1e-7, worst
     assert allocator.fallbacks == 0

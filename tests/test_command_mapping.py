@@ -1,4 +1,7 @@
-"""Command mapping, paper T eqs. 16-20 corrected (SPEC 2.1, 2.3)."""
+"""Command mapping, paper T eqs. 16-20 corrected.
+
+See docs/conventions.md#team, docs/models.md#operator.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ from haptic_codegen.runtime.team.mocap import HoldThenStop, MocapConfig, MotionC
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # robot 1 on +y, robot 2 on -y
-#: no filter, no dead band, no rate limit: the bare eqs. 16-20
+#: no filter, no dead band, no rate limit: the bare paper T eqs. 16-20
 BARE = CommandMappingConfig(velocity_filter_hz=0.0, translation_dead_band_m_s=0.0,
                             rotation_dead_band_rad_s=0.0, radius_dead_band_m_s=0.0,
                             translation_rate_limit_m_s2=1e9, rotation_rate_limit_rad_s2=1e9,
@@ -133,7 +136,7 @@ def test_opening_the_fingers_commands_the_robots_apart(sign: float) -> None:
     final = _drive(CommandMapping(config), tips)[-1]
     radius_rate = sign * (rate - config.radius_dead_band_m_s)
     assert final.radius_rate_m_s == pytest.approx(radius_rate, rel=1e-9)
-    # eq. 20: v_r^d = s_r rdot (n_1 - n_2) = 1.5 x 15 mm/s x (0, 2, 0)
+    # paper T eq. 20: v_r^d = s_r rdot (n_1 - n_2) = 1.5 x 15 mm/s x (0, 2, 0)
     np.testing.assert_allclose(final.relative_twist,
                                [0.0, 2.0 * 1.5 * radius_rate, 0.0, 0.0, 0.0, 0.0], rtol=1e-9,
                                atol=1e-15)
@@ -166,7 +169,7 @@ def test_hand_motion_matches_eq_17_with_the_corrected_sign() -> None:
     # the fingertip line lies in the x-y plane, so omega (about z) is fully observable
     np.testing.assert_allclose(command.cooperative_twist[3:], omega, rtol=1e-4, atol=1e-12)
     np.testing.assert_allclose(command.relative_twist, 0.0, atol=1e-12)
-    # eq. 17 as printed, S(r) instead of S^T(r), reverses the rotational contribution
+    # paper T eq. 17 as printed, S(r) instead of S^T(r), reverses the rotational contribution
     assert not np.allclose(hand_velocity + np.cross(offset, omega), expected[:3], rtol=1e-3)
 
 

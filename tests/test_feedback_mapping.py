@@ -1,4 +1,4 @@
-"""Feedback mapping, paper T eqs. 21-24 (SPEC 2.1, 2.3)."""
+"""Feedback mapping, paper T eqs. 21-24 (docs/conventions.md#team, docs/models.md#operator)."""
 
 from __future__ import annotations
 
@@ -45,8 +45,8 @@ def test_paper_grasp_splits_into_weight_shear_and_grip_normal() -> None:
     command = _map(20.0)
     assert command.grip_force_n == pytest.approx(20.0, rel=1e-12)
     np.testing.assert_allclose(command.cooperative_wrench, [0, 0, 9.81, 0, 0, 0], atol=1e-12)
-    normal = SCALE_HAND * 20.0 / 2  # eq. 23: s_h |f_r| / M_f = 1.5667 N per finger
-    shear = SCALE_HAND * 9.81 / 2  # eq. 22 with s_h: half the scaled weight, 0.7685 N
+    normal = SCALE_HAND * 20.0 / 2  # paper T eq. 23: s_h |f_r| / M_f = 1.5667 N per finger
+    shear = SCALE_HAND * 9.81 / 2  # paper T eq. 22 with s_h: half the scaled weight, 0.7685 N
     # thimble frame of the thumb: z_t = +y (into its pad), x_t = world x, y_t = -world z
     np.testing.assert_allclose(command.thimble_forces, [[0, shear, normal], [0, -shear, normal]],
                                atol=1e-12)
@@ -82,7 +82,7 @@ def test_literal_eq_24_diverges_to_90_deg_while_the_default_stays_within_30() ->
 
 
 def test_default_tilt_is_clamped_at_30_deg_below_the_slip_grip() -> None:
-    command = _map(9.0)  # slip starts at ~9 N (SPEC 2.2): shear 0.77 N > normal 0.71 N
+    command = _map(9.0)  # slip starts at ~9 N (docs/models.md#arms): shear 0.77 N > normal 0.71 N
     assert math.degrees(math.atan(9.81 / 9.0)) == pytest.approx(47.46, abs=0.01)
     np.testing.assert_allclose(np.abs(command.platform_poses[:, 0]), math.radians(30.0),
                                rtol=1e-12)
@@ -133,7 +133,7 @@ def test_external_forces_reproduce_the_scaled_cooperative_wrench(grasp_model: st
         applied = -np.einsum("mij,mj->mi", thimble_rotations(tips), command.external_forces)
         arms = tips - tips.mean(axis=0)
         force, torque = command.cooperative_wrench[:3], command.cooperative_wrench[3:]
-        # eq. 22 with s_h: the fingertips apply s_h f_c to the virtual object
+        # paper T eq. 22 with s_h: the fingertips apply s_h f_c to the virtual object
         np.testing.assert_allclose(applied.sum(axis=0), SCALE_HAND * force, atol=1e-12)
         if grasp_model == "force":  # and s_h t_c, less its part about the fingertip line
             torque_off_line = torque - (torque @ line) * line

@@ -1,5 +1,5 @@
 """The three forms of every exported function agree, and the build is stamped and fresh
-(SPEC 0 and 3; issue 2 items 5-6)."""
+(docs/architecture.md and 3; issue 2 items 5-6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The KUKA LWR 4+ model (SPEC 2.2; issue 4 items 2, 3, 5): RNEA/CRBA against the
+"""The KUKA LWR 4+ model (docs/models.md#arms; issue 4 items 2, 3, 5): RNEA/CRBA against the
 Euler-Lagrange toolkit, an independent sympy derivation, finite differences, invariants,
 Pinocchio, and the generated forms."""
 

@@ -1,4 +1,7 @@
-"""Simulated motion capture and its hold-then-stop policy (SPEC 2.3, 5; paper T section V-A)."""
+"""Simulated motion capture and its hold-then-stop policy (paper T section V-A).
+
+See docs/models.md#operator, docs/hardware.md#safety.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""Simulated Pantograph hardware (SPEC 1.5) and its fault injection (SPEC 5)."""
+"""Simulated Pantograph hardware and its fault injection.
+
+See docs/hardware.md#pantograph, docs/hardware.md#safety.
+"""
 
 from __future__ import annotations
 
@@ -155,7 +158,8 @@ def test_motor_friction_opposes_the_motion() -> None:
         assert motor.friction_torque(w) == pytest.approx(-expected, rel=1e-14)
         assert motor.friction_torque(-w) == pytest.approx(expected, rel=1e-14)
     assert motor.friction_torque(0.0) == 0.0
-    assert Motor().friction_torque(3.0) == 0.0  # SPEC 1.5: friction defaults to 0
+    # docs/hardware.md#pantograph: friction defaults to 0
+    assert Motor().friction_torque(3.0) == 0.0
 
 
 def test_drive_chain_saturates_at_the_continuous_torque() -> None:

@@ -1,5 +1,5 @@
 """The Pantograph model checked three ways: an independent sympy derivation, finite
-differences, and physics invariants (SPEC 1.1-1.3; issue 2 item 6)."""
+differences, and physics invariants (docs/models.md#pantograph; issue 2 item 6)."""
 
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ def test_casadi_matches_sympy(index: int, parameter_set: tuple[str, np.ndarray])
 
 
 def test_default_set_reproduces_spec_reference_magnitudes() -> None:
-    """SPEC 1.3: M_n at home ~ diag(35, 23) g; E at home = (-12.5, 80.0) mm."""
+    """docs/models.md#dynamics: M_n at home ~ diag(35, 23) g; E at home = (-12.5, 80.0) mm."""
     p = native.DEFAULT_PARAMETERS
     home = np.deg2rad([37.59, 142.41])
     np.testing.assert_allclose(native.forward_kinematics(home, p), [-0.0125, 0.0800], atol=5e-5)
@@ -69,8 +69,11 @@ def test_default_set_reproduces_spec_reference_magnitudes() -> None:
 
 
 def test_workspace_rectangle_properties() -> None:
-    """SPEC 1.2/1.3 over the 30-degree rectangle: transmission >= 30 deg, cond(J) in 1.0-3.7,
-    lambda_min(M_n) in 20-28 g and lambda_max in 28-98 g."""
+    """Properties over the 30-degree rectangle: transmission >= 30 deg, cond(J) in 1.0-3.7,
+    lambda_min(M_n) in 20-28 g and lambda_max in 28-98 g.
+
+    See docs/models.md#kinematics.
+    """
     p = native.DEFAULT_PARAMETERS
     grid = workspace_grid(60, 40)
     transmission = np.array([native.transmission_angles(t, p).min() for t in grid])
@@ -127,7 +130,7 @@ def test_loop_closure(parameter_set: tuple[str, np.ndarray]) -> None:
 
 
 def test_loop_closure_with_unequal_distal_links() -> None:
-    """The general circle intersection, not eq. 5's l2 = l3 special case."""
+    """The general circle intersection, not paper P eq. 5's l2 = l3 special case."""
     p = native.DEFAULT_PARAMETERS.copy()
     p[1], p[2] = 0.078, 0.070
     theta = np.deg2rad([40.0, 140.0])
@@ -170,7 +173,10 @@ def _free_acceleration(theta: np.ndarray, thetadot: np.ndarray, p: np.ndarray) -
 
 
 def test_kinetic_energy_is_conserved_in_free_motion() -> None:
-    """RK4 over 1 s of free motion (tau = 0, no friction): relative drift < 1e-8."""
+    """RK4 over 1 s of free motion (tau = 0, no friction): relative drift < 1e-8.
+
+    See docs/models.md#dynamics.
+    """
     p = native.DEFAULT_PARAMETERS
     theta, thetadot = np.deg2rad([37.59, 142.41]), np.array([0.4, -0.3])
     dt = 1e-3
@@ -197,7 +203,7 @@ def test_kinetic_energy_is_conserved_in_free_motion() -> None:
 def test_paper_task_inertia_underestimates_the_exact_one(
     name: str, worst_range: tuple[float, float]
 ) -> None:
-    """SPEC 1.3: eqs. 16-17 as printed underestimate M_n by 25-53 % over the workspace.
+    """: paper P eqs. 16-17 as printed underestimate M_n by 25-53 % over the workspace.
 
     Measured here (60 x 40 grid of the 30-degree rectangle) as the worst-direction
     underestimate 1 - min_u u^T M_paper u / u^T M_n u: 25.8-53.4 % with the paper's own

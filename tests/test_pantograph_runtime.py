@@ -94,7 +94,10 @@ def observer_experiment() -> experiments.ExperimentResult:
 def test_corrected_observer_is_unbiased_without_operator_where_eq_22_is_not(
     observer_experiment: experiments.ExperimentResult,
 ) -> None:
-    """SPEC 1.4: eq. 22 estimates F_h - dM_n/dt xdot; the corrected observer does not."""
+    """: paper P eq. 22 estimates F_h - dM_n/dt xdot; the corrected observer does not.
+
+    See docs/models.md#dobc.
+    """
     row = observer_experiment.summary["F_ref_0.10_N"]
     assert row["corrected"]["observer_bias_N"] < 1e-3  # type: ignore[index]
     assert row["printed"]["observer_bias_N"] > 1e-2  # type: ignore[index]

@@ -1,5 +1,8 @@
-"""Safety of the Pantograph loop (SPEC 5; issue 3 item 7): each injected fault leaves the
-device in the safe state (zero current) within one tick, latched until reset, and counted."""
+"""Safety of the Pantograph loop (issue 3 item 7): each injected fault leaves the
+device in the safe state (zero current) within one tick, latched until reset, and counted.
+
+See docs/hardware.md#safety.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""Pick and place with the simulated operator in the loop (paper T section V; SPEC 2.5)."""
+"""Pick and place with the simulated operator in the loop (paper T section V).
+
+See docs/experiments.md#paper-t.
+"""
 
 from __future__ import annotations
 

@@ -26,7 +26,7 @@ from haptic_codegen.runtime.study.measures import (
     work,
 )
 
-RATE = 1000.0  # [Hz] the team controller's rate (SPEC 2.2)
+RATE = 1000.0  # [Hz] the team controller's rate (docs/models.md#arms)
 DURATION = 4.0  # [s] four full periods of a 1 Hz signal
 
 
@@ -100,7 +100,8 @@ def test_sample_rate_of_a_uniform_trial() -> None:
     np.testing.assert_allclose(sample_rate_hz(uniform_time()), RATE, rtol=1e-12)
 
 
-# --- eq. 25 and the maximum relative force -------------------------------------------------------
+# --- paper T eq. 25 and the maximum relative force
+# -------------------------------------------------------
 
 def test_mean_and_max_of_a_constant_grip_force() -> None:
     t = uniform_time()
@@ -139,7 +140,8 @@ def test_force_measures_paper_form_depends_on_frame_orientation_invariant_does_n
                                    measure(t, force, form="invariant"), rtol=1e-12)
 
 
-# --- eqs. 26-27 ----------------------------------------------------------------------------------
+# --- paper T eqs. 26-27
+# ----------------------------------------------------------------------------------
 
 def test_effort_and_work_of_constant_speed_and_force() -> None:
     t = uniform_time()
@@ -157,7 +159,7 @@ def test_effort_and_work_of_in_phase_sinusoids_product_of_means_versus_mean_of_p
     # paper: mean|V sin| mean|F sin| = 4 V F / pi^2; invariant: mean(V F sin^2) = V F / 2
     rtol = 1e-5  # sample mean / trapezoid of |sin| over full periods: O(dt^2)
     # the sample means count N = 4001 samples, the last (t = T, where sin = 0) adds nothing:
-    # each mean is 4000/4001 of the time average (eq. 26 weighs samples, not time)
+    # each mean is 4000/4001 of the time average (paper T eq. 26 weighs samples, not time)
     paper = (4000 / 4001) ** 2 * 2.4 / np.pi**2
     np.testing.assert_allclose(power_effort(t, speed, force), paper, rtol=rtol)
     np.testing.assert_allclose(power_effort(t, speed, force, form="invariant"), 0.3, rtol=rtol)
@@ -178,7 +180,8 @@ def test_effort_and_work_are_frame_independent_in_both_forms() -> None:
                 measure(t, velocity, force, form=form), rtol=1e-12)
 
 
-# --- eq. 28 --------------------------------------------------------------------------------------
+# --- paper T eq. 28
+# --------------------------------------------------------------------------------------
 
 def test_absement_of_a_lift_over_full_periods() -> None:
     t = uniform_time()

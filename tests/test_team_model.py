@@ -1,5 +1,8 @@
-"""The robot team's subtask model (SPEC 2.1): projector identities for N = 2, 3, 4, their
-kinematic meaning, Remark 3's inertia coupling, the three forms, and bad input."""
+"""The robot team's subtask model: projector identities for N = 2, 3, 4, their
+kinematic meaning, Remark 3's inertia coupling, the three forms, and bad input.
+
+See docs/conventions.md#team.
+"""
 
 from __future__ import annotations
 
@@ -35,7 +38,8 @@ RTOL_FORMS = 1e-12
 RTOL_FINITE_DIFFERENCES = 1e-8
 STEP = 1e-6
 
-# LWR-like Cartesian inertia of one robot: mass ~10 kg, rotational ~0.2 kg m^2 (SPEC 2.2's
+# LWR-like Cartesian inertia of one robot: mass ~10 kg, rotational ~0.2 kg m^2
+# (docs/models.md#arms's
 # suggested desired inertias), with random symmetric coupling of relative size COUPLING.
 MASS, ROTATIONAL, COUPLING = 10.0, 0.2, 0.15
 
@@ -131,7 +135,7 @@ def backward_error(left: np.ndarray, right: np.ndarray, expected: np.ndarray) ->
 
 
 def property_residuals(robots: int, kind: str, seed: int) -> dict[str, float]:
-    """The four SPEC 2.1 properties' backward errors at one seeded pose and inertia."""
+    """Backward errors of the four projector identities at one seeded pose and inertia."""
     rng = np.random.default_rng(seed)
     inertia, cooperative = INERTIAS[kind](rng, robots), offsets(rng, robots)
     v = evaluate(robots, inertia, cooperative)
@@ -158,7 +162,7 @@ def test_subtask_projection_properties(robots: int, kind: str) -> None:
 
 @pytest.mark.parametrize("robots", [2, 3, 4])
 def test_projections_decouple_the_team_inertia(robots: int) -> None:
-    """P_s^T M P_s = blockdiag(M_c, M_r) (eq. 14), and the exported blocks agree with it."""
+    """P_s^T M P_s = blockdiag(M_c, M_r) (paper T eq. 14), and the exported blocks agree with it."""
     for seed in range(SAMPLES):
         rng = np.random.default_rng(100 + seed)
         inertia, cooperative = general_inertia(rng, robots), offsets(rng, robots)
@@ -231,8 +235,8 @@ def test_relative_jacobian_is_the_rate_of_the_pair_offset_and_relative_rotation(
 
     Block row i of J_sr v is [R_i d/dt(R_i^T (p_i - p_{i+1})); R_{i+1} vee(dR/dt R^T)],
     R = R_{i+1}^T R_i: the pair offset's rate seen from robot i, and the rate of the relative
-    rotation. It equals d/dt(p_i - p_{i+1}) only when omega_i = 0 (SPEC 2.1: eq. 7 of the
-    team paper is not d/dt(p1 - p2)); the difference is r_{i,i+1} x omega_i.
+    rotation. It equals d/dt(p_i - p_{i+1}) only when omega_i = 0 (docs/conventions.md#team: paper T
+    eq. 7 is not d/dt(p1 - p2)); the difference is r_{i,i+1} x omega_i.
     """
     rng = np.random.default_rng(13)
     jacobian_function = team_functions(robots)["J_sr"]
@@ -316,15 +320,16 @@ def remark3_coupling(half_width: float, seed: int) -> tuple[float, float]:
 
 
 def test_remark3_unweighted_projection_couples_the_subtask_inertias() -> None:
-    """Remark 3 (M = I in eq. 12) keeps J_sr P_sr = I but leaves P_sc^T M P_sr != 0.
+    """Remark 3 (M = I in paper T eq. 12) keeps J_sr P_sr = I but leaves P_sc^T M P_sr != 0.
 
     Measured as the mean over seeds 0-19 of ||P_sc^T M P_sr,unweighted||_2 / ||M_c||_2 with the
     LWR-like inertias of :func:`remark3_coupling`: 11.1 % (9.1-12.9 %) for a 0.4 m grip and
-    14.7 % (12.6-16.5 %) for a 0.6 m grip, the SPEC's ~15 %. The coupling grows with the grip
+    14.7 % (12.6-16.5 %) for a 0.6 m grip, the ~15 % expected (docs/models.md#team). The coupling
+    grows with the grip
     width (7.9 % at 0.2 m, 21.5 % at 1.0 m): the unweighted complement ignores the
     10 kg / 0.2 kg m^2 anisotropy of M, which the lever arms r_i turn into force-torque
     coupling (9.6 % for diagonal blocks at an exact 0.4 m grip). The
-    weighted P_sr of eq. 12 leaves rounding only (< 2e-16).
+    weighted P_sr of paper T eq. 12 leaves rounding only (< 2e-16).
     """
     for half_width, mean, low, high in ((0.2, 0.11065, 0.0912, 0.1293),
                                         (0.3, 0.14681, 0.1263, 0.1649)):
@@ -428,7 +433,8 @@ def test_an_inertia_that_is_not_positive_definite_is_a_domain_error(
 
 # Known emitter defect (modeling/codegen/python_emitter.py, not this model): the generated
 # Python names its output buffers r0, r1, ..., so in a function with two outputs the buffer
-# r1 shadows an argument named r1 (SPEC 3's name) and a DomainError message shows the buffer.
+# r1 shadows an argument named r1 (docs/architecture.md#interface's name) and a DomainError message
+# shows the buffer.
 # Results are unaffected. strict: this fails once the emitter is fixed; then drop the mark.
 @pytest.mark.parametrize("module", [pytest.param(generated_python, id="python"),
                                     pytest.param(native, id="native")])

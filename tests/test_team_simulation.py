@@ -1,4 +1,7 @@
-"""The simulated robot team (SPEC 2.1-2.2, 2.5, 5): arms, box, impedance, closed loop."""
+"""The simulated robot team: arms, box, impedance, closed loop.
+
+See docs/conventions.md#team, docs/experiments.md#paper-t, docs/hardware.md#safety.
+"""
 
 from __future__ import annotations
 
@@ -173,7 +176,7 @@ def test_quaternion_error_torque_sign_and_magnitude() -> None:
     for theta in (0.1, 1.0, 2.5):
         eta, eps = quaternion_from_rotation_vector(theta * axis)
         torque = quaternion_error_torque(eta, eps, kappa)
-        # kappa sin(theta) u: along the error's axis (restoring on the left of eq. 15)
+        # kappa sin(theta) u: along the error's axis (restoring on the left of paper T eq. 15)
         np.testing.assert_allclose(torque, kappa * math.sin(theta) * axis, rtol=1e-12)
     eta, eps = quaternion_from_rotation_vector(np.array([0.0, 0.0, 0.3]))
     assert quaternion_error_torque(eta, eps, kappa)[2] > 0.0
@@ -235,7 +238,7 @@ def test_slip_onset_near_9_newton_and_20_newton_lifts_safely() -> None:
 
 # --- the closed loop ---------------------------------------------------------------------
 def test_cooperative_command_has_no_relative_velocity() -> None:
-    """J_sr P_sc = 0 on the commanded motion (noise-free, no object, SPEC 2.1)."""
+    """J_sr P_sc = 0 on the commanded motion (noise-free, no object, docs/conventions.md#team)."""
     base = TeamSimulationConfig(duration_s=0.5, command=_cooperative_motion, box=None,
                                 table=None, arms=NOISE_FREE, pad_gap_m=0.02)
     log = simulate(base).log

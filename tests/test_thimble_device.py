@@ -1,4 +1,7 @@
-"""The wearable thimble: servos, link, safety, FSR 400 (SPEC 2.3, 5; paper T Fig. 6)."""
+"""The wearable thimble: servos, link, safety, FSR 400 (paper T Fig. 6).
+
+See docs/models.md#operator, docs/hardware.md#safety.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
-"""The fingertip thimble's cable kinematics (SPEC 2.3): geometry, Jacobian, Newton inverse,
-the three forms, and bad input."""
+"""The fingertip thimble's cable kinematics: geometry, Jacobian, Newton inverse,
+the three forms, and bad input.
+
+See docs/models.md#operator.
+"""
 
 from __future__ import annotations
 
@@ -42,7 +45,7 @@ RTOL_FORMS = 1e-12
 
 
 def reference_lengths(pose: np.ndarray, geometry: np.ndarray) -> np.ndarray:
-    """Independent numpy form of SPEC 2.3's l_i = |b_i - (R q_i + [0, 0, h0 - d])|, (3,) [m]."""
+    """Independent numpy form of l_i = |b_i - (R q_i + [0, 0, h0 - d])|, (3,) [m]."""
     roll, pitch, displacement = pose
     r_base, r_platform, h0 = geometry
     about_x = np.array([[1, 0, 0], [0, np.cos(roll), -np.sin(roll)],

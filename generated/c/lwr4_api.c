@@ -15,7 +15,7 @@ static int hc_all_finite(const double *values, long count) {
 
 const char *hc_lwr4_stamp(void) { return "367edf3e5615fa9b7be8459d070398b7"; }
 
-/* Flange pose T_{0,7} in the base frame. (standard DH, SPEC 2.2) */
+/* Flange pose T_{0,7} in the base frame. (standard DH, docs/models.md#arms) */
 int hc_lwr4_forward_kinematics(const double *q, double *flange_pose_out) {
   const casadi_real *arg[1];
   casadi_real *res[1];
@@ -115,7 +115,7 @@ int hc_lwr4_gravity_torques(const double *q, double *gravity_torques_out) {
   return HC_STATUS_OK;
 }
 
-/* Cartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange. ([Khatib1987]; SPEC 2.2) */
+/* Cartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange. ([Khatib1987]; docs/models.md#arms) */
 int hc_lwr4_cartesian_inertia(const double *q, double *cartesian_inertia_out) {
   const casadi_real *arg[1];
   casadi_real *res[1];

@@ -15,7 +15,7 @@ static int hc_all_finite(const double *values, long count) {
 
 const char *hc_pantograph_stamp(void) { return "c4dc10462ea8bc184c9542d2ea573412"; }
 
-/* End-effector position E in the base frame. (SPEC 1.2; eq. 5 of the DOBC paper (circle intersection, l2 != l3 allowed)) */
+/* End-effector position E in the base frame. (docs/models.md#kinematics; paper P eq. 5 (circle intersection, l2 != l3 allowed)) */
 int hc_pantograph_forward_kinematics(const double *theta, const double *p, double *position_in_base_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -33,7 +33,7 @@ int hc_pantograph_forward_kinematics(const double *theta, const double *p, doubl
   return HC_STATUS_OK;
 }
 
-/* Absolute angles of the passive links 2 and 3. (SPEC 1.1: theta2 = arg(E - P2), theta3 = arg(E - P4)) */
+/* Absolute angles of the passive links 2 and 3. (docs/conventions.md#pantograph: theta2 = arg(E - P2), theta3 = arg(E - P4)) */
 int hc_pantograph_passive_angles(const double *theta, const double *p, double *passive_angles_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -51,7 +51,7 @@ int hc_pantograph_passive_angles(const double *theta, const double *p, double *p
   return HC_STATUS_OK;
 }
 
-/* Jacobian dE/dtheta of the end effector. (SPEC 1.2; eq. 6 of the DOBC paper) */
+/* Jacobian dE/dtheta of the end effector. (docs/models.md#kinematics; paper P eq. 6) */
 int hc_pantograph_jacobian(const double *theta, const double *p, double *jacobian_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -69,7 +69,7 @@ int hc_pantograph_jacobian(const double *theta, const double *p, double *jacobia
   return HC_STATUS_OK;
 }
 
-/* Map S of motor rates to all joint rates, qdot = S thetadot. (SPEC 1.2, q = [theta1, theta2, theta3, theta5]) */
+/* Map S of motor rates to all joint rates, qdot = S thetadot. (docs/models.md#kinematics, q = [theta1, theta2, theta3, theta5]) */
 int hc_pantograph_velocity_map(const double *theta, const double *p, double *velocity_map_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -87,7 +87,7 @@ int hc_pantograph_velocity_map(const double *theta, const double *p, double *vel
   return HC_STATUS_OK;
 }
 
-/* Transmission angles at P2, P4 and E (singularity measure). (SPEC 1.2: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 is singular) */
+/* Transmission angles at P2, P4 and E (singularity measure). (docs/models.md#kinematics: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 is singular) */
 int hc_pantograph_transmission_angles(const double *theta, const double *p, double *transmission_angles_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -105,7 +105,7 @@ int hc_pantograph_transmission_angles(const double *theta, const double *p, doub
   return HC_STATUS_OK;
 }
 
-/* Motor angles that put E at a position (elbows out). (SPEC 1.1 assembly mode; circle intersections about joints 1 and 5) */
+/* Motor angles that put E at a position (elbows out). (docs/conventions.md#pantograph assembly mode; circle intersections about joints 1 and 5) */
 int hc_pantograph_inverse_kinematics(const double *position_in_base, const double *p, double *theta_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -123,7 +123,7 @@ int hc_pantograph_inverse_kinematics(const double *position_in_base, const doubl
   return HC_STATUS_OK;
 }
 
-/* Reduced joint-space inertia I_red = S^T I_n S. (SPEC 1.3 (eqs. 11-13 of the DOBC paper corrected)) */
+/* Reduced joint-space inertia I_red = S^T I_n S. (docs/models.md#dynamics (paper P eqs. 11-13 corrected)) */
 int hc_pantograph_joint_inertia(const double *theta, const double *p, double *joint_inertia_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -141,7 +141,7 @@ int hc_pantograph_joint_inertia(const double *theta, const double *p, double *jo
   return HC_STATUS_OK;
 }
 
-/* Christoffel-form Coriolis matrix C_red of I_red. (SPEC 1.3; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot)) */
+/* Christoffel-form Coriolis matrix C_red of I_red. (docs/models.md#dynamics; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot)) */
 int hc_pantograph_joint_coriolis(const double *theta, const double *thetadot, const double *p, double *joint_coriolis_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -161,7 +161,7 @@ int hc_pantograph_joint_coriolis(const double *theta, const double *thetadot, co
   return HC_STATUS_OK;
 }
 
-/* Kinetic energy of the mechanism and both rotors. (SPEC 1.3: T = 1/2 thetadot^T I_red thetadot) */
+/* Kinetic energy of the mechanism and both rotors. (docs/models.md#dynamics: T = 1/2 thetadot^T I_red thetadot) */
 int hc_pantograph_kinetic_energy(const double *theta, const double *thetadot, const double *p, double *kinetic_energy_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -181,7 +181,7 @@ int hc_pantograph_kinetic_energy(const double *theta, const double *thetadot, co
   return HC_STATUS_OK;
 }
 
-/* Task-space inertia M_n = J^-T I_red J^-1. (SPEC 1.3; eq. 16 of the DOBC paper with the exact closed-chain I_red) */
+/* Task-space inertia M_n = J^-T I_red J^-1. (docs/models.md#dynamics; paper P eq. 16 with the exact closed-chain I_red) */
 int hc_pantograph_task_inertia(const double *theta, const double *p, double *task_inertia_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -199,7 +199,7 @@ int hc_pantograph_task_inertia(const double *theta, const double *p, double *tas
   return HC_STATUS_OK;
 }
 
-/* Task-space Coriolis matrix C_n (Christoffel-consistent). (SPEC 1.3: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n skew) */
+/* Task-space Coriolis matrix C_n (Christoffel-consistent). (docs/models.md#dynamics: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n skew) */
 int hc_pantograph_task_coriolis(const double *theta, const double *thetadot, const double *p, double *task_coriolis_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -219,7 +219,7 @@ int hc_pantograph_task_coriolis(const double *theta, const double *thetadot, con
   return HC_STATUS_OK;
 }
 
-/* Time derivative dM_n/dt along the motion. (SPEC 1.4: the term the corrected observer adds to eq. 22) */
+/* Time derivative dM_n/dt along the motion. (docs/models.md#dobc: the term the corrected observer adds to paper P eq. 22) */
 int hc_pantograph_task_inertia_rate(const double *theta, const double *thetadot, const double *p, double *task_inertia_rate_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -239,7 +239,7 @@ int hc_pantograph_task_inertia_rate(const double *theta, const double *thetadot,
   return HC_STATUS_OK;
 }
 
-/* Task-space inertia as printed in the DOBC paper. (eqs. 13, 16, 17 of the DOBC paper as printed: J^-T diag(I11, I44) J^-1) */
+/* Task-space inertia as printed in paper P. (paper P eqs. 13, 16, 17 as printed: J^-T diag(I11, I44) J^-1) */
 int hc_pantograph_task_inertia_paper(const double *theta, const double *p, double *task_inertia_paper_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -257,7 +257,7 @@ int hc_pantograph_task_inertia_paper(const double *theta, const double *p, doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -286,7 +286,7 @@ int hc_pantograph_control_tick(const double *theta, const double *state, const d
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_none_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -315,7 +315,7 @@ int hc_pantograph_control_tick_none_printed(const double *theta, const double *s
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_none_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -344,7 +344,7 @@ int hc_pantograph_control_tick_none_corrected(const double *theta, const double 
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_none_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -373,7 +373,7 @@ int hc_pantograph_control_tick_none_momentum(const double *theta, const double *
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_coriolis_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -402,7 +402,7 @@ int hc_pantograph_control_tick_coriolis_printed(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -431,7 +431,7 @@ int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const dou
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -460,7 +460,7 @@ int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_literal_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -489,7 +489,7 @@ int hc_pantograph_control_tick_literal_printed(const double *theta, const double
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_literal_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -518,7 +518,7 @@ int hc_pantograph_control_tick_literal_corrected(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_literal_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -547,7 +547,7 @@ int hc_pantograph_control_tick_literal_momentum(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'printed'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_inertia_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -576,7 +576,7 @@ int hc_pantograph_control_tick_inertia_printed(const double *theta, const double
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_inertia_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -605,7 +605,7 @@ int hc_pantograph_control_tick_inertia_corrected(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (SPEC 1.4; DOBC paper eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
 int hc_pantograph_control_tick_inertia_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -634,7 +634,7 @@ int hc_pantograph_control_tick_inertia_momentum(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One RK4 step of the simulated device and the operator's hand. (SPEC 1.3 and 1.5; haptic_codegen.modeling.pantograph_plant) */
+/* One RK4 step of the simulated device and the operator's hand. (docs/models.md#dynamics, docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph_plant) */
 int hc_pantograph_plant_step(const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out) {
   const casadi_real *arg[6];
   casadi_real *res[3];
@@ -662,7 +662,7 @@ int hc_pantograph_plant_step(const double *state, const double *motor_torque, co
   return HC_STATUS_OK;
 }
 
-/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (SPEC 1.4-1.5 and 5; haptic_codegen.modeling.pantograph_loop (default law and observer)) */
+/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph_loop (default law and observer)) */
 int hc_pantograph_closed_loop_tick(const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
   const casadi_real *arg[7];
   casadi_real *res[7];

@@ -42,7 +42,7 @@ int hc_pantograph_task_inertia(const double *theta, const double *p, double *tas
 int hc_pantograph_task_coriolis(const double *theta, const double *thetadot, const double *p, double *task_coriolis_out);
 /* Time derivative dM_n/dt along the motion. */
 int hc_pantograph_task_inertia_rate(const double *theta, const double *thetadot, const double *p, double *task_inertia_rate_out);
-/* Task-space inertia as printed in the DOBC paper. */
+/* Task-space inertia as printed in paper P. */
 int hc_pantograph_task_inertia_paper(const double *theta, const double *p, double *task_inertia_paper_out);
 /* One fused DOBC control tick: law 'inertia', observer 'corrected'. */
 int hc_pantograph_control_tick(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out);

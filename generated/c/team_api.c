@@ -15,7 +15,7 @@ static int hc_all_finite(const double *values, long count) {
 
 const char *hc_team_stamp(void) { return "32c7004efee65afa19af2e5c4a68198d"; }
 
-/* Relative Jacobian J_sr of 2 robots, v_r = J_sr v. (SPEC 2.1; eq. 7 of the team paper generalised to N robots (signs corrected)) */
+/* Relative Jacobian J_sr of 2 robots, v_r = J_sr v. (docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected)) */
 int hc_team_n2_relative_jacobian(const double *r12, double *relative_jacobian_out) {
   const casadi_real *arg[1];
   casadi_real *res[1];
@@ -31,7 +31,7 @@ int hc_team_n2_relative_jacobian(const double *r12, double *relative_jacobian_ou
   return HC_STATUS_OK;
 }
 
-/* Cooperative projection P_sc of 2 robots, v = P_sc v_c. (SPEC 2.1; eq. 10 of the team paper) */
+/* Cooperative projection P_sc of 2 robots, v = P_sc v_c. (docs/conventions.md#team; paper T eq. 10) */
 int hc_team_n2_cooperative_projection(const double *r1, const double *r2, double *cooperative_projection_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -49,7 +49,7 @@ int hc_team_n2_cooperative_projection(const double *r1, const double *r2, double
   return HC_STATUS_OK;
 }
 
-/* Inertia-weighted relative projection P_sr. (SPEC 2.1; eq. 12 of the team paper: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1) */
+/* Inertia-weighted relative projection P_sr. (docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1) */
 int hc_team_n2_relative_projection(const double *M, const double *r12, double *relative_projection_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -67,7 +67,7 @@ int hc_team_n2_relative_projection(const double *M, const double *r12, double *r
   return HC_STATUS_OK;
 }
 
-/* Unweighted relative projection (M = I). (SPEC 2.1, Remark 3 of the team paper: J_sr^T (J_sr J_sr^T)^-1) */
+/* Unweighted relative projection (M = I). (docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1) */
 int hc_team_n2_relative_projection_unweighted(const double *r12, double *relative_projection_unweighted_out) {
   const casadi_real *arg[1];
   casadi_real *res[1];
@@ -83,7 +83,7 @@ int hc_team_n2_relative_projection_unweighted(const double *r12, double *relativ
   return HC_STATUS_OK;
 }
 
-/* Cooperative Jacobian J_sc, v_c = J_sc v. (SPEC 2.1: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M) */
+/* Cooperative Jacobian J_sc, v_c = J_sc v. (docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M) */
 int hc_team_n2_cooperative_jacobian(const double *M, const double *r1, const double *r2, double *cooperative_jacobian_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -103,7 +103,7 @@ int hc_team_n2_cooperative_jacobian(const double *M, const double *r1, const dou
   return HC_STATUS_OK;
 }
 
-/* Subtask projection P_s = [P_sc P_sr], v = P_s v_s. (SPEC 2.1; eq. 11 of the team paper) */
+/* Subtask projection P_s = [P_sc P_sr], v = P_s v_s. (docs/conventions.md#team; paper T eq. 11) */
 int hc_team_n2_subtask_projection(const double *M, const double *r1, const double *r2, double *subtask_projection_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -123,7 +123,7 @@ int hc_team_n2_subtask_projection(const double *M, const double *r1, const doubl
   return HC_STATUS_OK;
 }
 
-/* Inverse subtask projection [J_sc; J_sr]. (SPEC 2.1: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v) */
+/* Inverse subtask projection [J_sc; J_sr]. (docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v) */
 int hc_team_n2_subtask_projection_inverse(const double *M, const double *r1, const double *r2, double *subtask_projection_inverse_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -143,7 +143,7 @@ int hc_team_n2_subtask_projection_inverse(const double *M, const double *r1, con
   return HC_STATUS_OK;
 }
 
-/* Cooperative subtask inertia M_c = P_sc^T M P_sc. (SPEC 2.1; eq. 14 of the team paper) */
+/* Cooperative subtask inertia M_c = P_sc^T M P_sc. (docs/conventions.md#team; paper T eq. 14) */
 int hc_team_n2_cooperative_inertia(const double *M, const double *r1, const double *r2, double *cooperative_inertia_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -163,7 +163,7 @@ int hc_team_n2_cooperative_inertia(const double *M, const double *r1, const doub
   return HC_STATUS_OK;
 }
 
-/* Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1. (SPEC 2.1; eq. 14 of the team paper) */
+/* Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1. (docs/conventions.md#team; paper T eq. 14) */
 int hc_team_n2_relative_inertia(const double *M, const double *r12, double *relative_inertia_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -181,7 +181,7 @@ int hc_team_n2_relative_inertia(const double *M, const double *r12, double *rela
   return HC_STATUS_OK;
 }
 
-/* Decoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h. (SPEC 2.1; eq. 14 of the team paper ([h_c; h_r] = P_s^T h)) */
+/* Decoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h. (docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h)) */
 int hc_team_n2_subtask_wrenches(const double *M, const double *r1, const double *r2, const double *h, double *h_c_out, double *h_r_out) {
   const casadi_real *arg[4];
   casadi_real *res[2];
@@ -204,7 +204,7 @@ int hc_team_n2_subtask_wrenches(const double *M, const double *r1, const double 
   return HC_STATUS_OK;
 }
 
-/* Time derivative dP_s/dt of the subtask projection. (SPEC 2.1; eq. 13 of the team paper: vdot = P_s vdot_s + Pdot_s v_s) */
+/* Time derivative dP_s/dt of the subtask projection. (docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s) */
 int hc_team_n2_subtask_projection_rate(const double *M, const double *r1, const double *r2, const double *Mdot, const double *r1dot, const double *r2dot, double *subtask_projection_rate_out) {
   const casadi_real *arg[6];
   casadi_real *res[1];
@@ -230,7 +230,7 @@ int hc_team_n2_subtask_projection_rate(const double *M, const double *r1, const 
   return HC_STATUS_OK;
 }
 
-/* Relative Jacobian J_sr of 3 robots, v_r = J_sr v. (SPEC 2.1; eq. 7 of the team paper generalised to N robots (signs corrected)) */
+/* Relative Jacobian J_sr of 3 robots, v_r = J_sr v. (docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected)) */
 int hc_team_n3_relative_jacobian(const double *r12, const double *r23, double *relative_jacobian_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -248,7 +248,7 @@ int hc_team_n3_relative_jacobian(const double *r12, const double *r23, double *r
   return HC_STATUS_OK;
 }
 
-/* Cooperative projection P_sc of 3 robots, v = P_sc v_c. (SPEC 2.1; eq. 10 of the team paper) */
+/* Cooperative projection P_sc of 3 robots, v = P_sc v_c. (docs/conventions.md#team; paper T eq. 10) */
 int hc_team_n3_cooperative_projection(const double *r1, const double *r2, const double *r3, double *cooperative_projection_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -268,7 +268,7 @@ int hc_team_n3_cooperative_projection(const double *r1, const double *r2, const 
   return HC_STATUS_OK;
 }
 
-/* Inertia-weighted relative projection P_sr. (SPEC 2.1; eq. 12 of the team paper: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1) */
+/* Inertia-weighted relative projection P_sr. (docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1) */
 int hc_team_n3_relative_projection(const double *M, const double *r12, const double *r23, double *relative_projection_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -288,7 +288,7 @@ int hc_team_n3_relative_projection(const double *M, const double *r12, const dou
   return HC_STATUS_OK;
 }
 
-/* Unweighted relative projection (M = I). (SPEC 2.1, Remark 3 of the team paper: J_sr^T (J_sr J_sr^T)^-1) */
+/* Unweighted relative projection (M = I). (docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1) */
 int hc_team_n3_relative_projection_unweighted(const double *r12, const double *r23, double *relative_projection_unweighted_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -306,7 +306,7 @@ int hc_team_n3_relative_projection_unweighted(const double *r12, const double *r
   return HC_STATUS_OK;
 }
 
-/* Cooperative Jacobian J_sc, v_c = J_sc v. (SPEC 2.1: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M) */
+/* Cooperative Jacobian J_sc, v_c = J_sc v. (docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M) */
 int hc_team_n3_cooperative_jacobian(const double *M, const double *r1, const double *r2, const double *r3, double *cooperative_jacobian_out) {
   const casadi_real *arg[4];
   casadi_real *res[1];
@@ -328,7 +328,7 @@ int hc_team_n3_cooperative_jacobian(const double *M, const double *r1, const dou
   return HC_STATUS_OK;
 }
 
-/* Subtask projection P_s = [P_sc P_sr], v = P_s v_s. (SPEC 2.1; eq. 11 of the team paper) */
+/* Subtask projection P_s = [P_sc P_sr], v = P_s v_s. (docs/conventions.md#team; paper T eq. 11) */
 int hc_team_n3_subtask_projection(const double *M, const double *r1, const double *r2, const double *r3, double *subtask_projection_out) {
   const casadi_real *arg[4];
   casadi_real *res[1];
@@ -350,7 +350,7 @@ int hc_team_n3_subtask_projection(const double *M, const double *r1, const doubl
   return HC_STATUS_OK;
 }
 
-/* Inverse subtask projection [J_sc; J_sr]. (SPEC 2.1: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v) */
+/* Inverse subtask projection [J_sc; J_sr]. (docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v) */
 int hc_team_n3_subtask_projection_inverse(const double *M, const double *r1, const double *r2, const double *r3, double *subtask_projection_inverse_out) {
   const casadi_real *arg[4];
   casadi_real *res[1];
@@ -372,7 +372,7 @@ int hc_team_n3_subtask_projection_inverse(const double *M, const double *r1, con
   return HC_STATUS_OK;
 }
 
-/* Cooperative subtask inertia M_c = P_sc^T M P_sc. (SPEC 2.1; eq. 14 of the team paper) */
+/* Cooperative subtask inertia M_c = P_sc^T M P_sc. (docs/conventions.md#team; paper T eq. 14) */
 int hc_team_n3_cooperative_inertia(const double *M, const double *r1, const double *r2, const double *r3, double *cooperative_inertia_out) {
   const casadi_real *arg[4];
   casadi_real *res[1];
@@ -394,7 +394,7 @@ int hc_team_n3_cooperative_inertia(const double *M, const double *r1, const doub
   return HC_STATUS_OK;
 }
 
-/* Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1. (SPEC 2.1; eq. 14 of the team paper) */
+/* Relative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1. (docs/conventions.md#team; paper T eq. 14) */
 int hc_team_n3_relative_inertia(const double *M, const double *r12, const double *r23, double *relative_inertia_out) {
   const casadi_real *arg[3];
   casadi_real *res[1];
@@ -414,7 +414,7 @@ int hc_team_n3_relative_inertia(const double *M, const double *r12, const double
   return HC_STATUS_OK;
 }
 
-/* Decoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h. (SPEC 2.1; eq. 14 of the team paper ([h_c; h_r] = P_s^T h)) */
+/* Decoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h. (docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h)) */
 int hc_team_n3_subtask_wrenches(const double *M, const double *r1, const double *r2, const double *r3, const double *h, double *h_c_out, double *h_r_out) {
   const casadi_real *arg[5];
   casadi_real *res[2];
@@ -439,7 +439,7 @@ int hc_team_n3_subtask_wrenches(const double *M, const double *r1, const double 
   return HC_STATUS_OK;
 }
 
-/* Time derivative dP_s/dt of the subtask projection. (SPEC 2.1; eq. 13 of the team paper: vdot = P_s vdot_s + Pdot_s v_s) */
+/* Time derivative dP_s/dt of the subtask projection. (docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s) */
 int hc_team_n3_subtask_projection_rate(const double *M, const double *r1, const double *r2, const double *r3, const double *Mdot, const double *r1dot, const double *r2dot, const double *r3dot, double *subtask_projection_rate_out) {
   const casadi_real *arg[8];
   casadi_real *res[1];

@@ -15,7 +15,7 @@ static int hc_all_finite(const double *values, long count) {
 
 const char *hc_thimble_stamp(void) { return "a47634a8a7cdf3ddad99ecfcd4d210b4"; }
 
-/* Cable lengths of a platform pose. (SPEC 2.3: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|) */
+/* Cable lengths of a platform pose. (docs/models.md#operator: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|) */
 int hc_thimble_cable_lengths(const double *pose, const double *p, double *lengths_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -33,7 +33,7 @@ int hc_thimble_cable_lengths(const double *pose, const double *p, double *length
   return HC_STATUS_OK;
 }
 
-/* Jacobian dl/dpose of the cable lengths. (SPEC 2.3, derivative of cable_lengths) */
+/* Jacobian dl/dpose of the cable lengths. (docs/models.md#operator, derivative of cable_lengths) */
 int hc_thimble_cable_jacobian(const double *pose, const double *p, double *cable_jacobian_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -51,7 +51,7 @@ int hc_thimble_cable_jacobian(const double *pose, const double *p, double *cable
   return HC_STATUS_OK;
 }
 
-/* Platform pose of given cable lengths (8 Newton steps). (SPEC 2.3: 8 unrolled steps x <- x - J(x)^-1 (l(x) - l*)) */
+/* Platform pose of given cable lengths (8 Newton steps). (docs/models.md#operator: 8 unrolled steps x <- x - J(x)^-1 (l(x) - l*)) */
 int hc_thimble_inverse_kinematics(const double *lengths, const double *initial_pose, const double *p, double *pose_out, double *residual_out) {
   const casadi_real *arg[3];
   casadi_real *res[2];

@@ -157,7 +157,7 @@ static PyObject *hc_matrix(npy_intp rows, npy_intp cols) {
 }
 
 
-static const char hc_doc_forward_kinematics[] = "forward_kinematics(q)\n--\n\nFlange pose T_{0,7} in the base frame.\n\nImplements standard DH, SPEC 2.2.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    flange_pose: homogeneous transform, shape (4, 4) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.";
+static const char hc_doc_forward_kinematics[] = "forward_kinematics(q)\n--\n\nFlange pose T_{0,7} in the base frame.\n\nImplements standard DH, docs/models.md#arms.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    flange_pose: homogeneous transform, shape (4, 4) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.";
 
 static PyObject *hc_py_forward_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   static const char *const names[] = {"q"};
@@ -317,7 +317,7 @@ fail:
   return result;
 }
 
-static const char hc_doc_cartesian_inertia[] = "cartesian_inertia(q)\n--\n\nCartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange.\n\nImplements [Khatib1987]; SPEC 2.2.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    cartesian_inertia: Lambda, shape (6, 6) [kg, kg m, kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it.";
+static const char hc_doc_cartesian_inertia[] = "cartesian_inertia(q)\n--\n\nCartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange.\n\nImplements [Khatib1987]; docs/models.md#arms.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    cartesian_inertia: Lambda, shape (6, 6) [kg, kg m, kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it.";
 
 static PyObject *hc_py_cartesian_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   static const char *const names[] = {"q"};
@@ -471,7 +471,7 @@ static PyMethodDef hc_methods[] = {
 };
 
 static struct PyModuleDef hc_module = {
-  PyModuleDef_HEAD_INIT, "_lwr4", "Generated KUKA LWR 4+ model (SPEC 2.2): FK, Jacobian, M, bias, gravity.", -1, hc_methods, NULL, NULL, NULL, NULL
+  PyModuleDef_HEAD_INIT, "_lwr4", "Generated KUKA LWR 4+ model (docs/models.md#arms): FK, Jacobian, M, bias, gravity.", -1, hc_methods, NULL, NULL, NULL, NULL
 };
 
 PyMODINIT_FUNC PyInit__lwr4(void) {

@@ -157,7 +157,7 @@ static PyObject *hc_matrix(npy_intp rows, npy_intp cols) {
 }
 
 
-static const char hc_doc_cable_lengths[] = "cable_lengths(pose, p)\n--\n\nCable lengths of a platform pose.\n\nImplements SPEC 2.3: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.";
+static const char hc_doc_cable_lengths[] = "cable_lengths(pose, p)\n--\n\nCable lengths of a platform pose.\n\nImplements docs/models.md#operator: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.";
 
 static PyObject *hc_py_cable_lengths(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   static const char *const names[] = {"pose", "p"};
@@ -185,7 +185,7 @@ fail:
   return result;
 }
 
-static const char hc_doc_cable_jacobian[] = "cable_jacobian(pose, p)\n--\n\nJacobian dl/dpose of the cable lengths.\n\nImplements SPEC 2.3, derivative of cable_lengths.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    cable_jacobian: dl_i/d(roll, pitch, displacement), shape (3, 3) [m/rad | m/rad | 1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.";
+static const char hc_doc_cable_jacobian[] = "cable_jacobian(pose, p)\n--\n\nJacobian dl/dpose of the cable lengths.\n\nImplements docs/models.md#operator, derivative of cable_lengths.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    cable_jacobian: dl_i/d(roll, pitch, displacement), shape (3, 3) [m/rad | m/rad | 1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.";
 
 static PyObject *hc_py_cable_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   static const char *const names[] = {"pose", "p"};
@@ -213,7 +213,7 @@ fail:
   return result;
 }
 
-static const char hc_doc_inverse_kinematics[] = "inverse_kinematics(lengths, initial_pose, p)\n--\n\nPlatform pose of given cable lengths (8 Newton steps).\n\nImplements SPEC 2.3: 8 unrolled steps x <- x - J(x)^-1 (l(x) - l*).\n\nArgs:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n    initial_pose: Newton's start: the previous pose, or zeros (rest), shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    residual: l(pose) - lengths after the last step, shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: Newton met a singular cable Jacobian or diverged; the lengths must come from a pose within 30 deg tilt and the displacement range; start from the previous pose (or rest, zeros) and check the residual output.";
+static const char hc_doc_inverse_kinematics[] = "inverse_kinematics(lengths, initial_pose, p)\n--\n\nPlatform pose of given cable lengths (8 Newton steps).\n\nImplements docs/models.md#operator: 8 unrolled steps x <- x - J(x)^-1 (l(x) - l*).\n\nArgs:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n    initial_pose: Newton's start: the previous pose, or zeros (rest), shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    residual: l(pose) - lengths after the last step, shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: Newton met a singular cable Jacobian or diverged; the lengths must come from a pose within 30 deg tilt and the displacement range; start from the previous pose (or rest, zeros) and check the residual output.";
 
 static PyObject *hc_py_inverse_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   static const char *const names[] = {"lengths", "initial_pose", "p"};
@@ -259,7 +259,7 @@ static PyMethodDef hc_methods[] = {
 };
 
 static struct PyModuleDef hc_module = {
-  PyModuleDef_HEAD_INIT, "_thimble", "Generated fingertip-thimble kinematics (SPEC 2.3): cable lengths and inverse.", -1, hc_methods, NULL, NULL, NULL, NULL
+  PyModuleDef_HEAD_INIT, "_thimble", "Generated fingertip-thimble kinematics (docs/models.md#operator): cable lengths and inverse.", -1, hc_methods, NULL, NULL, NULL, NULL
 };
 
 PyMODINIT_FUNC PyInit__thimble(void) {

@@ -1,4 +1,4 @@
-"""Independent sympy/mpmath reference model of the 5-bar Pantograph (SPEC sections 1.1-1.3).
+"""Independent sympy/mpmath reference model of the 5-bar Pantograph (docs/models.md#pantograph).
 
 This module is deliberately derived along a different route from the CasADi model in
 ``modeling``: instead of differentiating an explicit forward-kinematics formula, it writes the
@@ -573,7 +573,9 @@ def task_coriolis_force(theta: ArrayLike, thetadot: ArrayLike, p: ArrayLike) -> 
 
 
 def task_coriolis_matrix(theta: ArrayLike, thetadot: ArrayLike, p: ArrayLike) -> FloatArray:
-    """Christoffel-consistent task-space Coriolis matrix (extra; SPEC 1.3 export form).
+    """Christoffel-consistent task-space Coriolis matrix (extra export form).
+
+    See docs/models.md#dynamics.
 
     Built as ``C_n = J^-T (C_red - I_red J^-1 Jdot) J^-1`` with
     ``C_red = S^T M_q Sdot + S^T C_q S``; then ``C_n xdot`` equals ``task_coriolis_force`` and

@@ -1,7 +1,10 @@
-"""Runtime of the Pantograph haptic interface (SPEC 1): simulated hardware and its faults.
+"""Runtime of the Pantograph haptic interface: simulated hardware and its faults.
 
-``faults`` holds the fault injection shared by every device (SPEC 5); ``hardware`` the
-simulated devices of paper P section IV-A and the operator's hand (SPEC 1.5).
+See docs/models.md#pantograph.
+
+``faults`` holds the fault injection shared by every device (docs/hardware.md#safety); ``hardware``
+the
+simulated devices of paper P section IV-A and the operator's hand (docs/hardware.md#pantograph).
 """
 
 from haptic_codegen.runtime.pantograph.faults import (

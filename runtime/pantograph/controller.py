@@ -1,4 +1,4 @@
-"""The DOBC controller of the Pantograph (SPEC 1.4): fused tick and step-by-step path.
+"""The DOBC controller of the Pantograph (docs/models.md#dobc): fused tick and step-by-step path.
 
 :class:`Controller` runs one fused generated C function per tick
 (``haptic_codegen.generated.native.pantograph.control_tick_<law>_<observer>``).
@@ -42,12 +42,12 @@ STATE_SIZE = 16
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Settings of the DOBC controller (SPEC 1.4; defaults: see each field).
+    """Settings of the DOBC controller (docs/models.md#dobc; defaults: see each field).
 
     Attributes:
-        law: ``inertia`` (default, well-posed compensation), ``literal`` (eqs. 20 + 23 with
-            a one-sample delay), ``coriolis`` (eq. 24) or ``none`` (F_m = F_ref).
-        observer: ``corrected`` (default), ``printed`` (eq. 22) or ``momentum``.
+        law: ``inertia`` (default, well-posed compensation), ``literal`` (paper P eqs. 20 + 23 with
+            a one-sample delay), ``coriolis`` (paper P eq. 24) or ``none`` (F_m = F_ref).
+        observer: ``corrected`` (default), ``printed`` (paper P eq. 22) or ``momentum``.
         rate_hz: Control rate [Hz] (1 kHz default, 10 kHz supported).
         observer_gain_radps: g [rad/s]; 20-25 gives the paper's ~0.1 s (90 % at 2.3/g).
         velocity_cutoff_hz: Low-pass of the encoder finite difference [Hz].
@@ -138,7 +138,7 @@ class Controller:
 
     def tick(self, theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray
              ) -> TickResult:
-        """One control tick (SPEC 1.4).
+        """One control tick (docs/models.md#dobc).
 
         Args:
             theta: Measured motor angles, (2,) [rad].

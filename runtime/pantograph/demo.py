@@ -33,7 +33,7 @@ def claims_table(results: dict[str, ExperimentResult]) -> list[tuple[str, str, s
     for key, entries in observer.items():
         corrected = next(value for name, value in entries.items() if name != "printed")
         rows.append((f"B. bias of F_hat_h, no operator, {key}", "-> 0",
-                     f"{_mn(corrected['observer_bias_N'])} (eq. 22: "
+                     f"{_mn(corrected['observer_bias_N'])} (paper P eq. 22: "
                      f"{_mn(entries['printed']['observer_bias_N'])})", "true F_h = 0"))
     for speed in ("slow", "fast"):
         for label, values in feeling[speed].items():

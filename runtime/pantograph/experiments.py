@@ -1,8 +1,10 @@
-"""Paper P's experiments (SPEC 1.6), each reporting the TRUE felt force beside F_hat_h.
+"""Paper P's experiments, each reporting the TRUE felt force beside F_hat_h.
+
+See docs/experiments.md#paper-p.
 
 A. force generation on the Nano17 (F_ref steps, handle clamped to the sensor);
 B. observer with no operator (F_m = F_ref, F_ref = 10, 50, 100 mN: F_hat_h -> 0 and
-   F_inertia -> F_ref), the corrected observer beside eq. 22 as printed;
+   F_inertia -> F_ref), the corrected observer beside paper P eq. 22 as printed;
 C. force feeling with the operator's hand moving slowly (0.5 Hz) and fast (2 Hz), with and
    without compensation (paper Figs. 10, 11);
 D. positioning by force: F_ref = 10 mN (along +y) while X_E is in [20, 30] U [40, 50] U
@@ -39,8 +41,9 @@ __all__ = [
     "positioning",
 ]
 
-HOME_M = (-0.0125, 0.080)  # [m] SPEC 1.1
-_LEFT_EDGE_M = WORKSPACE_X_M[0]  # [m] left edge of the workspace rectangle, SPEC 1.2
+HOME_M = (-0.0125, 0.080)  # [m] docs/conventions.md#pantograph
+# [m] left edge of the workspace rectangle, docs/models.md#kinematics
+_LEFT_EDGE_M = WORKSPACE_X_M[0]
 _ZONES_MM = ((20.0, 30.0), (40.0, 50.0), (60.0, 100.0))
 Progress = Callable[[int, int], None] | None
 
@@ -124,12 +127,12 @@ def force_generation(base: SimulationConfig | None = None, progress: Progress = 
 
 def observer_without_operator(base: SimulationConfig | None = None, progress: Progress = None
                               ) -> ExperimentResult:
-    """Experiment B: no operator, F_m = F_ref + C_n xdot (eq. 24) along +x from the left.
+    """Experiment B: no operator, F_m = F_ref + C_n xdot (paper P eq. 24) along +x from the left.
 
     With the Coriolis force fed back, M_n xddot = F_ref, so F_inertia -> F_ref and the
     true F_h = 0.
 
-    For each F_ref and each observer (the configured one and eq. 22 as printed), the run
+    For each F_ref and each observer (the configured one and paper P eq. 22 as printed), the run
     stops at 0.3 s or when E leaves the workspace. Metrics per F_ref: ``observer_bias_N``
     (|mean F_hat_h| after 0.1 s, the true F_h being 0) and ``inertia_estimate_ratio``
     (mean F_inertia,x / F_ref after 0.1 s, expected 1).

@@ -1,8 +1,9 @@
-"""Fault injection for the simulated Pantograph hardware (SPEC 1.5 and 5).
+"""Fault injection for the simulated Pantograph hardware (docs/hardware.md#pantograph and #safety).
 
 A :class:`FaultSchedule` lists :class:`Fault` windows; every simulated device owns a
 :class:`SampleStream` that numbers its samples and applies the faults active at the instant of
-each read or write. The watchdog of SPEC 5 then sees what it would see on the bench:
+each read or write. The watchdog of docs/hardware.md#safety then sees what it would see on the
+bench:
 
 * ``STALE``: the device returns its previous sample unchanged (value, ``time_s``, ``sequence``
   and ``valid``), so the data age grows and the sequence does not advance;

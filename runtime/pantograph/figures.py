@@ -2,7 +2,7 @@
 
 Each figure plots the quantity the paper plots (the observer's F_hat_h) beside what the
 operator really feels (the simulated hand-handle force F_h), so that the estimate can never
-be mistaken for the felt force (SPEC 1.4).
+be mistaken for the felt force (docs/models.md#dobc).
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
-"""The operator's hand and its trajectories (SPEC 1.5 "human hand model", paper P section V).
+"""The operator's hand and its trajectories ("human hand model", paper P section V).
+
+See docs/hardware.md#pantograph.
 
 A mass-spring-damper hand (m 0.1-0.3 kg, k 100-300 N/m, b 2-5 N s/m) tracks a reference
 trajectory and holds the handle through a stiff grasp spring-damper; the force of that grasp
-is the TRUE hand-handle interaction force, F_h in the sign convention of SPEC 1.4
+is the TRUE hand-handle interaction force, F_h in the sign convention of docs/models.md#dobc
 (M_n xddot + C_n xdot = F_m - F_h: F_h is the force the handle exerts on the hand).
 """
 
@@ -30,7 +32,10 @@ __all__ = [
 
 
 class HandTrajectory(Protocol):
-    """The reference motion of the operator's hand (SPEC 1.5, paper P section V-C, D)."""
+    """The reference motion of the operator's hand (paper P section V-C, D).
+
+    See docs/hardware.md#pantograph.
+    """
 
     def position(self, time_s: float) -> np.ndarray:
         """(2,) reference point in the base frame [m] at ``time_s`` [s]."""
@@ -64,7 +69,7 @@ class Stationary:
 class Sinusoid:
     """r(t) = centre + amplitude sin(2 pi f t + phase), per axis.
 
-    Paper P's slow motion is f ~ 0.5 Hz, its fast motion 2-3 Hz (SPEC 1.6 C).
+    Paper P's slow motion is f ~ 0.5 Hz, its fast motion 2-3 Hz (docs/experiments.md#paper-p C).
     """
 
     centre: np.ndarray  # (2,) [m] base frame
@@ -101,7 +106,8 @@ class Sinusoid:
 class Sweep:
     """Back and forth along start-end at constant speed, with smooth turnarounds.
 
-    For the positioning-by-force experiment (SPEC 1.6 D, paper P Figs. 12-13). Each reversal
+    For the positioning-by-force experiment (docs/experiments.md#paper-p D, paper P Figs. 12-13).
+    Each reversal
     takes ``turnaround_s``, the speed along the line following v cos(pi tau / T): velocity
     and acceleration are continuous, and the turnarounds peak exactly at ``start`` and
     ``end``. At t = 0 the hand is at ``start``, at rest, about to move towards ``end``.
@@ -173,22 +179,24 @@ def _frozen2(name: str, value: object) -> np.ndarray:
     return array
 
 
-#: SPEC 1.5 ranges of a human hand; values outside warn (UserWarning) but are accepted.
+#: docs/hardware.md#pantograph ranges of a human hand; values outside warn (UserWarning) but are
+#: accepted.
 _HUMAN_RANGES = {"mass_kg": (0.1, 0.3), "stiffness_n_per_m": (100.0, 300.0),
                  "damping_n_s_per_m": (2.0, 5.0)}
 
 
 @dataclass(frozen=True)
 class HandConfig:
-    """Operator's hand: mass-spring-damper about a reference, and its grasp (SPEC 1.5).
+    """Operator's hand: mass-spring-damper about a reference, and its grasp (docs/hardware.md).
 
-    Values outside SPEC 1.5's human ranges (m 0.1-0.3 kg, k 100-300 N/m, b 2-5 N s/m) are
+    Values outside docs/hardware.md#pantograph's human ranges (m 0.1-0.3 kg, k 100-300 N/m, b 2-5 N
+    s/m) are
     accepted with a UserWarning; non-positive values raise ConfigurationError.
     """
 
-    mass_kg: float = 0.2  # [kg] m, SPEC 1.5 range 0.1-0.3
-    stiffness_n_per_m: float = 200.0  # [N/m] k, SPEC 1.5 range 100-300
-    damping_n_s_per_m: float = 3.5  # [N s/m] b, SPEC 1.5 range 2-5
+    mass_kg: float = 0.2  # [kg] m, docs/hardware.md#pantograph range 0.1-0.3
+    stiffness_n_per_m: float = 200.0  # [N/m] k, docs/hardware.md#pantograph range 100-300
+    damping_n_s_per_m: float = 3.5  # [N s/m] b, docs/hardware.md#pantograph range 2-5
     grasp_stiffness_n_per_m: float = 2000.0  # [N/m] k_g of the fingertip-handle contact
     grasp_damping_n_s_per_m: float = 10.0  # [N s/m] b_g of the fingertip-handle contact
 
@@ -202,7 +210,8 @@ class HandConfig:
             value = getattr(self, name)
             if not low <= value <= high:
                 warnings.warn(f"HandConfig.{name} = {value} is outside the human range "
-                              f"[{low}, {high}] of SPEC 1.5", UserWarning, stacklevel=3)
+                              f"[{low}, {high}] of docs/hardware.md#pantograph", UserWarning,
+                stacklevel=3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,7 +243,7 @@ class HandState:
 
 @dataclass(frozen=True)
 class HumanHand:
-    """The operator's hand tracking a trajectory and grasping the handle (SPEC 1.4-1.5).
+    """The operator's hand tracking a trajectory and grasping the handle (docs/hardware.md).
 
     m xddot = k (r - x) + b (rdot - xdot) + F_h, with the grasp force on the hand
     F_h = k_g (p_E - x) + b_g (v_E - xdot): F_h is the force the handle exerts on the hand,

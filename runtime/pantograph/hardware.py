@@ -1,4 +1,6 @@
-"""Simulated hardware of the Pantograph haptic interface (SPEC 1.5, paper P section IV-A).
+"""Simulated hardware of the Pantograph haptic interface (paper P section IV-A).
+
+See docs/hardware.md#pantograph.
 
 Each device has the interface of its driver (``read`` for a sensor, ``write`` for an actuator)
 and returns a :class:`~haptic_codegen.runtime.pantograph.faults.Sample`; each is configured by a
@@ -92,10 +94,14 @@ class _ScalarDevice:
 
 @dataclass(frozen=True)
 class EncoderConfig:
-    """Incremental optical encoder of one joint (MicroE, TABLE I of paper P; SPEC 1.5)."""
+    """Incremental optical encoder of one joint (MicroE, TABLE I of paper P).
 
-    counts_per_revolution: int = 100_000  # [counts/rev] MicroE, TABLE I of the DOBC paper
-    quadrature_x4: bool = False  # x4 quadrature decoding: 4 x counts_per_revolution (SPEC 1.5)
+    See docs/hardware.md#pantograph.
+    """
+
+    counts_per_revolution: int = 100_000  # [counts/rev] MicroE, TABLE I of paper P
+    # x4 quadrature decoding: 4 x counts_per_revolution (docs/hardware.md#pantograph)
+    quadrature_x4: bool = False
     offset_rad: float = 0.0  # [rad] joint angle at which the counter reads 0 (index/homing)
 
     def __post_init__(self) -> None:
@@ -163,10 +169,11 @@ class Encoder(_ScalarDevice):
 
 @dataclass(frozen=True)
 class DacConfig:
-    """Digital-to-analog converter channel (dSPACE DS2102, paper P section IV-A; SPEC 1.5)."""
+    """Digital-to-analog converter channel (dSPACE DS2102, paper P IV-A; docs/hardware.md)."""
 
-    bits: int = 16  # [bit] DS2102 resolution, SPEC 1.5
-    full_scale_v: float = 10.0  # [V] output range +-full_scale_v, DS2102 via SPEC 1.5
+    bits: int = 16  # [bit] DS2102 resolution, docs/hardware.md#pantograph
+    # [V] output range +-full_scale_v, DS2102 via docs/hardware.md#pantograph
+    full_scale_v: float = 10.0
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
@@ -226,10 +233,11 @@ class Dac(_ScalarDevice):
 
 @dataclass(frozen=True)
 class CurrentAmplifierConfig:
-    """Linear current amplifier I = alpha V (Quanser LCA, paper P section IV-A; SPEC 1.5)."""
+    """Linear current amplifier I = alpha V (Quanser LCA, paper P IV-A; docs/hardware.md)."""
 
-    gain_a_per_v: float = 0.5  # [A/V] alpha, "e.g. 0.5 A/V" in SPEC 1.5
-    current_limit_a: float = 1.5  # [A] continuous current limit of the Maxon RE 25, SPEC 1.5
+    gain_a_per_v: float = 0.5  # [A/V] alpha, "e.g. 0.5 A/V" in docs/hardware.md#pantograph
+    # [A] continuous current limit of the Maxon RE 25, docs/hardware.md#pantograph
+    current_limit_a: float = 1.5
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
@@ -276,19 +284,24 @@ class CurrentAmplifier(_ScalarDevice):
 
 @dataclass(frozen=True)
 class MotorConfig:
-    """Maxon RE 25 and its joint friction (TABLE I of paper P via SPEC 1.5).
+    """Maxon RE 25 and its joint friction (TABLE I of paper P via docs/hardware.md#pantograph).
 
     Kt x I_cont = 24.15 mN m, the datasheet's nominal torque to 0.2 %.
     """
 
-    torque_constant_nm_per_a: float = 16.1e-3  # [N m/A] Maxon RE 25 datasheet via SPEC 1.5
-    nominal_torque_nm: float = 24.2e-3  # [N m] RE 25 datasheet via SPEC 1.5 (stated only)
-    continuous_current_a: float = 1.5  # [A] RE 25 continuous limit, SPEC 1.5 (stated only)
-    # [kg m^2] 9.11 g cm^2, RE 25 datasheet via SPEC 1.5. Stated only: the dynamics model
+    # [N m/A] Maxon RE 25 datasheet via docs/hardware.md#pantograph
+    torque_constant_nm_per_a: float = 16.1e-3
+    # [N m] RE 25 datasheet via docs/hardware.md#pantograph (stated only)
+    nominal_torque_nm: float = 24.2e-3
+    # [A] RE 25 continuous limit, docs/hardware.md#pantograph (stated only)
+    continuous_current_a: float = 1.5
+    # [kg m^2] 9.11 g cm^2, RE 25 datasheet via docs/hardware.md#pantograph. Stated only: the
+    # dynamics model
     # already holds it (parameter I_motor), so Motor does not add it.
     rotor_inertia_kg_m2: float = 9.11e-7
-    viscous_friction_nm_s_per_rad: float = 0.0  # [N m s/rad] b, SPEC 1.5 "default 0"
-    coulomb_friction_nm: float = 0.0  # [N m] tau_c, SPEC 1.5 "default 0"
+    # [N m s/rad] b, docs/hardware.md#pantograph "default 0"
+    viscous_friction_nm_s_per_rad: float = 0.0
+    coulomb_friction_nm: float = 0.0  # [N m] tau_c, docs/hardware.md#pantograph "default 0"
     friction_velocity_scale_rad_s: float = 1e-2  # [rad/s] w_eps of tanh(w / w_eps)
 
     def __post_init__(self) -> None:
@@ -323,7 +336,8 @@ class Motor(_ScalarDevice):
     def friction_torque(self, joint_velocity_rad_s: float) -> float:
         """Torque the friction applies to the joint, opposing its motion [N m].
 
-        tau_f = -(b w + tau_c tanh(w / w_eps)) (smooth Coulomb transition, SPEC 1.5).
+        tau_f = -(b w + tau_c tanh(w / w_eps)) (smooth Coulomb transition,
+        docs/hardware.md#pantograph).
 
         Args:
             joint_velocity_rad_s: Joint velocity w [rad/s].
@@ -346,15 +360,15 @@ class Motor(_ScalarDevice):
 
 @dataclass(frozen=True)
 class ForceSensorConfig:
-    """ATI Nano17-like force sensor at the handle point E (paper P section V-A; SPEC 1.5).
+    """ATI Nano17-like force sensor at the handle point E (paper P section V-A; docs/hardware.md).
 
     The sensor is a stiff spring-damper between E and the point it touches (clamped: it pulls
     as well as pushes); its reading is the force E exerts on that point, in the base frame.
     """
 
-    stiffness_n_per_m: float = 1e4  # [N/m] "a stiff spring (~1e4 N/m)", SPEC 1.5
-    damping_n_s_per_m: float = 2.0  # [N s/m] "light damping", SPEC 1.5
-    resolution_n: float = 1.0 / 320.0  # [N] Nano17 Fx, Fy resolution, SPEC 1.5
+    stiffness_n_per_m: float = 1e4  # [N/m] "a stiff spring (~1e4 N/m)", docs/hardware.md#pantograph
+    damping_n_s_per_m: float = 2.0  # [N s/m] "light damping", docs/hardware.md#pantograph
+    resolution_n: float = 1.0 / 320.0  # [N] Nano17 Fx, Fy resolution, docs/hardware.md#pantograph
     range_n: float = 12.0  # [N] Fx, Fy range of the Nano17 SI-12-0.12 calibration (ATI)
     noise_std_n: float = 0.0  # [N] std of Gaussian noise per axis, before quantisation
     noise_seed: int = 0  # seed of the noise's numpy Generator (reseeded by reset())
@@ -386,7 +400,7 @@ class ForceSensor:
 
     def contact_force(self, handle_position: np.ndarray, handle_velocity: np.ndarray,
                       contact_position: np.ndarray, contact_velocity: np.ndarray) -> np.ndarray:
-        """True force the handle exerts on the contact point (F_h of SPEC 1.4) [N].
+        """True force the handle exerts on the contact point (F_h of docs/models.md#dobc) [N].
 
         F = k (p_E - p_c) + b (v_E - v_c); the handle receives -F.
 

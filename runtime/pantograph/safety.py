@@ -1,4 +1,6 @@
-"""Safety supervision of the Pantograph (SPEC 5): watchdog, workspace and singularity guards.
+"""Safety supervision of the Pantograph: watchdog, workspace and singularity guards.
+
+See docs/hardware.md#safety.
 
 A haptic device pushes on a person, so every fault leaves it in the safe state (zero motor
 current) and is counted:
@@ -13,7 +15,7 @@ current) and is counted:
   the hardware, reported for the user).
 
 A latched watchdog renders zero force until :meth:`Watchdog.reset`, after which the caller
-re-initialises the observer (SPEC 5: observer reset after a fault).
+re-initialises the observer (docs/hardware.md#safety: observer reset after a fault).
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from haptic_codegen.runtime.pantograph.faults import Sample
 
 __all__ = ["FAULT_NAMES", "WORKSPACE_X_M", "WORKSPACE_Y_M", "SafetyConfig", "Watchdog"]
 
-#: The rectangle where all three transmission angles stay >= 30 deg (SPEC 1.2), x and y [m].
+#: The rectangle where all three transmission angles stay >= 30 deg (docs/models.md#kinematics), x
+#: and y [m].
 WORKSPACE_X_M: tuple[float, float] = (-0.087, 0.062)
 WORKSPACE_Y_M: tuple[float, float] = (0.039, 0.101)
 
@@ -38,12 +41,12 @@ FAULT_NAMES: tuple[str, ...] = ("encoder_stale", "encoder_nonfinite", "hand_forc
 
 @dataclass(frozen=True)
 class SafetyConfig:
-    """Limits of the safety supervision (SPEC 1.2 and 5).
+    """Limits of the safety supervision (docs/models.md#kinematics, docs/hardware.md#safety).
 
     Attributes:
         stale_periods: Readings older than this many control periods are stale.
         hand_force_limit_n: Largest admissible interaction force magnitude [N].
-        workspace_x_m: (min, max) of the workspace rectangle in x [m] (SPEC 1.2).
+        workspace_x_m: (min, max) of the workspace rectangle in x [m] (docs/models.md#kinematics).
         workspace_y_m: (min, max) in y [m].
         min_transmission_deg: Smallest admissible transmission angle [deg].
     """

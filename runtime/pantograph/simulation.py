@@ -1,6 +1,7 @@
 """The closed-loop simulation of the Pantograph: devices, controller, plant, safety, log.
 
-One control tick at T (SPEC 1.5, paper P Fig. 5): the encoders read the joint angles (counts),
+One control tick at T (docs/hardware.md#pantograph, paper P Fig. 5): the encoders read the joint
+angles (counts),
 the watchdog and the workspace guard check them, the fused generated control tick computes
 the currents, the DAC (16 bit) and the current amplifier turn them into motor currents, and
 the plant (generated RK4 of the device and the operator's hand) advances T in fixed substeps.
@@ -50,7 +51,7 @@ def _zero_force(_: float, __: np.ndarray | None) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DeviceFaults:
-    """Fault schedules per device (SPEC 5), each optional."""
+    """Fault schedules per device (docs/hardware.md#safety), each optional."""
 
     encoder1: FaultSchedule | None = None
     encoder5: FaultSchedule | None = None
@@ -73,7 +74,8 @@ class SimulationConfig:
         sensor_contact: True to clamp the handle to the Nano17 at the start position.
         plant_step_s: RK4 step of the plant [s] (a divisor of the control period).
         parameters: Pantograph parameter vector (18,).
-        encoder, dac, amplifier, motor, force_sensor: Device configurations (SPEC 1.5).
+        encoder, dac, amplifier, motor, force_sensor: Device configurations
+        (docs/hardware.md#pantograph).
         safety: Watchdog and guard limits.
         stop_outside_workspace: End the run when E leaves the workspace rectangle.
         watchdog_reset_s: When to reset a latched watchdog (an operator's reset), or None.
@@ -181,7 +183,7 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
 
     Args:
         config: The run.
-        faults: Fault schedules of the devices (SPEC 5), or None.
+        faults: Fault schedules of the devices (docs/hardware.md#safety), or None.
         progress: Called as progress(done_ticks, total_ticks) every 1000 ticks.
 
     Returns:
@@ -213,7 +215,7 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
         reset = config.watchdog_reset_s
         if reset is not None and abs(time - reset) < 0.5 * period:
             watchdog.reset()
-            state = initial_state(theta)  # observer reset after the fault (SPEC 5)
+            state = initial_state(theta)  # observer reset after the fault (docs/hardware.md#safety)
         usable = watchdog.check_encoders(samples, time)
         position = transmission = None
         if usable:

@@ -1,1 +1,4 @@
-"""The simulated user study of paper T (SPEC 2.5): measures, statistics, study runner."""
+"""The simulated user study of paper T: measures, statistics, study runner.
+
+See docs/experiments.md#paper-t.
+"""

@@ -1,4 +1,6 @@
-"""Statistics and figures of a simulated study (SPEC 2.5; paper T section V-D, Figs. 12-13).
+"""Statistics and figures of a simulated study (paper T section V-D, Figs. 12-13).
+
+See docs/experiments.md#paper-t.
 
 Excluded trials (lost tracking, fingers closed before lifting, dropped) are counted and left
 out; each subject's valid trials are averaged; the 4 groups' subject means go to a one-way

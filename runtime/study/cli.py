@@ -1,4 +1,6 @@
-"""``haptic-codegen study run --out DIR``: the simulated user study of paper T (SPEC 2.5).
+"""``haptic-codegen study run --out DIR``: the simulated user study of paper T.
+
+See docs/experiments.md#paper-t.
 
 Writes ``DIR/trials.csv`` (one row per trial, appended as trials finish, so an interrupted
 study resumes), ``DIR/summary.json`` (F, p and d per measure, pairwise Tukey results,

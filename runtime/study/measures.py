@@ -1,14 +1,17 @@
-"""Performance measures of one trial of the user study (eqs. 25-28 of paper T; SPEC 2.5).
+"""Performance measures of one trial of the user study (eqs. 25-28 of paper T).
+
+See docs/experiments.md#paper-t.
 
 Paper T (section V-C) rates a pick-and-place trial by the mean and the maximum relative
-(grip) force (eq. 25), a power-based effort (eq. 26), a work (eq. 27) and the absement of the
-object's height (eq. 28), after a 2nd-order Butterworth low-pass at 6 Hz. Each measure is
+(grip) force (paper T eq. 25), a power-based effort (paper T eq. 26), a work (paper T eq. 27) and
+the absement of the
+object's height (paper T eq. 28), after a 2nd-order Butterworth low-pass at 6 Hz. Each measure is
 computed in two forms, chosen by ``form``:
 
 - ``"paper"``: the equation as printed, with its frame and sampling dependences;
 - ``"invariant"``: a variant that does not depend on the choice of the world frame (origin
   and orientation) nor on the sampling. Where the printed form already is origin-independent
-  (eqs. 25-27 take no position), the variant removes the remaining frame or sampling
+  (paper T eqs. 25-27 take no position), the variant removes the remaining frame or sampling
   dependence; each function's docstring says exactly what differs.
 
 The measures are independent of the simulation: they take sampled time series (time [s],
@@ -55,7 +58,8 @@ Form = Literal["paper", "invariant"]
 CUTOFF_HZ = 6.0
 FILTER_ORDER = 2
 
-#: The five measures of eqs. 25-28, as named in TrialMeasures (the study statistics use these).
+#: The five measures of paper T eqs. 25-28, as named in TrialMeasures (the study statistics use
+#: these).
 MEASURE_NAMES = ("mean_relative_force", "max_relative_force", "power_effort", "work", "absement")
 
 _FORMS = ("paper", "invariant")
@@ -237,7 +241,7 @@ def mean_relative_force(
 def max_relative_force(
     time: ArrayLike, relative_force: ArrayLike, *, form: Form = "paper", force_axis: int = 1
 ) -> float:
-    """Maximum relative force f_r,y^max = max(f_r,y) (paper T, after eq. 25).
+    """Maximum relative force f_r,y^max = max(f_r,y) (paper T, after paper T eq. 25).
 
     The paper takes it over the lifting stage: pass that stage's samples (or use
     :func:`trial_measures` with ``lifting_window``).
@@ -308,7 +312,8 @@ def work(
 
     Pass the manipulation stage's samples (T = t_n - t_1 is its duration).
 
-    - ``"paper"``: P of eq. 26 is one number per stage, so the integral is P T (computed as the
+    - ``"paper"``: P of paper T eq. 26 is one number per stage, so the integral is P T (computed as
+    the
       trapezoidal integral of the constant P).
     - ``"invariant"``: integral ||pdot(t)|| ||f_m(t)|| dt, the integral of the instantaneous
       product (= T times the invariant effort). Both forms are origin-independent.
@@ -384,7 +389,7 @@ class TrialMeasures:
     absement: float  # [m s] eq. 28 as printed (absolute height), manipulation window
     absement_invariant: float  # [m s] of the height change from the window's start
     duration_s: float  # [s] whole trial
-    manipulation_duration_s: float  # [s] T of eqs. 27-28
+    manipulation_duration_s: float  # [s] T of paper T eqs. 27-28
     sample_rate_hz: float  # [Hz] actual sample rate used by the filter
 
     def value(self, measure: str, form: Form = "paper") -> float:
@@ -443,7 +448,8 @@ def trial_measures(
         measured_force: f_m, shape (n,) or (n, d) [N].
         position: Object position x_c, shape (n,) (height) or (n, d) [m].
         lifting_window: (t0, t1) of the lifting stage for the maximum force [s]; None: all.
-        manipulation_window: (t0, t1) of the manipulation stage for eqs. 26-28 [s]; None: all.
+        manipulation_window: (t0, t1) of the manipulation stage for paper T eqs. 26-28 [s]; None:
+            all.
         force_axis: Column of an (n, d) ``relative_force`` that is paper T's y axis.
         vertical_axis: Column of an (n, d) ``position`` that is the vertical axis.
         cutoff_hz: Filter cut-off [Hz]; None skips the filter.

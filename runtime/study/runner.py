@@ -1,4 +1,6 @@
-"""The simulated user study of paper T (SPEC 2.5; issue 6 item 3): resumable and parallel.
+"""The simulated user study of paper T (issue 6 item 3): resumable and parallel.
+
+See docs/experiments.md#paper-t.
 
 4 feedback groups (NF, DF, CF, BF) x subjects x trials. Every subject's parameters are drawn
 from a seeded distribution (:class:`SubjectParameters`), every trial gets its own seed from

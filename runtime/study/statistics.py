@@ -1,4 +1,4 @@
-"""Statistics of the user study of paper T (section V-C/D; SPEC 2.5).
+"""Statistics of the user study of paper T (section V-C/D; docs/experiments.md#paper-t).
 
 Trials are reduced to per-subject means, the four feedback groups (NF, DF, CF, BF; 12
 subjects each in paper T) are compared by a one-way ANOVA (F(3, 44)), a Tukey-Kramer post hoc
@@ -284,7 +284,7 @@ class PrintedFTest:
 #: Every F/p pair printed in paper T (section V-D, "Results of the user study"; all F3,44).
 PAPER_T_F_TESTS: tuple[PrintedFTest, ...] = (
     PrintedFTest(
-        "mean relative force (eq. 25)", "sec. V-D, paragraph 1, Fig. 12(a)",
+        "mean relative force (paper T eq. 25)", "sec. V-D, paragraph 1, Fig. 12(a)",
         "4.2416", 3, 44, "p = 0.0102", "1.22",
         "DF vs BF significant; DF vs CF and NF vs DF, CF not significant",
     ),
@@ -294,17 +294,17 @@ PAPER_T_F_TESTS: tuple[PrintedFTest, ...] = (
         "DF and CF differ significantly from NF and BF",
     ),
     PrintedFTest(
-        "power-based effort (eq. 26)", "sec. V-D, paragraph 3, Fig. 12(c)",
+        "power-based effort (paper T eq. 26)", "sec. V-D, paragraph 3, Fig. 12(c)",
         "8.1643", 3, 44, "p = 0.0002", "1.494",
         "pairs marked in Fig. 12(c) only; sec. VI: DF and CF below NF and BF",
     ),
     PrintedFTest(
-        "work / energy (eq. 27)", "sec. V-D, paragraph 3, Fig. 12(d)",
+        "work / energy (paper T eq. 27)", "sec. V-D, paragraph 3, Fig. 12(d)",
         "3.7666", 3, 44, "p = 0.0172", "1.108",
         "pairs marked in Fig. 12(d) only; sec. VI: DF significantly lowest",
     ),
     PrintedFTest(
-        "absement of x_c,z (eq. 28)", "sec. V-D, paragraph 4, Fig. 12(e)",
+        "absement of x_c,z (paper T eq. 28)", "sec. V-D, paragraph 4, Fig. 12(e)",
         "3.9804", 3, 44, "p = 0.0136", "1.271",
         "DF vs BF significant",
     ),

@@ -4,13 +4,13 @@
 :class:`~haptic_codegen.runtime.study.runner.TrialRecord`: it runs
 :func:`haptic_codegen.runtime.team.pick_and_place.
 study_trial` for the group's feedback type with the subject's parameters and the trial's
-seed, computes the measures of eqs. 25-28
+seed, computes the measures of paper T eqs. 25-28
 (:func:`haptic_codegen.runtime.study.measures.trial_measures`,
 the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
 analysis"), in this order of precedence:
 
 * ``lost_tracking``: the marker tracking was lost (the hold-then-stop policy stopped
-  commanding, SPEC 5);
+  commanding, docs/hardware.md#safety);
 * ``closed_before_lifting``: thumb and index were too close (connected) before the lift: the
   measured virtual-object radius collapsed to the fingers-touching radius, or the operator's
   fingers touched while closing;

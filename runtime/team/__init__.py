@@ -1,1 +1,4 @@
-"""Runtime of the robot-team teleoperation (SPEC 2): allocator, operator side, arms, experiments."""
+"""Runtime of the robot-team teleoperation: allocator, operator side, arms, experiments.
+
+See docs/models.md#team.
+"""

@@ -1,11 +1,14 @@
-r"""QP-based thimble-force allocator (SPEC 2.4; the design card's "QP-based allocator").
+r"""QP-based thimble-force allocator (the design card's "QP-based allocator").
+
+See docs/models.md#allocator.
 
 Each of the n_t thimbles renders one force F_i (3,) [N] in its own thimble frame {t_i}
-(z pushing into the finger pad, x and y shear). The feedback mapping of the team paper
-(eqs. 21-24 of the team paper, corrected in SPEC 2.3) gives the desired forces F*_i; the
+(z pushing into the finger pad, x and y shear). The feedback mapping of paper T
+(paper T eqs. 21-24, corrected in docs/models.md#operator) gives the desired forces F*_i; the
 device cannot render all of them: the pad force is limited, ``0 <= F_z,i <= f_max``, and the
-platform tilts at most tilt_max (~30 deg, SPEC 2.3), ``|F_x,i|, |F_y,i| <= tan(tilt_max)
-F_z,i`` (the tilt angles alpha, beta of eq. 24 are atan(F_x/F_z), atan(F_y/F_z)).
+platform tilts at most tilt_max (~30 deg, docs/models.md#operator), ``|F_x,i|, |F_y,i| <=
+tan(tilt_max)
+F_z,i`` (the tilt angles alpha, beta of paper T eq. 24 are atan(F_x/F_z), atan(F_y/F_z)).
 
 With R_i (3, 3) the rotation of {t_i} to the common hand frame {h} and p_i (3,) [m] the
 contact point of thimble i in {h}, the net wrench the hand feels is
@@ -29,7 +32,7 @@ one finger onto the other. The QP is solved by OSQP through its own API (set up 
 and P updated per tick, warm-started; :mod:`haptic_codegen.runtime.team.allocator_backends`) or
 through
 qpsolvers; on a failed solve the allocator falls back to :func:`scaled_fallback`, always
-within the limits, and counts it (SPEC 5).
+within the limits, and counts it (docs/hardware.md#safety).
 """
 
 from __future__ import annotations
@@ -79,10 +82,10 @@ _SKEW_BASIS = np.array([[0, 0, 0, 0, 0, -1, 0, 1, 0],
 
 @dataclass(frozen=True)
 class AllocatorConfig:
-    """Settings of the allocator (SPEC 2.4).
+    """Settings of the allocator (docs/models.md#allocator).
 
     Attributes:
-        n_thimbles: Number of thimbles n_t (2 in the team paper: thumb and index).
+        n_thimbles: Number of thimbles n_t (2 in paper T: thumb and index).
         f_max_n: Device limit of the pad force F_z [N].
         tilt_max_deg: Largest platform tilt [deg]; the shear limit is tan(tilt_max) F_z.
         distance_weight: w_d > 0, weight of ||F - F*||^2 [1/N^2, relative].
@@ -187,7 +190,8 @@ def wrench_matrix(rotations: np.ndarray, contact_points: np.ndarray) -> np.ndarr
 def naive_clipping(desired: np.ndarray, f_max_n: float, tan_tilt: float) -> np.ndarray:
     """Clip F_z to [0, f_max], then each shear component to [-t F_z, t F_z].
 
-    The baseline the QP must beat on net-wrench error (SPEC 2.4). Plain Python floats: for
+    The baseline the QP must beat on net-wrench error (docs/models.md#allocator). Plain Python
+    floats: for
     a few thimbles this is several times faster than numpy's ``clip``.
 
     Args:
@@ -251,7 +255,7 @@ def limit_violation(forces: np.ndarray, f_max_n: float, tan_tilt: float) -> floa
 
 
 class Allocator:
-    """Thimble-force allocator: one QP per tick, solver set up once (SPEC 2.4).
+    """Thimble-force allocator: one QP per tick, solver set up once (docs/models.md#allocator).
 
     Attributes:
         config: The settings.
@@ -260,7 +264,8 @@ class Allocator:
         solves: Calls of :meth:`solve`.
         fallbacks: Solves that used :func:`scaled_fallback`.
         closed_form: Solves answered by F* itself (within the limits, no solver call).
-        status_counts: Status string -> number of solves with it (SPEC 5: faults counted).
+        status_counts: Status string -> number of solves with it (docs/hardware.md#safety: faults
+            counted).
         polish_failures: OSQP solves whose polishing failed (accuracy ~ eps; 0 otherwise).
 
     Example:
@@ -327,7 +332,7 @@ class Allocator:
 
         Args:
             desired: F* (n_t, 3) [N], desired force of each thimble in its frame (from the
-                feedback mapping, eqs. 21-24 of the team paper).
+                feedback mapping, paper T eqs. 21-24).
             rotations: R_i (n_t, 3, 3), rotation of each thimble frame to the hand frame.
             contact_points: p_i (n_t, 3) [m], contact point of each thimble in the hand frame.
 

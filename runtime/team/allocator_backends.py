@@ -1,4 +1,6 @@
-r"""QP backends of the thimble-force allocator (SPEC 2.4): OSQP direct and qpsolvers.
+r"""QP backends of the thimble-force allocator: OSQP direct and qpsolvers.
+
+See docs/models.md#allocator.
 
 Both solve the same problem, in OSQP's form [Stellato2020]_:
 

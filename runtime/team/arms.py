@@ -1,6 +1,7 @@
 """Simulated KUKA LWR 4+ arms of the team: layout, joint servo, dynamics, wrench estimate, IK.
 
-Each arm is the rigid-body model of the generated functions (SPEC 2.2) mounted upright at a
+Each arm is the rigid-body model of the generated functions (docs/models.md#arms) mounted upright
+at a
 base pose (a position and a yaw about the world z axis, so that the generated gravity, along
 -z of the base, is along -z of the world):
 
@@ -29,7 +30,8 @@ in world components, and J the geometric flange Jacobian [linear; angular] rotat
 bases 1.1 m apart along world x, the grasp 0.55 m in front of each base (module constants).
 
 Rotations: :func:`rotation_from_vector` (Rodrigues) and :func:`rotation_vector` (its
-inverse, the log map) of a rotation vector phi (3,) [rad], S(a) b = a x b (SPEC 2.1).
+inverse, the log map) of a rotation vector phi (3,) [rad], S(a) b = a x b
+(docs/conventions.md#team).
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ _EYE3 = np.eye(3)
 
 
 def skew(a: np.ndarray) -> np.ndarray:
-    """Cross-product matrix S(a), S(a) b = a x b (SPEC 2.1).
+    """Cross-product matrix S(a), S(a) b = a x b (docs/conventions.md#team).
 
     Args:
         a: Vector, shape (3,).
@@ -234,7 +236,7 @@ class ArmConfig:
             raise InputShapeError("ArmConfig", "home_joint_positions_rad", home.shape, (7,))
         if np.any(np.abs(home) > lwr4.POSITION_LIMITS) or not np.all(np.isfinite(home)):
             raise ConfigurationError("home_joint_positions_rad", tuple(home),
-                                     "finite angles within the joint limits (SPEC 2.2)")
+                                     "finite angles within the joint limits (docs/models.md#arms)")
         if len(self.base_position_m) != 3:
             raise InputShapeError("ArmConfig", "base_position_m", (len(self.base_position_m),),
                                   (3,))

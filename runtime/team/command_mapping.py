@@ -1,7 +1,8 @@
 """Command mapping: tracked fingertips -> subtask velocity references (paper T eqs. 16-20).
 
 The operator "grasps" a virtual object (paper T section IV-A, Fig. 3): the minimum enclosing
-sphere of the tracked fingertips p_i^h (SPEC 2.3), centre c_vo, radius r_vo. Per fresh
+sphere of the tracked fingertips p_i^h (docs/models.md#operator), centre c_vo, radius r_vo. Per
+fresh
 motion-capture frame (period dt = the difference of the capture timestamps):
 
 * centre velocity cdot_vo = (c_vo,k - c_vo,k-1) / dt [m/s];
@@ -15,18 +16,18 @@ motion-capture frame (period dt = the difference of the capture timestamps):
   exact for a rigid motion up to the unobservable part: with two fingertips d = p_1 - p_2
   it is (d x ddot) / |d|^2, the rotation of the line, with no component along d (a roll about
   the line between the fingertips cannot be seen from two markers; use the hand-back markers
-  and :func:`virtual_object_twist`, eq. 17, for it);
+  and :func:`virtual_object_twist`, paper T eq. 17, for it);
 * signed radius rate rdot_vo = (r_vo,k - r_vo,k-1) / dt [m/s], positive when the fingers
-  open. Paper T eq. 19 takes max_i |pdot_r,i|, a norm, which is never negative, so it cannot
-  command opening (SPEC 2.1); with two fingertips rdot_vo = d . ddot / (2 |d|).
+  open. Paper T paper T eq. 19 takes max_i |pdot_r,i|, a norm, which is never negative, so it cannot
+  command opening (docs/conventions.md#team); with two fingertips rdot_vo = d . ddot / (2 |d|).
 
 These pass a first-order low-pass filter (cut-off ``velocity_filter_hz``), a dead band (the
 norm is shrunk by the band: continuous, zero inside it) and the workspace scaling, and give
-(SPEC 2.1 conventions, world components):
+(docs/conventions.md#team conventions, world components):
 
-* cooperative twist v_c^d = [s_t cdot_vo; s_w omega_vo] (6,) (eq. 18 with the scaling the
-  brief asks for; s_t = s_w = 1 is eq. 18 as printed);
-* relative twist v_r^d = s_r rdot_vo J_r,t n (6(N-1),) (eq. 20): J_r,t n stacks, per robot
+* cooperative twist v_c^d = [s_t cdot_vo; s_w omega_vo] (6,) (paper T eq. 18 with the scaling the
+  brief asks for; s_t = s_w = 1 is paper T eq. 18 as printed);
+* relative twist v_r^d = s_r rdot_vo J_r,t n (6(N-1),) (paper T eq. 20): J_r,t n stacks, per robot
   pair (i, i+1), n_i - n_{i+1} in the translation rows (J_r,t = [I, -I] blocks, the
   translation part of J_sr acting on translations) and zeros in the rotation rows (the
   relative orientation is held). n_i is the unit OUTWARD normal of the object's surface at
@@ -35,7 +36,8 @@ norm is shrunk by the band: continuous, zero inside it) and the workspace scalin
 
 Finally each block (cooperative translation, cooperative rotation, each relative pair) is
 rate limited: the change of the block between two frames has a norm <= limit dt (direction
-preserving). A held frame (a marker lost, SPEC 5) commands a zero hand velocity (the held
+preserving). A held frame (a marker lost, docs/hardware.md#safety) commands a zero hand velocity
+(the held
 positions do not move), which the filter and the rate limit ramp down; a stop (the hold
 timeout of :class:`~haptic_codegen.runtime.team.mocap.HoldThenStop`) sets both twists to zero at
 once and
@@ -117,7 +119,7 @@ def _sphere_through(points: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def minimum_enclosing_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Minimum enclosing sphere of n points: the virtual object of paper T (SPEC 2.3, Fig. 3).
+    """Minimum enclosing sphere of n points: the virtual object of paper T (Fig. 3; docs/models.md).
 
     Welzl's algorithm in its incremental (move-through) form: the sphere of the first i
     points is grown by forcing each outside point onto the boundary, with up to 4 boundary
@@ -203,8 +205,10 @@ def configuration_angular_velocity(positions: np.ndarray, velocities: np.ndarray
 def virtual_object_twist(hand_twist: np.ndarray, offset_to_object: np.ndarray) -> np.ndarray:
     """Twist of the virtual object rigidly attached to the hand (paper T eq. 17, corrected).
 
-    v_vo = [I S^T(r_h,vo); 0 I] v_b, i.e. pdot_vo = pdot_b + omega_b x r_h,vo (SPEC 2.1: the
-    paper prints S(r_h,vo), which has the wrong sign), with q_vo constant in the hand (eq. 16).
+    v_vo = [I S^T(r_h,vo); 0 I] v_b, i.e. pdot_vo = pdot_b + omega_b x r_h,vo
+    (docs/conventions.md#team: the
+    paper prints S(r_h,vo), which has the wrong sign), with q_vo constant in the hand (paper T eq.
+    16).
 
     Args:
         hand_twist: v_b = [pdot_b; omega_b] (6,), world components [m/s; rad/s].
@@ -230,7 +234,7 @@ def virtual_object_twist(hand_twist: np.ndarray, offset_to_object: np.ndarray) -
 def normals_from_positions(robot_positions: np.ndarray) -> np.ndarray:
     """Outward contact normals estimated as n_i = (p_i - pbar) / |p_i - pbar|.
 
-    A stand-in for the known surface normals of eq. 20 when the object is not modelled:
+    A stand-in for the known surface normals of paper T eq. 20 when the object is not modelled:
     exact for two robots on opposite faces of a box, both facing its centre.
 
     Args:
@@ -257,7 +261,7 @@ def normals_from_positions(robot_positions: np.ndarray) -> np.ndarray:
 
 
 def relative_translation_directions(normals: np.ndarray) -> np.ndarray:
-    """J_r,t n of eq. 20: per consecutive pair (i, i+1), n_i - n_{i+1}, stacked (3(N-1),).
+    """J_r,t n of paper T eq. 20: per consecutive pair (i, i+1), n_i - n_{i+1}, stacked (3(N-1),).
 
     Args:
         normals: (N, 3) unit outward contact normals n_i, world components, N >= 2.
@@ -280,9 +284,9 @@ class CommandMappingConfig:
     """
 
     robots: int = 2  # N, robots in the team (paper T: two KUKA LWR 4+)
-    translation_scale: float = 1.0  # [1] s_t, hand -> team workspace scaling of eq. 18
-    rotation_scale: float = 1.0  # [1] s_w, angular velocity scaling of eq. 18
-    radius_scale: float = 1.0  # [1] s_r of eq. 20
+    translation_scale: float = 1.0  # [1] s_t, hand -> team workspace scaling of paper T eq. 18
+    rotation_scale: float = 1.0  # [1] s_w, angular velocity scaling of paper T eq. 18
+    radius_scale: float = 1.0  # [1] s_r of paper T eq. 20
     velocity_filter_hz: float = 2.0  # [Hz] first-order low-pass cut-off; 0 disables (ASSUMED)
     # dead bands (ASSUMED): about the 99th percentile of the filtered rates of a still hand
     # under 0.2 mm marker noise at 100 Hz, fingertips 80 mm apart (5.8 mm/s, 0.13 rad/s,
@@ -319,8 +323,8 @@ class TeamCommand:
 
     Attributes:
         time_s: Capture time of the frame [s].
-        cooperative_twist: v_c^d (6,) [m/s; rad/s], world components (eq. 18).
-        relative_twist: v_r^d (6(N-1),) [m/s; rad/s], world components (eq. 20).
+        cooperative_twist: v_c^d (6,) [m/s; rad/s], world components (paper T eq. 18).
+        relative_twist: v_r^d (6(N-1),) [m/s; rad/s], world components (paper T eq. 20).
         centre: Virtual-object centre c_vo (3,) [m], world (held value when not fresh).
         radius_m: Virtual-object radius r_vo [m].
         centre_velocity: Filtered, dead-banded cdot_vo (3,) [m/s] (hand side, unscaled).
@@ -396,7 +400,7 @@ class CommandMapping:
             normals: (N, 3) outward contact normals n_i at the robots, world (normalised
                 here), e.g. :func:`normals_from_positions`.
             fresh: Every fingertip was measured in this frame (False: some are held).
-            commanding: False = stop commanding (the hold timeout of SPEC 5); the
+            commanding: False = stop commanding (the hold timeout of docs/hardware.md#safety); the
                 fingertips and normals are then not used (NaN allowed) and the centre and
                 radius of the result are NaN.
 
@@ -450,7 +454,7 @@ class CommandMapping:
         return self._output(time_s, centre, radius, commanding=True, limited=limited)
 
     def follow(self, held: HeldFrame, normals: np.ndarray) -> TeamCommand:
-        """:meth:`update` from the hold-then-stop policy's output (SPEC 5).
+        """:meth:`update` from the hold-then-stop policy's output (docs/hardware.md#safety).
 
         Args:
             held: The policy's frame (its positions are the fingertips, in marker order).

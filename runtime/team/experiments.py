@@ -1,4 +1,6 @@
-"""Paper T's experiments (i)-(iii) without the operator (SPEC 2.5, section V-B) and a slip test.
+"""Paper T's experiments (i)-(iii) without the operator (section V-B) and a slip test.
+
+See docs/experiments.md#paper-t.
 
 (i) cooperative translation v_c^d = a sin(2 pi f t), a = [0, 0.07, 0.07] m/s,
     f = [0, 1/16, 1/8] Hz, the box held (paper: mean error [2.3, 8.0]e-5 m/s, Fig. 7);
@@ -7,7 +9,7 @@
     the grip, hold (v_r^d = 0), then a manipulation phase with the motion of (i) (overshoot
     3.2e-2 m/s, manipulation-phase error 2.6e-3 m/s, grip plateau ~24 N, Figs. 9-10);
 slip test: pads held kinematically lift the box at 20 N, then release the grip at 2 N/s until
-    it slips (SPEC 2.2: ~9 N).
+    it slips (docs/models.md#arms: ~9 N).
 
 "Mean error" is ambiguous in the paper; the summaries report the mean of |error| (the
 conservative reading, ``*_error_mean_*``) and the mean of the signed error
@@ -262,7 +264,8 @@ def slip_test(grip_n: float = 20.0, release_rate_n_per_s: float = 2.0, lift_m: f
     lift it ``lift_m`` (raised-cosine speed, peak 0.1 m/s) and hold 0.3 s. Phase 3: the grip
     falls at ``release_rate_n_per_s``. The onset is the first step at which the box slides down past
     the pads faster than ``slip_speed_mps``. Metrics: ``slip_onset_grip_N`` (mean pad normal
-    force at the onset; SPEC 2.2: ~9 N), ``lift_slip_m`` (largest box motion relative to the
+    force at the onset; docs/models.md#arms: ~9 N), ``lift_slip_m`` (largest box motion relative to
+    the
     pads while lifting at 20 N, elastic deflection included), ``lift_pads_slipped`` (whether
     a pad point reached the friction limit then: the 20 N grip lifts safely),
     ``object_drops``.

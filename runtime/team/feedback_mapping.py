@@ -1,6 +1,7 @@
 """Feedback mapping: robot-team wrenches -> fingertip thimble forces and poses (paper T 21-24).
 
-Slave side (SPEC 2.1 conventions, world components). The measured wrenches h = [h_1; ...;
+Slave side (docs/conventions.md#team conventions, world components). The measured wrenches h =
+[h_1; ...;
 h_N] (6N,) of the robots are, by default, the wrenches each end effector applies TO THE OBJECT
 (for a held 1 kg box f_c,z = +9.81 N); ``wrenches_act_on="robot"`` takes the reaction (an
 estimate of the external wrench on each arm) and negates it. With p_c the centroid of the
@@ -10,45 +11,49 @@ end effectors and r_i = p_i - p_c, the generated ``n{N}_subtask_wrenches`` gives
 
 h_c (6,) the cooperative (external: weight, inertia) wrench about p_c and h_r (6(N-1),) the
 relative (internal, grip) wrenches; f_r is the translational part of the pair with the largest
-norm (eq. 23's argmax) and |f_r| the grip force. M defaults to the identity (SPEC 2.1,
+norm (paper T eq. 23's argmax) and |f_r| the grip force. M defaults to the identity
+(docs/conventions.md#team,
 Remark 3); pass the team's Cartesian inertia for the weighted projection.
 
 Master side, M_f fingertips p_i^h, virtual object = their minimum enclosing sphere (centre
 c_vo), r_i,vo = p_i^h - c_vo:
 
-* eq. 21: h^h = s_h h^m with s_h = f^h_max / f^m_max = 4.7 / 30 (paper T section V-A);
-* eq. 22 with s_h (SPEC 2.1: the paper's eq. 22 misses it): the fingertip wrenches that apply
+* paper T eq. 21: h^h = s_h h^m with s_h = f^h_max / f^m_max = 4.7 / 30 (paper T section V-A);
+* paper T eq. 22 with s_h (docs/conventions.md#team: the paper's paper T eq. 22 misses it): the
+fingertip wrenches that apply
   s_h h_c to the virtual object, by the pseudo-inverse of the master grasp matrix
   P_c^hT = [I 0 ... I 0; S(r_1,vo) I ... S(r_M,vo) I] (6, 6 M_f) (``grasp_model="wrench"``,
   as printed; the force rows are kept, the fingertip torques dropped because a thimble
   renders forces only) or of the point-contact grasp matrix [I ... I; S(r_1,vo) ... S(r_M,vo)]
   (6, 3 M_f) (``grasp_model="force"``). The force ON finger i is minus its share (the virtual
   object pushes back): the weight of a held object is felt pulling down;
-* eq. 23: the internal part, on every finger, along the line between the fingertips (for
+* paper T eq. 23: the internal part, on every finger, along the line between the fingertips (for
   M_f > 2, along r_i,vo), pushing into the pad, of magnitude (paper T section V-C):
-    DF (dynamic relative feedback): s_h |f_r| / M_f (eq. 23 as printed);
+    DF (dynamic relative feedback): s_h |f_r| / M_f (paper T eq. 23 as printed);
     CF (constant relative feedback): s_h 20 N if |f_r| >= 20 N, else 0;
     BF (binary feedback): s_h 7 N if |f_r| >= 7 N, else 0;
     NF (no feedback): 0, and no external part either (nothing is rendered);
   the external part is added to DF, CF and BF unless ``include_external`` is False (the
   paper's user study rendered the relative force only).
-* eq. 24, thimble frame {t} of finger i (z into the pad, see
+* paper T eq. 24, thimble frame {t} of finger i (z into the pad, see
   :mod:`haptic_codegen.runtime.team.thimble_device`; rotations world <- {t} given, or built by
   :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
-    TiltMapping.TOTAL_FORCE (default, SPEC 2.3): the platform's push direction along the
+    TiltMapping.TOTAL_FORCE (default, docs/models.md#operator): the platform's push direction along
+    the
     TOTAL finger force, tilt clamped to +-30 deg keeping its azimuth, displacement
     d = k_t F_i,z (the normal component), clipped to the stroke; F_i,z <= 0 (a pull the
     platform cannot render) gives the rest pose;
-    TiltMapping.LITERAL (eq. 24 as printed): alpha = atan(f_e,x / f_e,z),
+    TiltMapping.LITERAL (paper T eq. 24 as printed): alpha = atan(f_e,x / f_e,z),
     beta = atan(f_e,y / f_e,z) of the EXTERNAL part in {t}, d = k_t |f_i| of the internal
     part, not clamped. In the paper's own grasp the object weight is shear on the pads,
-    f_e,z ~ 0 and alpha, beta -> +-90 deg: the mapping is ill-posed (SPEC 2.3).
+    f_e,z ~ 0 and alpha, beta -> +-90 deg: the mapping is ill-posed (docs/models.md#operator).
   Eq. 24's tilt alpha (from the x shear) is, in the kinematics' convention, a pitch and beta
   (y shear) a roll: pose = (roll, pitch) = (-beta, -alpha), the small-angle inverse of the
   push direction u_t(roll, pitch). Eq. 24's s_h is applied once: our forces already carry
-  s_h from eq. 21 (the paper's eq. 23 force does not).
+  s_h from paper T eq. 21 (the paper's paper T eq. 23 force does not).
 
-The desired forces F_i (M_f, 3) in {t} are the input of the QP allocator (SPEC 2.4); the poses
+The desired forces F_i (M_f, 3) in {t} are the input of the QP allocator
+(docs/models.md#allocator); the poses
 (roll, pitch, displacement) are the closed-form command of each thimble.
 
 ASSUMPTIONS: the wrench sign convention above, p_c = the centroid of the end effectors, and the
@@ -99,7 +104,7 @@ _SUBTASK_WRENCHES: dict[int, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
 
 
 class FeedbackType(Enum):
-    """The feedback types of paper T's user study (section V-C; SPEC 2.3)."""
+    """The feedback types of paper T's user study (section V-C; docs/models.md#operator)."""
 
     NF = "no feedback"
     DF = "dynamic relative feedback"
@@ -108,10 +113,10 @@ class FeedbackType(Enum):
 
 
 class TiltMapping(Enum):
-    """How eq. 24's platform tilt is obtained (module docstring)."""
+    """How paper T eq. 24's platform tilt is obtained (module docstring)."""
 
     TOTAL_FORCE = "total_force"  # default: along the total finger force, clamped
-    LITERAL = "literal"  # eq. 24 as printed: shear / normal of the external part
+    LITERAL = "literal"  # paper T eq. 24 as printed: shear / normal of the external part
 
 
 def _require(name: str, value: float, ok: bool, expected: str) -> None:
@@ -145,16 +150,16 @@ class FeedbackMappingConfig:
     """
 
     feedback_type: FeedbackType = FeedbackType.DF  # paper T section V-C
-    tilt_mapping: TiltMapping = TiltMapping.TOTAL_FORCE  # SPEC 2.3 default
+    tilt_mapping: TiltMapping = TiltMapping.TOTAL_FORCE  # docs/models.md#operator default
     robots: int = 2  # N (2 or 3: the generated subtask wrenches)
-    force_scale: float = SCALE_HAND  # [1] s_h, eq. 21: 4.7 / 30 (paper T section V-A)
+    force_scale: float = SCALE_HAND  # [1] s_h, paper T eq. 21: 4.7 / 30 (paper T section V-A)
     compliance_m_per_n: float = 0.002  # [m/N] k_t, eq. 24: 2 mm/N (paper T, its [33])
-    include_external: bool = True  # add eq. 22's part (False: the paper's study)
-    grasp_model: Literal["wrench", "force"] = "wrench"  # eq. 22 as printed / point contacts
+    include_external: bool = True  # add paper T eq. 22's part (False: the paper's study)
+    grasp_model: Literal["wrench", "force"] = "wrench"  # paper T eq. 22 as printed / point contacts
     wrenches_act_on: Literal["object", "robot"] = "object"  # body the measured h_i acts on
     constant_cue_n: float = 20.0  # [N] CF threshold and level (paper T section V-C)
     binary_cue_n: float = 7.0  # [N] BF threshold and level (paper T section V-C)
-    tilt_max_rad: float = TILT_MAX  # [rad] device tilt limit, 30 deg (SPEC 2.3)
+    tilt_max_rad: float = TILT_MAX  # [rad] device tilt limit, 30 deg (docs/models.md#operator)
     displacement_range_m: tuple[float, float] = DISPLACEMENT_RANGE  # [m] device stroke
     along_finger: tuple[float, float, float] = (1.0, 0.0, 0.0)  # world x_t guess (ASSUMED)
 
@@ -197,18 +202,18 @@ class FeedbackCommand:
     """The feedback of one tick (arrays are read-only; M_f fingertips, N robots).
 
     Attributes:
-        cooperative_wrench: h_c (6,) [N; N m], world, about p_c (eq. 14).
-        relative_wrench: h_r (6(N-1),) [N; N m], world (eq. 14).
-        relative_force: f_r (3,) [N], world: the relative force of largest norm (eq. 23).
+        cooperative_wrench: h_c (6,) [N; N m], world, about p_c (paper T eq. 14).
+        relative_wrench: h_r (6(N-1),) [N; N m], world (paper T eq. 14).
+        relative_force: f_r (3,) [N], world: the relative force of largest norm (paper T eq. 23).
         grip_force_n: |f_r| [N].
         cue_active: The internal part is non-zero (CF/BF: the threshold is crossed).
         finger_forces: (M_f, 3) force on each finger [N], world.
         thimble_forces: (M_f, 3) the same in each thimble frame {t} [N]: the allocator's F*.
-        external_forces: (M_f, 3) its eq. 22 part in {t} [N].
-        internal_forces: (M_f, 3) its eq. 23 part in {t} [N].
+        external_forces: (M_f, 3) its paper T eq. 22 part in {t} [N].
+        internal_forces: (M_f, 3) its paper T eq. 23 part in {t} [N].
         platform_poses: (M_f, 3) (roll [rad], pitch [rad], displacement [m]) per thimble.
         tilt_limited: (M_f,) bool, the default mapping saturated tilt or displacement.
-        paper_angles: (M_f, 2) eq. 24's (alpha, beta) as printed [rad] (diagnostic).
+        paper_angles: (M_f, 2) paper T eq. 24's (alpha, beta) as printed [rad] (diagnostic).
     """
 
     cooperative_wrench: np.ndarray
@@ -271,7 +276,7 @@ def literal_tilt_angles(force: np.ndarray) -> tuple[float, float]:
     """Eq. 24 of paper T as printed: alpha = atan(f_x / f_z), beta = atan(f_y / f_z).
 
     With f_z = 0 the ratio is infinite: +-pi/2 by the sign of the shear (0 for no shear),
-    the limit the paper's grasp reaches (SPEC 2.3).
+    the limit the paper's grasp reaches (docs/models.md#operator).
 
     Args:
         force: (3,) the external force in the thimble frame {t} [N].
@@ -302,7 +307,7 @@ class FeedbackMapping:
         self._subtask_wrenches = _SUBTASK_WRENCHES[robots]
 
     def internal_magnitude(self, grip_force_n: float, fingers: int) -> float:
-        """Per-finger internal force magnitude [N] for the feedback type (eq. 23; V-C).
+        """Per-finger internal force magnitude [N] for the feedback type (paper T eq. 23; V-C).
 
         Args:
             grip_force_n: |f_r| [N].
@@ -362,7 +367,8 @@ class FeedbackMapping:
         strongest = int(np.argmax(np.linalg.norm(pair_forces, axis=1)))
         relative_force = pair_forces[strongest]
         grip = float(np.linalg.norm(relative_force))
-        # ---- master side: eq. 22 (external) and eq. 23 (internal), world components
+        # ---- master side: paper T eq. 22 (external) and paper T eq. 23 (internal), world
+        # components
         centre, _ = minimum_enclosing_sphere(points)
         arms = points - centre
         external = np.zeros((fingers, 3))
@@ -397,7 +403,7 @@ class FeedbackMapping:
             _frozen(angles))
 
     def _distribute(self, wrench: np.ndarray, arms: np.ndarray) -> np.ndarray:
-        """Fingertip forces (M_f, 3) applying ``wrench`` (6,) to the virtual object (eq. 22)."""
+        """Forces (M_f, 3) applying ``wrench`` (6,) to the virtual object (paper T eq. 22)."""
         fingers = len(arms)
         skews = np.zeros((fingers, 3, 3))
         skews[:, 0, 1], skews[:, 0, 2], skews[:, 1, 2] = -arms[:, 2], arms[:, 1], -arms[:, 0]

@@ -1,4 +1,6 @@
-"""The grasped 1 kg box: a free rigid body on compliant frictional patch contacts (SPEC 2.2).
+"""The grasped 1 kg box: a free rigid body on compliant frictional patch contacts.
+
+See docs/models.md#arms.
 
 The box (6 DoF, gravity -9.81 m/s^2 along world z) touches
 
@@ -48,7 +50,7 @@ __all__ = [
 ]
 
 GRAVITY_MPS2 = 9.81  # [m/s^2], along -z of the world
-#: Grip (pad normal) force below which the 1 kg box slips (SPEC 2.2) [N].
+#: Grip (pad normal) force below which the 1 kg box slips (docs/models.md#arms) [N].
 SLIP_ONSET_GRIP_N = 9.0
 #: mu = m g / (2 F_slip) for the 1 kg box on two pads (module docstring) [1].
 GRIP_FRICTION_COEFFICIENT = 1.0 * GRAVITY_MPS2 / (2.0 * SLIP_ONSET_GRIP_N)

@@ -1,7 +1,7 @@
 r"""Position-based impedance of the cooperative and relative subtasks (eq. 15 of paper T).
 
 Each subtask s (cooperative c, or relative r of a robot pair) follows the desired error
-dynamics of eq. 15 with the signs of SPEC 2.1,
+dynamics of paper T eq. 15 with the signs of docs/conventions.md#team,
 
 .. math::
 
@@ -9,13 +9,15 @@ dynamics of eq. 15 with the signs of SPEC 2.1,
 
 M_s = blockdiag(m I_3, I I_3), D_s = blockdiag(d_t I_3, d_r I_3) (TABLE I), h^K the stiffness
 wrench: k (p - p^d) for the translation and Caccavale's quaternion torque
-2 E^T(eta, eps) kappa eps, E = eta I - S(eps) (SPEC 2.2) for the orientation error (eta, eps)
-of x_s relative to x_s^d. h^m_s is the measured subtask wrench of eq. 14, [h_c; h_r] = P_s^T h.
+2 E^T(eta, eps) kappa eps, E = eta I - S(eps) (docs/models.md#arms) for the orientation error (eta,
+eps)
+of x_s relative to x_s^d. h^m_s is the measured subtask wrench of paper T eq. 14, [h_c; h_r] =
+P_s^T h.
 
 Position-based (admittance) form: the controller integrates the error e = x_s - x_s^d of a
 *compliant reference* x_s from the measured wrench and outputs the reference twist
-v_s = v_s^d + edot, which the team's projection (eq. 11) and the arms' IK and joint servos
-track. v_s^d and its rate drop out of the error dynamics, so vdot^d (SPEC 2.1: "keep
+v_s = v_s^d + edot, which the team's projection (paper T eq. 11) and the arms' IK and joint servos
+track. v_s^d and its rate drop out of the error dynamics, so vdot^d (docs/conventions.md#team: "keep
 vdot_r^d") is honoured exactly.
 
 Discretisation: for the translation the error dynamics are linear, M ë + D ė + K e = h,
@@ -24,7 +26,7 @@ For the orientation the error is the rotation vector phi (the quaternion is exp(
 propagated by the same exact map of I phi'' + d_r phi' + kappa phi = t + (kappa phi - t^K),
 the bracket (the quaternion torque's departure from kappa phi, O(|phi|^3)) held over the step.
 
-Desired inertias (not given in paper T; SPEC 2.2): m = 10 kg and I = 0.2 kg m^2. Every
+Desired inertias (not given in paper T; docs/models.md#arms): m = 10 kg and I = 0.2 kg m^2. Every
 subtask is then overdamped, d^2 > 4 m k: 200^2 = 40000 > 20000 (cooperative), 300^2 = 90000 >
 20000 (relative) and 5^2 = 25 > 4 x 0.2 x 15 = 12 (rotation); the slowest poles are
 -2.93 rad/s (cooperative), -1.77 rad/s (relative) and -3.49 rad/s (rotation), none faster
@@ -118,11 +120,12 @@ def quaternion_error_torque(eta: float, eps: np.ndarray, stiffness: float | np.n
                             ) -> np.ndarray:
     """Caccavale's rotational stiffness torque 2 E^T(eta, eps) K eps, E = eta I - S(eps).
 
-    The torque of the h^K term of eq. 15 (SPEC 2.2) for the orientation error (eta, eps) of
+    The torque of the h^K term of paper T eq. 15 (docs/models.md#arms) for the orientation error
+    (eta, eps) of
     the actual frame relative to the desired one: for an error of theta about a unit axis u
     and K = kappa I it is kappa sin(theta) u (the gradient of the potential
     2 kappa |eps|^2 = kappa (1 - cos theta)), pushing the error back when it sits on the
-    left-hand side of eq. 15.
+    left-hand side of paper T eq. 15.
 
     Args:
         eta: Scalar part of the error quaternion [1].

@@ -1,8 +1,12 @@
-"""Simulated marker-based motion capture (Qualisys-like) and its dropout policy (SPEC 2.3, 5).
+"""Simulated marker-based motion capture (Qualisys-like) and its dropout policy.
+
+See docs/models.md#operator, docs/hardware.md#safety.
 
 Paper T (section V-A) tracks the operator with Qualisys: one marker on each thimble (thumb and
-index fingertips) and four on the back of the hand, at 0.1 kHz. SPEC 2.3 asks for 100 Hz,
-6-10 ms latency, 0.1-0.3 mm noise and marker dropouts; SPEC 5 for "motion-capture dropout ->
+index fingertips) and four on the back of the hand, at 0.1 kHz. docs/models.md#operator asks for
+100 Hz,
+6-10 ms latency, 0.1-0.3 mm noise and marker dropouts; docs/hardware.md#safety for "motion-capture
+dropout ->
 hold, then stop commanding after a timeout".
 
 :class:`MotionCapture` is driven by the simulation with the TRUE marker positions at any rate
@@ -24,7 +28,8 @@ hold, then stop commanding after a timeout".
   simulation step h, the delivery is late by less than h (call at >= 1 kHz for a 1 ms
   resolution).
 
-:class:`HoldThenStop` is the operator-side policy of SPEC 5: a lost marker's last valid position
+:class:`HoldThenStop` is the operator-side policy of docs/hardware.md#safety: a lost marker's last
+valid position
 is held; once any marker's held value is older than ``timeout_s`` (100 ms by default) it
 reports "stop commanding" until every marker is valid again. It counts the events.
 """
@@ -71,16 +76,17 @@ def _frozen(array: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MocapConfig:
-    """The simulated motion-capture system (SPEC 2.3; paper T section V-A).
+    """The simulated motion-capture system (docs/models.md#operator; paper T section V-A).
 
     Raises:
         ConfigurationError: a bad field (named in the message).
     """
 
     marker_names: tuple[str, ...] = ("thumb", "index")  # thimble markers, paper T section V-A
-    rate_hz: float = 100.0  # [Hz] frame rate: "0.1 kHz", paper T section V-A; SPEC 2.3
-    latency_s: float = 0.008  # [s] capture-to-delivery delay; SPEC 2.3: 6-10 ms
-    noise_std_m: float = 0.0002  # [m] per coordinate; SPEC 2.3: 0.1-0.3 mm
+    # [Hz] frame rate: "0.1 kHz", paper T section V-A; docs/models.md#operator
+    rate_hz: float = 100.0
+    latency_s: float = 0.008  # [s] capture-to-delivery delay; docs/models.md#operator: 6-10 ms
+    noise_std_m: float = 0.0002  # [m] per coordinate; docs/models.md#operator: 0.1-0.3 mm
     dropout_rate_hz: float = 0.0  # [1/s] random dropout onsets per marker; 0 = none
     dropout_mean_duration_s: float = 0.05  # [s] mean random dropout length (ASSUMED)
     seed: int = 0  # seed of the noise and dropout generator
@@ -94,9 +100,9 @@ class MocapConfig:
                                      "a non-empty tuple of distinct marker names (str)")
         _require("rate_hz", self.rate_hz, self.rate_hz > 0.0, "> 0 Hz (Qualisys: 100 Hz)")
         _require("latency_s", self.latency_s, 0.0 <= self.latency_s <= 1.0,
-                 "in [0, 1] s (SPEC 2.3: 6-10 ms)")
+                 "in [0, 1] s (docs/models.md#operator: 6-10 ms)")
         _require("noise_std_m", self.noise_std_m, self.noise_std_m >= 0.0,
-                 ">= 0 m (SPEC 2.3: 0.1-0.3 mm)")
+                 ">= 0 m (docs/models.md#operator: 0.1-0.3 mm)")
         _require("dropout_rate_hz", self.dropout_rate_hz, self.dropout_rate_hz >= 0.0,
                  ">= 0 onsets per second")
         _require("dropout_mean_duration_s", self.dropout_mean_duration_s,
@@ -254,13 +260,14 @@ class MotionCapture:
 
 @dataclass(frozen=True)
 class HoldConfig:
-    """The dropout policy of SPEC 5 ("hold, then stop commanding after a timeout").
+    """The dropout policy of docs/hardware.md#safety ("hold, then stop commanding after a timeout").
 
     Raises:
         ConfigurationError: a bad field (named in the message).
     """
 
-    timeout_s: float = 0.1  # [s] age of a held marker beyond which commanding stops (SPEC 5)
+    # [s] age of a held marker beyond which commanding stops (docs/hardware.md#safety)
+    timeout_s: float = 0.1
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
@@ -281,7 +288,7 @@ class HeldFrame:
         age_s: (markers,) evaluation time minus the capture time of each position [s]
             (inf for a marker never seen).
         commanding: Every marker seen and no age beyond the timeout: the operator may
-            command the team. False = "stop commanding" (SPEC 5).
+            command the team. False = "stop commanding" (docs/hardware.md#safety).
     """
 
     time_s: float
@@ -302,7 +309,8 @@ class HoldThenStop:
     Attributes:
         counts: ``holds`` (episodes in which some marker is held; one per episode),
             ``held_frames`` (frames with a held marker), ``stops`` (commanding -> stopped
-            transitions, the SPEC 5 fault), ``resumes`` (stopped -> commanding after a stop).
+            transitions, the docs/hardware.md#safety fault), ``resumes`` (stopped -> commanding
+            after a stop).
 
     Raises:
         ConfigurationError: ``markers`` not an integer >= 1.

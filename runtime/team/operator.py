@@ -1,4 +1,6 @@
-"""A simulated human operator for paper T's pick-and-place (section V-B (iv), V-C; SPEC 2.5).
+"""A simulated human operator for paper T's pick-and-place (section V-B (iv), V-C).
+
+See docs/experiments.md#paper-t.
 
 The operator wears two thimbles (thumb, index) tracked by the motion capture and commands the
 team through the virtual object (:mod:`haptic_codegen.runtime.team.command_mapping`): the centre of
@@ -102,7 +104,7 @@ class OperatorConfig:
     pad_gap_m: float = 0.008  # [m] true gap of each pad to its box face at the start
     gap_estimate_std_m: float = 0.002  # [m] visual error of the gap (NF, BF)
     relative_stiffness_n_per_m: float = 500.0  # [N/m] k of the relative impedance (TABLE I)
-    radius_scale: float = 2.0  # [1] s_r of the command mapping (eq. 20)
+    radius_scale: float = 2.0  # [1] s_r of the command mapping (paper T eq. 20)
     safe_grip_n: float = 20.0  # [N] "20 N lifts it safely" (paper T section V-C)
     feedback_excess: float = 0.35  # [1] e_0: first-trial excess over F_safe with a cue
     no_feedback_excess: float = 0.7  # [1] e_nf: squeeze margin without force information
@@ -121,7 +123,7 @@ class OperatorConfig:
     settle_after_place_s: float = 0.2  # [s] SETTLE duration
     release_m: float = 0.03  # [m] aperture opening at the release
     release_s: float = 0.4  # [s] release duration
-    force_scale: float = SCALE_HAND  # [1] s_h (eq. 21), for the felt targets
+    force_scale: float = SCALE_HAND  # [1] s_h (paper T eq. 21), for the felt targets
     constant_cue_n: float = 20.0  # [N] CF threshold (section V-C)
     binary_cue_n: float = 7.0  # [N] BF threshold (section V-C)
     cue_detection_n: float = 0.3  # [N] felt force that counts as "cue felt"
@@ -206,7 +208,7 @@ class Operator:
             1.0 - 2.0 * config.radius_dead_band_m_s / self.closing_speed_m_s, 0.1)
         self._nf_closure_m = (2.0 * gap_estimate + self.goal_grip_n / k) / transmission
         self._bf_extra_m = max(self.goal_grip_n - config.binary_cue_n, 0.0) / (k * transmission)
-        self.felt_target_n = 0.5 * config.force_scale * self.goal_grip_n  # DF (eq. 23)
+        self.felt_target_n = 0.5 * config.force_scale * self.goal_grip_n  # DF (paper T eq. 23)
         self._speed = parameters.speed_mps
         self.phase = Phase.REACH
         self.phase_times: dict[Phase, float] = {Phase.REACH: 0.0}

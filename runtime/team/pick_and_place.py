@@ -1,15 +1,18 @@
-"""Experiment (iv) of paper T: pick and place with the operator in the loop (SPEC 2.5).
+"""Experiment (iv) of paper T: pick and place with the operator in the loop.
+
+See docs/experiments.md#paper-t.
 
 The full teleoperation loop, per control tick of the team (1 kHz, paper T section V-A), with
 the operator side at its own rates:
 
     Operator (true fingertips, :mod:`haptic_codegen.runtime.team.operator`)
-      -> MotionCapture (100 Hz, latency, noise, dropouts) -> HoldThenStop (SPEC 5)
-      -> CommandMapping (eqs. 16-20: v_c^d, v_r^d, held between frames)
+      -> MotionCapture (100 Hz, latency, noise, dropouts) -> HoldThenStop (docs/hardware.md#safety)
+      -> CommandMapping (paper T eqs. 16-20: v_c^d, v_r^d, held between frames)
       -> TeamSimulation.tick (arms, box; its ``config.command`` reads the held references)
-      -> estimated wrenches [h_c; h_r] (the tick's log row) -> FeedbackMapping (eqs. 21-24,
+      -> estimated wrenches [h_c; h_r] (the tick's log row) -> FeedbackMapping (paper T eqs. 21-24,
          the group's type; the study renders the relative part only, section V-C)
-      -> Allocator (QP, SPEC 2.4) -> platform poses -> ThimbleDevice (100 Hz link, servos,
+      -> Allocator (QP, docs/models.md#allocator) -> platform poses -> ThimbleDevice (100 Hz link,
+      servos,
          pad) -> the force rendered on the index pad -> the operator's grasp reaction.
 
 The feedback chain runs at the link's 100 Hz (one packet slot per 10 ms; computing it at
@@ -99,10 +102,10 @@ class LoopConfig:
         tail_s: Logged time after DONE [s].
         mocap: Motion capture (its seed is replaced by one derived from ``seed``).
         mocap_faults: Scheduled marker dropouts (e.g. a dropout longer than the timeout).
-        hold: The hold-then-stop policy (100 ms timeout, SPEC 5).
+        hold: The hold-then-stop policy (100 ms timeout, docs/hardware.md#safety).
         mapping: The command mapping (s_r = 2: ASSUMED, see the operator's radius_scale).
         link: The wireless link to each thimble (its seed derived from ``seed``).
-        include_external: Render eq. 22's external part too (False: the study's relative
+        include_external: Render paper T eq. 22's external part too (False: the study's relative
             feedback only, paper T section V-C).
         operator: The task and motor model of the operator.
         thimble_every: Control ticks per thimble-device step (1: the device at 1 kHz).
@@ -310,7 +313,7 @@ def _feedback(simulation: TeamSimulation, positions: np.ndarray, log: RunLog, ro
     h_s = np.concatenate([log["coop_force_estimate"][row], log["coop_torque_estimate"][row],
                           log["relative_force_estimate"][row],
                           log["relative_torque_estimate"][row]])
-    h = np.linalg.solve(P_s.T, h_s)  # [h_c; h_r] = P_s^T h (eq. 14)
+    h = np.linalg.solve(P_s.T, h_s)  # [h_c; h_r] = P_s^T h (paper T eq. 14)
     rendered = feedback.update(h, positions, fingertips, inertia=M)
     rotations = thimble_rotations(fingertips)
     contact_points = fingertips - fingertips.mean(axis=0)
@@ -438,8 +441,8 @@ class TrialSeries:
             (the sign of paper T Fig. 11).
         velocity: (n, 3) object (cooperative) velocity v_c [m/s], world.
         measured_force: (n, 6) measured forces [f_c; f_r] [N] (the robots' force estimates
-            in subtask coordinates, eq. 14).
-        position: (n, 3) box centre [m], world (z: height above the floor, eq. 28).
+            in subtask coordinates, paper T eq. 14).
+        position: (n, 3) box centre [m], world (z: height above the floor, paper T eq. 28).
         lifting_window: (start of CLOSE, end of LIFT) [s], or None if not reached.
         manipulation_window: (start of LIFT, end of PLACE) [s], or None if not reached.
         lost_tracking: The hold-then-stop policy stopped commanding at least once.

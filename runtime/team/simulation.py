@@ -1,4 +1,6 @@
-"""Closed-loop simulation of the robot team holding the box (SPEC 2.1-2.2, paper T section III).
+"""Closed-loop simulation of the robot team holding the box (paper T section III).
+
+See docs/conventions.md#team.
 
 One 1 kHz control tick (paper T section V-A):
 
@@ -6,12 +8,13 @@ One 1 kHz control tick (paper T section V-A):
    stacked block-diagonally, M = blockdiag(Lambda_1, ..., Lambda_N), and the wrench estimates
    h_hat_i from the joint-torque sensors (:meth:`Arm.estimate_wrench`, seeded noise, the
    inertial term from the backward difference of the joint rates);
-2. project (generated team functions): [v_c; v_r] = P_s^-1 v (eq. 11) and [h_c; h_r] =
-   P_s^T h_hat (eq. 14), with r_i = p_i - p_c, p_c the centroid of the flanges;
-3. impedance (eq. 15, :class:`SubtaskImpedance`): the compliant reference twists
+2. project (generated team functions): [v_c; v_r] = P_s^-1 v (paper T eq. 11) and [h_c; h_r] =
+   P_s^T h_hat (paper T eq. 14), with r_i = p_i - p_c, p_c the centroid of the flanges;
+3. impedance (paper T eq. 15, :class:`SubtaskImpedance`): the compliant reference twists
    v_c,ref = v_c^d + edot_c (world) and v_r,ref = v_r^d + R_i edot_r for each pair (i, i+1)
    (the relative error lives in the frame of robot i's reference flange);
-4. compose: v_ref = P_s [v_c,ref; v_r,ref] (eq. 11, P_sr inertia-weighted, eq. 12), with the
+4. compose: v_ref = P_s [v_c,ref; v_r,ref] (paper T eq. 11, P_sr inertia-weighted, paper T eq. 12),
+with the
    offsets of the reference flanges; integrate the reference flange poses;
 5. resolved-rate IK to joint references (clipped to the joint limits, counted), joint servo
    torques (clipped to the torque limits, counted), held over the period;
@@ -148,7 +151,7 @@ class TeamSimulationConfig:
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """The log, the fault counts (SPEC 5) and whether the run stopped early.
+    """The log, the fault counts (docs/hardware.md#safety) and whether the run stopped early.
 
     Fault counts: ``torque_limit`` and ``joint_limit`` (control ticks x arms whose torque or
     joint reference was clipped), ``object_drop`` (drops of the box), ``pad_slip_ticks``

@@ -1,4 +1,6 @@
-"""The wearable 3-DoF fingertip thimble: servos, cables, FSR 400, wireless link (SPEC 2.3, 5).
+"""The wearable 3-DoF fingertip thimble: servos, cables, FSR 400, wireless link.
+
+See docs/models.md#operator, docs/hardware.md#safety.
 
 Paper T section V-A (Fig. 6): three motors pull three cables attached to the vertices of a
 platform under the finger pad, giving roll, pitch and displacement; an FSR 400 measures the
@@ -9,7 +11,8 @@ Frames. The kinematics (``haptic_codegen.generated.native.thimble``,
 frame {b}: z from the base (nail side) through the finger towards the platform, x along the
 finger; pose x = (roll, pitch, displacement), platform orientation R = R_y(pitch) R_x(roll),
 displacement > 0 pulls the platform into the pad. Forces are given in the thimble frame {t}
-of SPEC 2.4 (at the FSR, point H of Fig. 6), z pushing INTO the pad: {t} is {b} turned by pi
+of docs/models.md#allocator (at the FSR, point H of Fig. 6), z pushing INTO the pad: {t} is {b}
+turned by pi
 about x (x_t = x_b, y_t = -y_b, z_t = -z_b). The platform pushes the pad along
 -R z_b, in {t}
 
@@ -21,7 +24,8 @@ Model of :class:`ThimbleDevice` (each piece configurable):
 
 * link: commands travel over a :class:`WirelessLink` (100 Hz slots, latency, jitter, seeded
   Bernoulli packet loss, scheduled outages); the device keeps the newest packet;
-* safety (SPEC 5): when no packet arrived for ``link_timeout_s`` (100 ms), the target becomes
+* safety (docs/hardware.md#safety): when no packet arrived for ``link_timeout_s`` (100 ms), the
+target becomes
   rest (the zero pose); counted once per loss episode; the next packet resumes;
 * firmware: the received pose is saturated to the tilt and displacement range (counted);
 * servos: position servos on the cable lengths l = cable_lengths(pose) with a slew limit
@@ -78,7 +82,7 @@ __all__ = [
     "saturate_pose",
 ]
 
-#: Largest platform tilt [rad] (30 deg, SPEC 2.3;
+#: Largest platform tilt [rad] (30 deg, docs/models.md#operator;
 #: ``haptic_codegen.generated.native.thimble.TILT_MAX``).
 TILT_MAX: float = float(thimble.TILT_MAX[0])
 #: Displacement range [m] (0 to 8 mm,
@@ -320,17 +324,19 @@ class WirelessLink(Generic[T]):
 
 @dataclass(frozen=True)
 class FsrConfig:
-    """The FSR 400 contact sensor at point H (paper T Fig. 6; SPEC 2.3).
+    """The FSR 400 contact sensor at point H (paper T Fig. 6; docs/models.md#operator).
 
     Raises:
         ConfigurationError: a bad field (named in the message).
     """
 
-    threshold_n: float = 0.2  # [N] actuation force: open circuit below (SPEC 2.3: ~0.2 N)
+    # [N] actuation force: open circuit below (docs/models.md#operator: ~0.2 N)
+    threshold_n: float = 0.2
     exponent: float = 0.9  # [1] conductance ~ F^exponent, R ~ F^-0.9 (FSR 400 curve)
     reference_force_n: float = 1.0  # [N] F_ref of the power law
     reference_resistance_ohm: float = 10e3  # [ohm] R at F_ref (ASSUMED, datasheet order)
-    hysteresis: float = 0.10  # [1] loading reads (1 - h), unloading (1 + h) x nominal (SPEC)
+    # [1] loading reads (1 - h), unloading (1 + h) x nominal (docs/models.md#operator)
+    hysteresis: float = 0.10
     hysteresis_width_n: float = 0.2  # [N] force reversal that switches branch fully (ASSUMED)
 
     def __post_init__(self) -> None:
@@ -373,7 +379,7 @@ class ForceSensingResistor:
     estimate inverts the nominal law (what a calibrated driver reports).
 
     Args:
-        config: The sensor; default FSR 400 figures of SPEC 2.3.
+        config: The sensor; default FSR 400 figures of docs/models.md#operator.
     """
 
     def __init__(self, config: FsrConfig | None = None) -> None:
@@ -414,7 +420,7 @@ class ForceSensingResistor:
 
 @dataclass(frozen=True)
 class ThimbleDeviceConfig:
-    """The thimble's servos, pad and safety (SPEC 2.3, 5).
+    """The thimble's servos, pad and safety (docs/models.md#operator, docs/hardware.md#safety).
 
     Raises:
         ConfigurationError: a bad field (named in the message).
@@ -425,8 +431,8 @@ class ThimbleDeviceConfig:
     spool_radius_m: float = 0.005  # [m] cable spool radius (ASSUMED)
     pad_compliance_m_per_n: float = 0.002  # [m/N] k_t, paper T eq. 24 (its [33])
     contact_offset_m: float = 0.0  # [m] displacement at first pad contact (ASSUMED 0)
-    link_timeout_s: float = 0.1  # [s] no packet for longer -> rest (SPEC 5)
-    tilt_max_rad: float = TILT_MAX  # [rad] 30 deg, SPEC 2.3
+    link_timeout_s: float = 0.1  # [s] no packet for longer -> rest (docs/hardware.md#safety)
+    tilt_max_rad: float = TILT_MAX  # [rad] 30 deg, docs/models.md#operator
     displacement_range_m: tuple[float, float] = DISPLACEMENT_RANGE  # [m] 0-8 mm (assumed)
 
     def __post_init__(self) -> None:
@@ -497,7 +503,8 @@ class ThimbleDevice:
         fsr: The contact sensor (a default :class:`ForceSensingResistor` if None).
 
     Attributes:
-        counts: ``link_loss`` (SPEC 5 fault: episodes of the timeout), ``command_saturated``
+        counts: ``link_loss`` (docs/hardware.md#safety fault: episodes of the timeout),
+            ``command_saturated``
             (received commands saturated by the firmware), ``packets`` (received).
     """
 
