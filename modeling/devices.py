@@ -30,7 +30,7 @@ import numpy as np
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling.lagrange import joint_space_model
 from haptic_codegen.modeling.linalg import spd_inverse, spd_solve
-from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport
+from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, exported
 from haptic_codegen.modeling.rigid_body import (
     RigidBodyTree,
     TipFrame,
@@ -257,11 +257,7 @@ def device_export(model: DeviceModel) -> SystemExport:
     def export(quantity: str, summary: str, reference: str,
                inputs: tuple[tuple[Port, ca.SX], ...], output: tuple[Port, ca.SX],
                hint: str) -> ExportedFunction:
-        return ExportedFunction(
-            system=model.name, quantity=quantity, summary=summary, reference=reference,
-            inputs=tuple(port for port, _ in inputs), outputs=(output[0],),
-            input_symbols=tuple(symbol for _, symbol in inputs),
-            output_expressions=(output[1],), domain_hint=hint)
+        return exported(model.name, quantity, summary, reference, inputs, (output,), hint)
 
     featherstone = "Featherstone, Rigid Body Dynamics Algorithms"
     functions = (

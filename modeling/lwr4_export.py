@@ -12,7 +12,13 @@ from haptic_codegen.modeling.lwr4 import (
     POSITION_LIMITS,
     TORQUE_LIMITS,
 )
-from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, register_system
+from haptic_codegen.modeling.registry import (
+    ExportedFunction,
+    Port,
+    SystemExport,
+    exported,
+    register_system,
+)
 from haptic_codegen.modeling.serial_arm import SerialArmSymbols, build_serial_arm
 
 __all__ = ["lwr4_export"]
@@ -35,12 +41,7 @@ def _functions(model: SerialArmSymbols, suffix: str, extra: tuple[tuple[Port, ca
     def export(quantity: str, summary: str, reference: str,
                inputs: tuple[tuple[Port, ca.SX], ...], output: tuple[Port, ca.SX],
                hint: str) -> ExportedFunction:
-        return ExportedFunction(
-            system="lwr4", quantity=quantity + suffix, summary=summary, reference=reference,
-            inputs=tuple(port for port, _ in inputs), outputs=(output[0],),
-            input_symbols=tuple(symbol for _, symbol in inputs),
-            output_expressions=(output[1],), domain_hint=hint,
-        )
+        return exported("lwr4", quantity + suffix, summary, reference, inputs, (output,), hint)
 
     q, qdot = (_Q, model.q), (_QDOT, model.qdot)
     functions = []

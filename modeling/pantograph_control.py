@@ -44,6 +44,7 @@ from typing import Literal
 import casadi as ca
 
 from haptic_codegen.modeling.pantograph import PantographSymbols
+from haptic_codegen.modeling.pantograph_layouts import CONTROL_GAINS, CONTROL_STATE
 
 __all__ = [
     "GAIN_NAMES",
@@ -62,28 +63,12 @@ ObserverName = Literal["printed", "corrected", "momentum"]
 LAWS: tuple[LawName, ...] = ("none", "coriolis", "literal", "inertia")
 OBSERVERS: tuple[ObserverName, ...] = ("printed", "corrected", "momentum")
 
-#: Slices of the controller state vector, by name (each entry 2 long, base frame or joints).
-STATE_LAYOUT: dict[str, slice] = {
-    "theta_previous": slice(0, 2),  # [rad] last measured motor angles
-    "thetadot_estimate": slice(2, 4),  # [rad/s] filtered motor rates
-    "velocity_previous": slice(4, 6),  # [m/s] last task velocity estimate
-    "acceleration_estimate": slice(6, 8),  # [m/s^2] filtered task acceleration
-    "observer_state": slice(8, 10),  # [N] z of paper P eq. 22, or sigma [N s] of the momentum form
-    "applied_force_previous": slice(10, 12),  # [N] J^-T K_t I of the last tick
-    "inertia_force_previous": slice(12, 14),  # [N] F_inertia of the last tick (literal law)
-    "force_estimate_previous": slice(14, 16),  # [N] F_hat_h of the last tick
-}
-STATE_SIZE = 16
+#: Slices of the controller state vector, by name (layout pantograph.control_state).
+STATE_LAYOUT: dict[str, slice] = CONTROL_STATE.slices()
+STATE_SIZE = CONTROL_STATE.size
 
-#: Gains vector of the tick, in this order.
-GAIN_NAMES: tuple[str, ...] = (
-    "control_period_s",  # T [s]
-    "observer_gain_radps",  # g [rad/s]
-    "velocity_cutoff_hz",  # f_v [Hz]
-    "acceleration_cutoff_hz",  # f_a [Hz]
-    "torque_constant_nm_per_a",  # K_t [N m/A]
-    "current_limit_a",  # I_max [A]
-)
+#: Gains vector of the tick, in this order (layout pantograph.control_gains).
+GAIN_NAMES: tuple[str, ...] = CONTROL_GAINS.names
 
 
 @dataclass(frozen=True)

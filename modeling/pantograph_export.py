@@ -19,6 +19,15 @@ from haptic_codegen.modeling.pantograph_control import (
     ObserverName,
     build_control_tick,
 )
+from haptic_codegen.modeling.pantograph_layouts import (
+    CONTROL_GAINS,
+    CONTROL_STATE,
+    LOOP_HARDWARE,
+    LOOP_STATE,
+    PARAMETERS,
+    PLANT_ENVIRONMENT,
+    PLANT_STATE,
+)
 from haptic_codegen.modeling.pantograph_loop import (
     HARDWARE_NAMES,
     LOOP_STATE_SIZE,
@@ -249,4 +258,7 @@ def pantograph_export() -> SystemExport:
         summary="Generated Pantograph model (docs/models.md#pantograph): kinematics, M_n, C_n.",
         functions=functions,
         constants=constants,
+        layouts=(PARAMETERS, CONTROL_STATE, CONTROL_GAINS, PLANT_STATE, PLANT_ENVIRONMENT,
+                 LOOP_HARDWARE, LOOP_STATE),
+        variants={"PantographLaw": LAWS, "PantographObserver": OBSERVERS},
     )

@@ -19,28 +19,17 @@ import casadi as ca
 
 from haptic_codegen.modeling.pantograph import PantographSymbols
 from haptic_codegen.modeling.pantograph_control import STATE_SIZE, build_control_tick
+from haptic_codegen.modeling.pantograph_layouts import LOOP_HARDWARE, LOOP_STATE
 from haptic_codegen.modeling.pantograph_plant import build_plant_step
 
 __all__ = ["HARDWARE_NAMES", "LOOP_STATE_SIZE", "PLANT_SUBSTEPS", "LoopSymbols",
            "build_closed_loop_tick"]
 
 PLANT_SUBSTEPS = 4  # RK4 steps per control period (250 us at 1 kHz)
-LOOP_STATE_SIZE = 8 + STATE_SIZE + 1  # plant, controller, latch
+LOOP_STATE_SIZE = LOOP_STATE.size  # plant, controller, latch (layout pantograph.loop_state)
 
-#: Hardware and safety vector of the closed-loop tick, in this order.
-HARDWARE_NAMES: tuple[str, ...] = (
-    "encoder_counts_per_turn",
-    "dac_step_v",
-    "dac_half_range_codes",  # 2^(bits - 1)
-    "amplifier_gain_a_per_v",
-    "amplifier_limit_a",
-    "workspace_x_min_m",
-    "workspace_x_max_m",
-    "workspace_y_min_m",
-    "workspace_y_max_m",
-    "min_transmission_rad",
-    "hand_force_limit_n",
-)
+#: Hardware and safety vector of the closed-loop tick (layout pantograph.loop_hardware).
+HARDWARE_NAMES: tuple[str, ...] = LOOP_HARDWARE.names
 
 
 @dataclass(frozen=True)
@@ -102,7 +91,9 @@ def build_closed_loop_tick(model: PantographSymbols) -> LoopSymbols:
     h = {name: hardware[i] for i, name in enumerate(HARDWARE_NAMES)}
     force_reference = ca.SX.sym("force_reference", 2)
     hand_reference = ca.SX.sym("hand_reference", 4)
-    plant_state, controller_state, latched = state[0:8], state[8:8 + STATE_SIZE], state[-1]
+    parts = LOOP_STATE.slices()
+    plant_state, controller_state = state[parts["plant"]], state[parts["controller"]]
+    latched = state[parts["latched"]]
     p = model.parameters
 
     theta = ca.vertcat(*[_quantise_angle(plant_state[i], h["encoder_counts_per_turn"])

@@ -23,26 +23,12 @@ from dataclasses import dataclass
 import casadi as ca
 
 from haptic_codegen.modeling.pantograph import PantographSymbols
+from haptic_codegen.modeling.pantograph_layouts import PLANT_ENVIRONMENT
 
 __all__ = ["ENVIRONMENT_NAMES", "PlantSymbols", "build_plant_step"]
 
-#: Environment vector of the plant step, in this order.
-ENVIRONMENT_NAMES: tuple[str, ...] = (
-    "hand_engaged",  # 0 or 1
-    "hand_mass_kg",
-    "hand_stiffness_n_per_m",  # to the reference trajectory
-    "hand_damping_n_s_per_m",
-    "grasp_stiffness_n_per_m",  # hand-handle coupling
-    "grasp_damping_n_s_per_m",
-    "sensor_engaged",  # 0 or 1
-    "sensor_stiffness_n_per_m",
-    "sensor_damping_n_s_per_m",
-    "sensor_anchor_x_m",
-    "sensor_anchor_y_m",
-    "viscous_friction_nm_s_per_rad",
-    "coulomb_friction_nm",
-    "friction_velocity_scale_rad_s",
-)
+#: Environment vector of the plant step, in this order (layout pantograph.plant_environment).
+ENVIRONMENT_NAMES: tuple[str, ...] = PLANT_ENVIRONMENT.names
 
 
 @dataclass(frozen=True)

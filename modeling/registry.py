@@ -14,13 +14,16 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from pathlib import Path
 from typing import Literal
 
 import casadi as ca
 
+from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.exceptions import CodegenError
 
 __all__ = [
@@ -105,6 +108,7 @@ class ExportedFunction:
             ``<quantity>_scan(count, ...)``, which feeds the state back like ``_repeat``,
             takes those inputs as (count, n) arrays and returns every output but the state
             as a (count, n) array (a whole simulation in one call).
+        source: ``path:line`` of the registration (for the equation index), not hashed.
     """
 
     system: str
@@ -118,6 +122,7 @@ class ExportedFunction:
     domain_hint: str = "the inputs are outside the model's domain"
     repeatable: bool = False
     scan_inputs: tuple[str, ...] = ()
+    source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         """Check that the symbols match the declared ports."""
@@ -183,14 +188,30 @@ def exported(
     """An :class:`ExportedFunction` from (port, symbol) and (port, expression) pairs.
 
     The shared constructor of the export modules: ``functools.partial(exported, "name")``.
+    It records, as the function's ``source``, the file and line that registers it: its caller,
+    or the caller of a local helper named ``export`` that wraps it.
     """
+    caller = sys._getframe(1)
+    while caller.f_code.co_name == "export" and caller.f_back is not None:
+        caller = caller.f_back
     return ExportedFunction(
         system=system, quantity=quantity, summary=summary, reference=reference,
         inputs=tuple(port for port, _ in inputs), outputs=tuple(port for port, _ in outputs),
         input_symbols=tuple(symbol for _, symbol in inputs),
         output_expressions=tuple(expression for _, expression in outputs),
         domain_hint=hint, repeatable=repeatable, scan_inputs=scan_inputs,
+        source=f"{_relative(caller.f_code.co_filename)}:{caller.f_lineno}",
     )
+
+
+def _relative(filename: str) -> str:
+    """A source path relative to the repository (or the installed package) root."""
+    path = Path(filename).resolve()
+    root = Path(__file__).resolve().parents[1]
+    try:
+        return path.relative_to(root).as_posix()
+    except ValueError:
+        return path.name
 
 
 # By name, and valid only for the very object that built it: a user device may be rebuilt
@@ -226,12 +247,17 @@ class SystemExport:
         summary: Module docstring's first line.
         functions: Exported functions.
         constants: Module-level constants: name -> tuple of str or tuple of float.
+        layouts: Named layouts of the system's flat vectors, written to
+            ``haptic_codegen.generated.layouts``.
+        variants: Named variants (a ``Literal`` type name -> its values), written there too.
     """
 
     name: str
     summary: str
     functions: tuple[ExportedFunction, ...]
     constants: dict[str, tuple[str, ...] | tuple[float, ...]]
+    layouts: tuple[Layout, ...] = ()
+    variants: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     def function(self, quantity: str) -> ExportedFunction:
         """The exported function ``quantity``."""

@@ -15,7 +15,13 @@ from __future__ import annotations
 
 import casadi as ca
 
-from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, register_system
+from haptic_codegen.modeling.registry import (
+    ExportedFunction,
+    Port,
+    SystemExport,
+    exported,
+    register_system,
+)
 from haptic_codegen.modeling.team import TeamSymbols, build_team
 
 __all__ = ["ROBOT_COUNTS", "team_export"]
@@ -72,17 +78,8 @@ def _team_functions(team: TeamSymbols) -> tuple[ExportedFunction, ...]:
 
     def export(quantity: str, summary: str, reference: str, inputs: tuple[Port, ...],
                outputs: tuple[tuple[Port, ca.SX], ...], hint: str) -> ExportedFunction:
-        return ExportedFunction(
-            system="team",
-            quantity=prefix + quantity,
-            summary=summary,
-            reference=reference,
-            inputs=inputs,
-            outputs=tuple(port for port, _ in outputs),
-            input_symbols=tuple(symbols[port] for port in inputs),
-            output_expressions=tuple(expression for _, expression in outputs),
-            domain_hint=hint,
-        )
+        return exported("team", prefix + quantity, summary, reference,
+                        tuple((port, symbols[port]) for port in inputs), outputs, hint)
 
     projection_ports = (m, *cooperative)
     return (

@@ -25,7 +25,7 @@ __all__ = ["main"]
 
 
 def _demo(arguments: argparse.Namespace) -> int:
-    from haptic_codegen.runtime import model_summary
+    from haptic_codegen.runtime.pantograph import model_summary
     from haptic_codegen.runtime.pantograph.demo import run_demo
 
     print(model_summary.format_table(model_summary.pantograph_summary()))

@@ -17,7 +17,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.team.command_mapping import (
     CommandMapping,
     CommandMappingConfig,

@@ -14,11 +14,19 @@ import pytest
 from helpers import assert_close, assert_forms_agree, workspace_configurations
 
 import haptic_codegen.generated.pantograph as generated_python
+from haptic_codegen.generated import layouts
 from haptic_codegen.generated.exceptions import InputShapeError
 from haptic_codegen.generated.native import pantograph as native
 from haptic_codegen.modeling.codegen.check import stale_files
 from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT, generated_files
 from haptic_codegen.modeling.registry import system
+
+CONTROL_GAINS = layouts.PANTOGRAPH_CONTROL_GAINS
+CONTROL_STATE = layouts.PANTOGRAPH_CONTROL_STATE
+LOOP_HARDWARE = layouts.PANTOGRAPH_LOOP_HARDWARE
+LOOP_STATE = layouts.PANTOGRAPH_LOOP_STATE
+PLANT_ENVIRONMENT = layouts.PANTOGRAPH_PLANT_ENVIRONMENT
+PLANT_STATE = layouts.PANTOGRAPH_PLANT_STATE
 
 PANTOGRAPH = system("pantograph")
 CONFIGURATIONS = workspace_configurations(30, seed=5)
@@ -26,30 +34,40 @@ CONFIGURATIONS = workspace_configurations(30, seed=5)
 # -ffast-math (C): agreement is at rounding level; 1e-12 is the requirement.
 RTOL_FORMS = 1e-12
 
+ENVIRONMENT = PLANT_ENVIRONMENT.pack(
+    hand_engaged=1.0, hand_mass_kg=0.2, hand_stiffness_n_per_m=200.0,
+    hand_damping_n_s_per_m=3.5, grasp_stiffness_n_per_m=2000.0, grasp_damping_n_s_per_m=10.0,
+    sensor_engaged=1.0, sensor_stiffness_n_per_m=1e4, sensor_damping_n_s_per_m=2.0,
+    sensor_anchor_x_m=-0.0125, sensor_anchor_y_m=0.08, viscous_friction_nm_s_per_rad=1e-3,
+    coulomb_friction_nm=2e-3, friction_velocity_scale_rad_s=1e-2)  # order PLANT_ENVIRONMENT_NAMES
 
-ENVIRONMENT = np.array([1.0, 0.2, 200.0, 3.5, 2000.0, 10.0, 1.0, 1e4, 2.0, -0.0125, 0.08,
-                        1e-3, 2e-3, 1e-2])  # order PLANT_ENVIRONMENT_NAMES
-
-
-HARDWARE = np.array([1e5, 20 / 65536, 32768, 0.5, 1.5, -0.087, 0.062, 0.039, 0.101, 0.35, 5.0])
+HARDWARE = LOOP_HARDWARE.pack(
+    encoder_counts_per_turn=1e5, dac_step_v=20 / 65536, dac_half_range_codes=32768,
+    amplifier_gain_a_per_v=0.5, amplifier_limit_a=1.5, workspace_x_min_m=-0.087,
+    workspace_x_max_m=0.062, workspace_y_min_m=0.039, workspace_y_max_m=0.101,
+    min_transmission_rad=0.35, hand_force_limit_n=5.0)
 
 
 def _arguments(quantity: str, index: int, p: np.ndarray) -> list[np.ndarray]:
     rng = np.random.default_rng(index)
     theta = CONFIGURATIONS[index]
     position = native.forward_kinematics(theta, p)
-    tick_state = np.concatenate([theta + rng.normal(0, 1e-4, 2), rng.normal(0, 0.3, 14)])
-    plant_state = np.concatenate([theta, rng.uniform(-3, 3, 2), position + 1e-3, [0.01, 0.0]])
+    tick_state = rng.normal(0, 0.3, CONTROL_STATE.size)
+    tick_state[CONTROL_STATE.slice("theta_previous")] = theta + rng.normal(0, 1e-4, 2)
+    plant_state = PLANT_STATE.pack(theta=theta, thetadot=rng.uniform(-3, 3, 2),
+                                   hand_position=position + 1e-3, hand_velocity=[0.01, 0.0])
     values = {
         "theta": theta, "thetadot": rng.uniform(-5, 5, 2), "p": p, "position_in_base": position,
-        "force_reference": rng.normal(0, 0.1, 2), "gains": np.array([1e-3, 23, 60, 25, 16.1e-3,
-                                                                     1.5]),
+        "force_reference": rng.normal(0, 0.1, 2), "gains": CONTROL_GAINS.pack(
+            control_period_s=1e-3, observer_gain_radps=23, velocity_cutoff_hz=60,
+            acceleration_cutoff_hz=25, torque_constant_nm_per_a=16.1e-3, current_limit_a=1.5),
         "motor_torque": rng.normal(0, 0.01, 2), "environment": ENVIRONMENT, "step": 5e-5,
         "hand_reference": np.concatenate([position, [0.05, 0.0]]),
     }
     values["hardware"] = HARDWARE
-    shapes = {16: tick_state, 8: plant_state,
-              25: np.concatenate([plant_state, tick_state, [0.0]])}
+    shapes = {CONTROL_STATE.size: tick_state, PLANT_STATE.size: plant_state,
+              LOOP_STATE.size: LOOP_STATE.pack(plant=plant_state, controller=tick_state,
+                                               latched=0.0)}
     return [shapes[port.shape[0]] if port.name == "state" else values[port.name]
             for port in PANTOGRAPH.function(quantity).inputs]
 

@@ -15,7 +15,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.team.mocap import (
     HoldConfig,
     HoldThenStop,

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from haptic_codegen.generated import layouts
 from haptic_codegen.generated import pantograph as generated_python
 from haptic_codegen.generated.exceptions import (
     ArgumentRangeError,
@@ -30,20 +31,38 @@ from haptic_codegen.generated.exceptions import (
 from haptic_codegen.generated.native import lwr4, pantograph, thimble
 from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT, REPOSITORY
 
+CONTROL_GAINS = layouts.PANTOGRAPH_CONTROL_GAINS
+CONTROL_STATE = layouts.PANTOGRAPH_CONTROL_STATE
+LOOP_HARDWARE = layouts.PANTOGRAPH_LOOP_HARDWARE
+LOOP_STATE = layouts.PANTOGRAPH_LOOP_STATE
+PLANT_ENVIRONMENT = layouts.PANTOGRAPH_PLANT_ENVIRONMENT
+PLANT_STATE = layouts.PANTOGRAPH_PLANT_STATE
 P = pantograph.DEFAULT_PARAMETERS
 HOME = np.deg2rad([37.59, 142.41])
-GAINS = np.array([1e-3, 23.0, 400.0, 40.0, 16.1e-3, 1.5])
-ENVIRONMENT = np.array([1.0, 0.2, 200.0, 3.5, 2000.0, 10.0, 1.0, 1e4, 2.0, -0.0125, 0.08,
-                        1e-3, 2e-3, 1e-2])
-HARDWARE = np.array([1e5, 20 / 65536, 32768, 0.5, 1.5, -0.087, 0.062, 0.039, 0.101, 0.35, 5.0])
+GAINS = CONTROL_GAINS.pack(control_period_s=1e-3, observer_gain_radps=23.0,
+                           velocity_cutoff_hz=400.0, acceleration_cutoff_hz=40.0,
+                           torque_constant_nm_per_a=16.1e-3, current_limit_a=1.5)
+ENVIRONMENT = PLANT_ENVIRONMENT.pack(
+    hand_engaged=1.0, hand_mass_kg=0.2, hand_stiffness_n_per_m=200.0,
+    hand_damping_n_s_per_m=3.5, grasp_stiffness_n_per_m=2000.0, grasp_damping_n_s_per_m=10.0,
+    sensor_engaged=1.0, sensor_stiffness_n_per_m=1e4, sensor_damping_n_s_per_m=2.0,
+    sensor_anchor_x_m=-0.0125, sensor_anchor_y_m=0.08, viscous_friction_nm_s_per_rad=1e-3,
+    coulomb_friction_nm=2e-3, friction_velocity_scale_rad_s=1e-2)
+HARDWARE = LOOP_HARDWARE.pack(
+    encoder_counts_per_turn=1e5, dac_step_v=20 / 65536, dac_half_range_codes=32768,
+    amplifier_gain_a_per_v=0.5, amplifier_limit_a=1.5, workspace_x_min_m=-0.087,
+    workspace_x_max_m=0.062, workspace_y_min_m=0.039, workspace_y_max_m=0.101,
+    min_transmission_rad=0.35, hand_force_limit_n=5.0)
 
 
 def _scan_arguments(count: int) -> tuple[object, ...]:
     """A closed-loop scan at home: hand held still, F_ref = 50 mN along x."""
     position = pantograph.forward_kinematics(HOME, P)
-    plant = np.concatenate([HOME, [0.0, 0.0], position, [0.0, 0.0]])
-    tick = np.concatenate([HOME, np.zeros(14)])
-    state = np.concatenate([plant, tick, [0.0]])
+    plant = PLANT_STATE.pack(theta=HOME, thetadot=[0.0, 0.0], hand_position=position,
+                             hand_velocity=[0.0, 0.0])
+    tick = np.zeros(CONTROL_STATE.size)
+    tick[CONTROL_STATE.slice("theta_previous")] = HOME
+    state = LOOP_STATE.pack(plant=plant, controller=tick, latched=0.0)
     forces = np.tile([0.05, 0.0], (count, 1))
     hands = np.tile(np.concatenate([position, [0.0, 0.0]]), (count, 1))
     return (state, forces, hands, ENVIRONMENT, GAINS, HARDWARE, P)
@@ -143,6 +162,13 @@ import numpy as np
 sys.path.insert(0, {tests!r})
 from test_native_extension import _scan_arguments
 from haptic_codegen.generated.native import pantograph
+
+CONTROL_GAINS = layouts.PANTOGRAPH_CONTROL_GAINS
+CONTROL_STATE = layouts.PANTOGRAPH_CONTROL_STATE
+LOOP_HARDWARE = layouts.PANTOGRAPH_LOOP_HARDWARE
+LOOP_STATE = layouts.PANTOGRAPH_LOOP_STATE
+PLANT_ENVIRONMENT = layouts.PANTOGRAPH_PLANT_ENVIRONMENT
+PLANT_STATE = layouts.PANTOGRAPH_PLANT_STATE
 count = 5_000_000
 arguments = _scan_arguments(count)
 print("ready", flush=True)
@@ -172,7 +198,8 @@ def test_ctrl_c_stops_a_long_scan_within_a_tenth_of_a_second() -> None:
 
 @pytest.mark.parametrize("count", [2**63, 2**70, -(2**63)])
 def test_counts_that_overflow_c_types_are_refused(count: int) -> None:
-    state = np.concatenate([HOME, np.zeros(6)])
+    state = PLANT_STATE.pack(theta=HOME, thetadot=np.zeros(2), hand_position=np.zeros(2),
+                             hand_velocity=np.zeros(2))
     with pytest.raises(ArgumentRangeError, match="'count'"):
         pantograph.plant_step_repeat(count, state, np.zeros(2), np.zeros(4), ENVIRONMENT,
                                      5e-5, P)

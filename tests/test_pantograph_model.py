@@ -10,7 +10,10 @@ from helpers import assert_close, workspace_configurations
 from haptic_codegen.generated.native import pantograph as native
 from haptic_codegen.modeling.registry import casadi_functions
 from haptic_codegen.modeling.sympy_reference import pantograph as reference
-from haptic_codegen.runtime.model_summary import workspace_grid, worst_direction_underestimate
+from haptic_codegen.runtime.pantograph.model_summary import (
+    workspace_grid,
+    worst_direction_underestimate,
+)
 
 CASADI = casadi_functions("pantograph")
 CONFIGURATIONS = workspace_configurations(50, seed=2)

@@ -164,7 +164,7 @@ def test_cli_writes_summary_log_and_figures(tmp_path: Path) -> None:
     assert summary["configuration"]["controller"]["observer_gain_radps"] == 25.0
     assert "observer_bias_N" in summary["metrics"]["F_ref_0.10_N"]["corrected"]
     assert (tmp_path / "observer.png").stat().st_size > 10_000
-    from haptic_codegen.runtime.log import load
+    from haptic_codegen.runtime.core.log import load
 
     log = load(tmp_path / "logs" / "corrected_0.10N" / "log.npz")
     assert log.units["felt_force"] == "N" and log.rows > 100

@@ -6,11 +6,13 @@ See docs/hardware.md#safety.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
+from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig
-from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.pantograph.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.safety import SafetyConfig
 from haptic_codegen.runtime.pantograph.simulation import DeviceFaults, SimulationConfig, simulate
@@ -25,9 +27,7 @@ def _config(**changes: object) -> SimulationConfig:
         duration_s=0.6, start_position_m=HOME, plant_step_s=2e-4,
         hand_trajectory=Sinusoid(np.array(HOME), np.array([0.01, 0.0]), 1.0),
         force_reference=lambda _t, _e: np.array([0.05, 0.0]))
-    for key, value in changes.items():
-        object.__setattr__(base, key, value)
-    return base
+    return replace(base, **changes)  # type: ignore[arg-type]
 
 
 def _encoder_fault(kind: FaultKind) -> DeviceFaults:

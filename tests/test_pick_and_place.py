@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec, subject_parameters
 from haptic_codegen.runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
 from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
@@ -122,7 +122,10 @@ def test_a_reduced_study_of_real_trials_runs_end_to_end(tmp_path: Path) -> None:
     assert len(records) == 8 and {r.group for r in records} == {"NF", "DF", "CF", "BF"}
     summary = analyse(records)
     assert summary["trials"] == 8
-    assert summary["valid_trials"] + sum(summary["excluded"].values()) == 8  # type: ignore[attr-defined]
-    if summary["valid_trials"] == 8:
-        grip = summary["measures"]["mean_relative_force"]  # type: ignore[index]
-        assert (grip["df_between"], grip["df_within"]) == (3, 4)
+    excluded = sum(summary["excluded"].values())  # type: ignore[attr-defined]
+    assert summary["valid_trials"] + excluded == 8
+    # The statistics run on the valid trials' subject means: 4 groups, one subject lost
+    # per excluded trial at most, so df_within = subjects - 4.
+    grip = summary["measures"]["mean_relative_force"]  # type: ignore[index]
+    subjects = len({(r.group, r.subject) for r in records if not r.excluded})
+    assert (grip["df_between"], grip["df_within"]) == (3, subjects - 4)

@@ -431,11 +431,8 @@ def test_an_inertia_that_is_not_positive_definite_is_a_domain_error(
         module.n2_cooperative_jacobian(inertia, np.zeros(3), np.ones(3))
 
 
-# Known emitter defect (modeling/codegen/python_emitter.py, not this model): the generated
-# Python names its output buffers r0, r1, ..., so in a function with two outputs the buffer
-# r1 shadows an argument named r1 (docs/architecture.md#interface's name) and a DomainError message
-# shows the buffer.
-# Results are unaffected. strict: this fails once the emitter is fixed; then drop the mark.
+# The generated Python's output buffers are named _r0, _r1, ...: they never shadow an argument
+# named r1, so a DomainError message shows the offsets the caller passed.
 @pytest.mark.parametrize("module", [pytest.param(generated_python, id="python"),
                                     pytest.param(native, id="native")])
 def test_domain_error_shows_the_offsets_passed(module: ModuleType) -> None:

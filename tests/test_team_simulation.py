@@ -16,7 +16,7 @@ import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, InputShapeError
 from haptic_codegen.generated.native import lwr4
-from haptic_codegen.runtime.log import load
+from haptic_codegen.runtime.core.log import load
 from haptic_codegen.runtime.team import cli, experiments
 from haptic_codegen.runtime.team.arms import (
     Arm,

@@ -16,7 +16,7 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.generated.native import thimble
-from haptic_codegen.runtime.pantograph.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.team.feedback_mapping import FeedbackMapping
 from haptic_codegen.runtime.team.thimble_device import (
     TILT_MAX,

@@ -11,11 +11,16 @@ import sys
 import tempfile
 from pathlib import Path
 
-from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT, generate
+from haptic_codegen.modeling.codegen.driver import (
+    DEFAULT_OUTPUT,
+    REPOSITORY,
+    documentation_files,
+    generate,
+)
 
 __all__ = ["main", "stale_files"]
 
-_HAND_WRITTEN = {"__init__.py", "exceptions.py", "_arguments.py", "_support.py"}
+_HAND_WRITTEN = {"__init__.py", "exceptions.py", "_arguments.py", "_layout.py", "_support.py"}
 
 
 def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
@@ -43,6 +48,11 @@ def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
             relative = path.relative_to(committed)
             if path.name not in _HAND_WRITTEN and relative not in fresh:
                 problems.append(f"{relative}: no longer generated (delete it)")
+    if committed == DEFAULT_OUTPUT:
+        for path, text in documentation_files().items():
+            if not path.exists() or path.read_text() != text:
+                problems.append(f"{path.relative_to(REPOSITORY)}: stale or missing "
+                                "(run `make codegen` and commit)")
     return problems
 
 

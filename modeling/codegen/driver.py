@@ -18,6 +18,8 @@ from pathlib import Path
 import casadi as ca
 
 from haptic_codegen.modeling.codegen.c_emitter import emit_c_sources
+from haptic_codegen.modeling.codegen.equation_index import emit_equation_index
+from haptic_codegen.modeling.codegen.layout_emitter import emit_layouts_module
 from haptic_codegen.modeling.codegen.native_emitter import (
     emit_extension_source,
     emit_native_module,
@@ -25,12 +27,13 @@ from haptic_codegen.modeling.codegen.native_emitter import (
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
 
-__all__ = ["CASADI_VERSION", "generate", "generated_files", "main"]
+__all__ = ["CASADI_VERSION", "documentation_files", "generate", "generated_files", "main"]
 
 CASADI_VERSION: str = getattr(ca, "__version__", "unknown")
 
 REPOSITORY = Path(__file__).resolve().parents[2]
 DEFAULT_OUTPUT = REPOSITORY / "generated"
+DOCS = REPOSITORY / "docs"
 
 
 def _port_entry(port: object) -> dict[str, object]:
@@ -77,13 +80,21 @@ def generated_files(output: Path) -> dict[Path, str]:
         files[output / "native" / f"{system.name}.py"] = emit_native_module(system, stamp)
         for name, text in compiled.items():
             files[output / name] = text
+    files[output / "layouts.py"] = emit_layouts_module(systems())
     files[output / "MANIFEST.json"] = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
     return files
 
 
-def generate(output: Path) -> list[Path]:
-    """Write the generated files under ``output``; return their paths."""
+def documentation_files(docs: Path = DOCS) -> dict[Path, str]:
+    """The generated pages of ``docs/``: the equation index."""
+    return {docs / "equations.md": emit_equation_index(systems())}
+
+
+def generate(output: Path, docs: Path | None = None) -> list[Path]:
+    """Write the generated files under ``output`` (and the pages under ``docs``)."""
     files = generated_files(output)
+    if docs is not None:
+        files.update(documentation_files(docs))
     for path, text in files.items():
         path.parent.mkdir(parents=True, exist_ok=True)
         if not path.exists() or path.read_text() != text:
@@ -102,7 +113,8 @@ def main(argv: list[str] | None = None) -> None:
         for path in sorted(generated_files(arguments.out)):
             print(path.relative_to(arguments.out))
         return
-    paths = generate(arguments.out)
+    paths = generate(arguments.out, DOCS if arguments.out.resolve() == DEFAULT_OUTPUT.resolve()
+                     and DOCS.is_dir() else None)
     print(f"wrote {len(paths)} generated files under {arguments.out}")
     building = not arguments.no_build and (REPOSITORY / "setup.py").exists()
     if building and arguments.out.resolve() == DEFAULT_OUTPUT.resolve():

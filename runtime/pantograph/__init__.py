@@ -7,7 +7,7 @@ the
 simulated devices of paper P section IV-A and the operator's hand (docs/hardware.md#pantograph).
 """
 
-from haptic_codegen.runtime.pantograph.faults import (
+from haptic_codegen.runtime.core.faults import (
     Fault,
     FaultKind,
     FaultSchedule,

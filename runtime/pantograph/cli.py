@@ -2,27 +2,28 @@
 
 Each experiment writes ``DIR/summary.json`` (metrics with units in their names, the
 configuration, the fault counts), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
-format of :mod:`haptic_codegen.runtime.log`) and the figures ``DIR/*.png``.
+format of :mod:`haptic_codegen.runtime.core.log`) and the figures ``DIR/*.png``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
 
+from haptic_codegen.runtime.core import results
+from haptic_codegen.runtime.core.progress import ProgressBar
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph import experiments
 from haptic_codegen.runtime.pantograph.controller import LAWS, OBSERVERS, ControllerConfig
 from haptic_codegen.runtime.pantograph.figures import save_figures
 from haptic_codegen.runtime.pantograph.hardware import EncoderConfig, ForceSensorConfig
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
-from haptic_codegen.runtime.progress import ProgressBar
 
 __all__ = ["EXPERIMENTS", "add_arguments", "base_config", "run_experiment", "write_result"]
 
-EXPERIMENTS: dict[str, Callable[..., experiments.ExperimentResult]] = {
+EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "force-generation": experiments.force_generation,
     "observer": experiments.observer_without_operator,
     "force-feeling": experiments.force_feeling,
@@ -65,7 +66,7 @@ def base_config(arguments: argparse.Namespace) -> SimulationConfig:
 
 
 def run_experiment(name: str, base: SimulationConfig, hand_frequency_hz: float = 2.0,
-                   show_progress: bool = True) -> experiments.ExperimentResult:
+                   show_progress: bool = True) -> ExperimentResult:
     """Run one experiment by its CLI name."""
     bar = ProgressBar(name, enabled=None if show_progress else False)
     extra = {"fast_hz": hand_frequency_hz} if name == "force-feeling" else {}
@@ -74,21 +75,12 @@ def run_experiment(name: str, base: SimulationConfig, hand_frequency_hz: float =
     return result
 
 
-def write_result(result: experiments.ExperimentResult, base: SimulationConfig, out: Path
+def write_result(result: ExperimentResult, base: SimulationConfig, out: Path
                  ) -> Path:
     """Write summary.json, the logs and the figures of a result into ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
-    for label, log in result.logs.items():
-        log.save(out / "logs" / label)
-    figures = [path.name for path in save_figures(result, out)]
-    controller = asdict(base.controller)
-    summary = {"experiment": result.name, "metrics": result.summary,
-               "fault_counts": result.fault_counts, "figures": figures,
-               "configuration": {"controller": controller, "plant_step_s": base.plant_step_s,
-                                 "encoder": asdict(base.encoder)}}
-    path = out / "summary.json"
-    path.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
-    return path
+    configuration = {"controller": asdict(base.controller), "plant_step_s": base.plant_step_s,
+                     "encoder": asdict(base.encoder)}
+    return results.write_result(result, out, save_figures, configuration)
 
 
 def main(arguments: argparse.Namespace) -> int:

@@ -13,11 +13,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_GAINS as GAINS
+from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_STATE as STATE
+from haptic_codegen.generated.layouts import PantographLaw as LawName
+from haptic_codegen.generated.layouts import PantographObserver as ObserverName
 from haptic_codegen.generated.native import pantograph
 
 __all__ = [
@@ -33,11 +36,10 @@ __all__ = [
     "step_by_step_tick",
 ]
 
-LawName = Literal["none", "coriolis", "literal", "inertia"]
-ObserverName = Literal["printed", "corrected", "momentum"]
 LAWS: tuple[str, ...] = pantograph.CONTROL_LAWS
 OBSERVERS: tuple[str, ...] = pantograph.CONTROL_OBSERVERS
-STATE_SIZE = 16
+#: Length of the controller state (layout ``PANTOGRAPH_CONTROL_STATE``).
+STATE_SIZE = STATE.size
 
 
 @dataclass(frozen=True)
@@ -46,7 +48,8 @@ class ControllerConfig:
 
     Attributes:
         law: ``inertia`` (default, well-posed compensation), ``literal`` (paper P eqs. 20 + 23 with
-            a one-sample delay), ``coriolis`` (paper P eq. 24) or ``none`` (F_m = F_ref).
+            the algebraic loop solved exactly each tick), ``coriolis`` (paper P eq. 24) or
+            ``none`` (F_m = F_ref).
         observer: ``corrected`` (default), ``printed`` (paper P eq. 22) or ``momentum``.
         rate_hz: Control rate [Hz] (1 kHz default, 10 kHz supported).
         observer_gain_radps: g [rad/s]; 20-25 gives the paper's ~0.1 s (90 % at 2.3/g).
@@ -86,10 +89,13 @@ class ControllerConfig:
         return 1.0 / self.rate_hz
 
     def gains(self) -> np.ndarray:
-        """The (6,) gains vector of the generated tick, order CONTROL_GAIN_NAMES."""
-        return np.array([self.period_s, self.observer_gain_radps, self.velocity_cutoff_hz,
-                         self.acceleration_cutoff_hz, self.torque_constant_nm_per_a,
-                         self.current_limit_a])
+        """The (6,) gains vector of the generated tick (layout ``PANTOGRAPH_CONTROL_GAINS``)."""
+        return GAINS.pack(control_period_s=self.period_s,
+                          observer_gain_radps=self.observer_gain_radps,
+                          velocity_cutoff_hz=self.velocity_cutoff_hz,
+                          acceleration_cutoff_hz=self.acceleration_cutoff_hz,
+                          torque_constant_nm_per_a=self.torque_constant_nm_per_a,
+                          current_limit_a=self.current_limit_a)
 
 
 @dataclass(frozen=True)
@@ -115,8 +121,8 @@ class TickResult:
 
 def initial_state(theta: np.ndarray) -> np.ndarray:
     """Controller state at rest at the measured angles theta (2,) [rad]: F_hat_h = 0."""
-    state = np.zeros(STATE_SIZE)
-    state[0:2] = theta
+    state = np.zeros(STATE.size)
+    state[STATE.slice("theta_previous")] = theta
     return state
 
 
@@ -168,44 +174,51 @@ def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.
         The tick's outputs (steps 1-5 of :mod:`haptic_codegen.modeling.pantograph_control`).
     """
     period, gain = config.period_s, config.observer_gain_radps
+    previous = STATE.unpack(state)
     velocity_pole = math.exp(-2 * math.pi * config.velocity_cutoff_hz * period)
-    thetadot = velocity_pole * state[2:4] + (1 - velocity_pole) * (theta - state[0:2]) / period
+    thetadot = (velocity_pole * previous["thetadot_estimate"]
+                + (1 - velocity_pole) * (theta - previous["theta_previous"]) / period)
     jacobian = pantograph.jacobian(theta, parameters)
     inertia = pantograph.task_inertia(theta, parameters)
     coriolis = pantograph.task_coriolis(theta, thetadot, parameters)
     velocity = jacobian @ thetadot
     acceleration_pole = math.exp(-2 * math.pi * config.acceleration_cutoff_hz * period)
-    acceleration = (acceleration_pole * state[6:8]
-                    + (1 - acceleration_pole) * (velocity - state[4:6]) / period)
+    acceleration = (acceleration_pole * previous["acceleration_estimate"]
+                    + (1 - acceleration_pole) * (velocity - previous["velocity_previous"])
+                    / period)
     coriolis_force = coriolis @ velocity
     momentum = inertia @ velocity
+    # the observer's previous z (or sigma), F applied and F_hat_h, by name
+    z = previous["observer_state"]
+    applied_previous = previous["applied_force_previous"]
+    estimate_previous = previous["force_estimate_previous"]
     decay = math.exp(-gain * period)
     if config.law == "literal" and config.observer == "momentum":
-        motor = ((force_reference / gain - state[8:10] + momentum) / period
-                 - coriolis.T @ velocity + state[14:16])
-        observer_state = state[8:10] + period * (motor + coriolis.T @ velocity - state[14:16])
+        motor = ((force_reference / gain - z + momentum) / period
+                 - coriolis.T @ velocity + estimate_previous)
+        observer_state = z + period * (motor + coriolis.T @ velocity - estimate_previous)
         estimate = np.array(force_reference, dtype=float)
         inertia_force = (motor - coriolis_force) - estimate
     elif config.law == "literal":
         correction = np.zeros(2)
         if config.observer == "corrected":
             correction = pantograph.task_inertia_rate(theta, thetadot, parameters) @ velocity
-        force = ((force_reference + gain * momentum - decay * state[8:10]) / (1 - decay)
+        force = ((force_reference + gain * momentum - decay * z) / (1 - decay)
                  - correction - gain * momentum)
         observer_state = force_reference + gain * momentum
         motor = force + coriolis_force
         estimate = np.array(force_reference, dtype=float)
         inertia_force = force - estimate
     elif config.observer == "momentum":
-        observer_state = state[8:10] + period * (state[10:12] + coriolis.T @ velocity
-                                                 - state[14:16])
+        observer_state = z + period * (applied_previous + coriolis.T @ velocity
+                                       - estimate_previous)
         estimate = gain * (observer_state - momentum)
     else:
-        observed = state[10:12] - coriolis_force
+        observed = applied_previous - coriolis_force
         if config.observer == "corrected":
             rate = pantograph.task_inertia_rate(theta, thetadot, parameters)
             observed = observed + rate @ velocity
-        observer_state = decay * state[8:10] + (1 - decay) * (observed + gain * momentum)
+        observer_state = decay * z + (1 - decay) * (observed + gain * momentum)
         estimate = observer_state - gain * momentum
     if config.law != "literal":
         inertia_force = inertia @ acceleration
@@ -215,6 +228,9 @@ def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.
     scale = min(1.0, config.current_limit_a / max(abs(raw[0]), abs(raw[1]), 1e-300))
     currents = scale * raw
     applied = np.linalg.solve(jacobian.T, config.torque_constant_nm_per_a * currents)
-    next_state = np.concatenate([theta, thetadot, velocity, acceleration, observer_state,
-                                 applied, inertia_force, estimate])
+    next_state = STATE.pack(theta_previous=theta, thetadot_estimate=thetadot,
+                            velocity_previous=velocity, acceleration_estimate=acceleration,
+                            observer_state=observer_state, applied_force_previous=applied,
+                            inertia_force_previous=inertia_force,
+                            force_estimate_previous=estimate)
     return TickResult(currents, next_state, estimate, inertia_force, motor, scale)

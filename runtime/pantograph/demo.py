@@ -9,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph.cli import run_experiment, write_result
-from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
 
 __all__ = ["claims_table", "run_demo"]

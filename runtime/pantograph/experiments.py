@@ -18,17 +18,16 @@ Every function returns an :class:`ExperimentResult`: metrics with units in their
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
-from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.hand import Sinusoid, Sweep
 from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M
 from haptic_codegen.runtime.pantograph.simulation import (
     SimulationConfig,
-    SimulationResult,
     simulate,
 )
 
@@ -46,22 +45,6 @@ HOME_M = (-0.0125, 0.080)  # [m] docs/conventions.md#pantograph
 _LEFT_EDGE_M = WORKSPACE_X_M[0]
 _ZONES_MM = ((20.0, 30.0), (40.0, 50.0), (60.0, 100.0))
 Progress = Callable[[int, int], None] | None
-
-
-@dataclass
-class ExperimentResult:
-    """Metrics (SI units in the names), and the logs of the experiment's runs by label."""
-
-    name: str
-    summary: dict[str, object] = field(default_factory=dict)
-    logs: dict[str, RunLog] = field(default_factory=dict)
-    fault_counts: dict[str, dict[str, int]] = field(default_factory=dict)
-
-    def record(self, label: str, result: SimulationResult) -> RunLog:
-        """Keep a run's log and faults under ``label``; return the log."""
-        self.logs[label] = result.log
-        self.fault_counts[label] = result.fault_counts
-        return result.log
 
 
 def _rms(values: np.ndarray) -> float:

@@ -17,8 +17,10 @@ import math
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_HARDWARE as LOOP_HARDWARE
+from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_STATE as LOOP_STATE
 from haptic_codegen.generated.native import pantograph
-from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FAST_PLANT_SUBSTEPS", "simulate_fast"]
@@ -28,13 +30,16 @@ FAST_PLANT_SUBSTEPS = int(pantograph.LOOP_PLANT_SUBSTEPS[0])
 
 def _hardware(config: SimulationConfig) -> np.ndarray:
     safety = config.safety
-    return np.array([
-        config.encoder.counts_per_turn, config.dac.step_v, 2.0 ** (config.dac.bits - 1),
-        config.amplifier.gain_a_per_v, config.amplifier.current_limit_a,
-        *safety.workspace_x_m, *safety.workspace_y_m,
-        math.radians(safety.min_transmission_deg),
-        safety.hand_force_limit_n if config.hand_trajectory is not None else math.inf,
-    ])
+    return LOOP_HARDWARE.pack(
+        encoder_counts_per_turn=config.encoder.counts_per_turn, dac_step_v=config.dac.step_v,
+        dac_half_range_codes=2.0 ** (config.dac.bits - 1),
+        amplifier_gain_a_per_v=config.amplifier.gain_a_per_v,
+        amplifier_limit_a=config.amplifier.current_limit_a,
+        workspace_x_min_m=safety.workspace_x_m[0], workspace_x_max_m=safety.workspace_x_m[1],
+        workspace_y_min_m=safety.workspace_y_m[0], workspace_y_max_m=safety.workspace_y_m[1],
+        min_transmission_rad=math.radians(safety.min_transmission_deg),
+        hand_force_limit_n=(safety.hand_force_limit_n if config.hand_trajectory is not None
+                            else math.inf))
 
 
 def simulate_fast(config: SimulationConfig) -> SimulationResult:
@@ -70,7 +75,7 @@ def simulate_fast(config: SimulationConfig) -> SimulationResult:
     hands = sample(times) if sample is not None else np.array(
         [np.concatenate([trajectory.position(t), trajectory.velocity(t)]) for t in times])
     plant, controller_state = config.initial_conditions()
-    state = np.concatenate([plant, controller_state, [0.0]])  # not latched
+    state = LOOP_STATE.pack(plant=plant, controller=controller_state, latched=0.0)
     _, felt, estimate, inertia, currents, position, flags = pantograph.closed_loop_tick_scan(
         ticks, state, forces, hands, config.environment(), controller.gains(),
         _hardware(config), p)

@@ -15,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
+from haptic_codegen.runtime.core.figures import save_figure
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph.safety import WORKSPACE_X_M
 
 __all__ = ["save_figures"]
@@ -31,7 +32,7 @@ def _force_generation(result: ExperimentResult, folder: Path) -> list[Path]:
     axis.plot(first["time"], first["force_reference"][:, 0] * _MN, "k--", label="F_ref")
     axis.set(xlabel="time [s]", ylabel="F_x [mN]", title="A. Force generation (cf. Fig. 8)")
     axis.legend(fontsize=8)
-    return [_save(figure, folder / "force_generation.png")]
+    return [save_figure(figure, folder / "force_generation.png")]
 
 
 def _observer(result: ExperimentResult, folder: Path) -> list[Path]:
@@ -46,7 +47,7 @@ def _observer(result: ExperimentResult, folder: Path) -> list[Path]:
                 title="B(b). Inertia force -> F_ref (cf. Fig. 9b)")
     for axis in axes:
         axis.legend(fontsize=7)
-    return [_save(figure, folder / "observer.png")]
+    return [save_figure(figure, folder / "observer.png")]
 
 
 def _force_feeling(result: ExperimentResult, folder: Path) -> list[Path]:
@@ -66,7 +67,7 @@ def _force_feeling(result: ExperimentResult, folder: Path) -> list[Path]:
         np.atleast_1d(axes)[-1].set(xlabel="time [s]")
         number = "10" if speed == "slow" else "11"
         figure.suptitle(f"C. Force feeling, {speed} motion (cf. Fig. {number})")
-        paths.append(_save(figure, folder / f"force_feeling_{speed}.png"))
+        paths.append(save_figure(figure, folder / f"force_feeling_{speed}.png"))
     return paths
 
 
@@ -83,7 +84,7 @@ def _positioning(result: ExperimentResult, folder: Path) -> list[Path]:
         axis.set(xlabel="X_E from the workspace's left edge [mm]", ylabel="F_y [mN]",
                  title=f"D. Positioning by force, {speed} sweep (cf. Fig. {number})")
         axis.legend(fontsize=7, markerscale=6)
-        paths.append(_save(figure, folder / f"positioning_{speed}.png"))
+        paths.append(save_figure(figure, folder / f"positioning_{speed}.png"))
     return paths
 
 
@@ -94,13 +95,6 @@ def _steady_limits(axis: plt.Axes, log: object, values: np.ndarray) -> None:
         low, high = np.nanpercentile(settled, [0.5, 99.5])
         margin = 0.2 * (high - low) + 5.0
         axis.set_ylim(low - margin, high + margin)
-
-
-def _save(figure: plt.Figure, path: Path) -> Path:
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-    return path
 
 
 _PLOTTERS = {"force-generation": _force_generation, "observer": _observer,

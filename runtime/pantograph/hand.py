@@ -18,7 +18,8 @@ from typing import Protocol
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
-from haptic_codegen.runtime.pantograph.hardware import _require, _vector2
+from haptic_codegen.runtime.core.validation import require
+from haptic_codegen.runtime.pantograph.hardware import _vector2
 
 __all__ = [
     "HandConfig",
@@ -81,8 +82,8 @@ class Sinusoid:
         """Validate the fields, naming the offending one."""
         object.__setattr__(self, "centre", _frozen2("centre", self.centre))
         object.__setattr__(self, "amplitude", _frozen2("amplitude", self.amplitude))
-        _require("frequency_hz", self.frequency_hz, self.frequency_hz >= 0.0, ">= 0 Hz")
-        _require("phase_rad", self.phase_rad, True, "a finite angle in rad")
+        require("frequency_hz", self.frequency_hz, self.frequency_hz >= 0.0, ">= 0 Hz")
+        require("phase_rad", self.phase_rad, True, "a finite angle in rad")
 
     def position(self, time_s: float) -> np.ndarray:
         """(2,) r(t) [m]."""
@@ -125,9 +126,9 @@ class Sweep:
         length = float(np.linalg.norm(self.end - self.start))
         if length == 0.0:
             raise ConfigurationError("end", self.end.tolist(), "a point other than start")
-        _require("speed_mps", self.speed_mps, self.speed_mps > 0.0, "> 0 m/s")
+        require("speed_mps", self.speed_mps, self.speed_mps > 0.0, "> 0 m/s")
         limit = math.pi * length / (2.0 * self.speed_mps)
-        _require("turnaround_s", self.turnaround_s, 0.0 < self.turnaround_s < limit,
+        require("turnaround_s", self.turnaround_s, 0.0 < self.turnaround_s < limit,
                  f"in (0, pi |end - start| / (2 speed) = {limit:.4g}) s")
 
     @property
@@ -205,7 +206,7 @@ class HandConfig:
         for name in ("mass_kg", "stiffness_n_per_m", "damping_n_s_per_m",
                      "grasp_stiffness_n_per_m", "grasp_damping_n_s_per_m"):
             value = getattr(self, name)
-            _require(name, value, value > 0.0, "> 0 (SI units)")
+            require(name, value, value > 0.0, "> 0 (SI units)")
         for name, (low, high) in _HUMAN_RANGES.items():
             value = getattr(self, name)
             if not low <= value <= high:

@@ -3,10 +3,10 @@
 See docs/hardware.md#pantograph.
 
 Each device has the interface of its driver (``read`` for a sensor, ``write`` for an actuator)
-and returns a :class:`~haptic_codegen.runtime.pantograph.faults.Sample`; each is configured by a
+and returns a :class:`~haptic_codegen.runtime.core.faults.Sample`; each is configured by a
 frozen,
 validated dataclass and takes an optional
-:class:`~haptic_codegen.runtime.pantograph.faults.FaultSchedule`.
+:class:`~haptic_codegen.runtime.core.faults.FaultSchedule`.
 The signal chain of one joint is DAC (V) -> linear current amplifier (A) -> Maxon RE 25 (N m);
 the encoders read the joint angles and the Nano17 the force at the handle point E. The
 operator's hand and its trajectories are in :mod:`haptic_codegen.runtime.pantograph.hand`.
@@ -26,7 +26,8 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.pantograph.faults import FaultSchedule, Sample, SampleStream
+from haptic_codegen.runtime.core.faults import FaultSchedule, Sample, SampleStream
+from haptic_codegen.runtime.core.validation import require, require_int
 
 __all__ = [
     "CurrentAmplifier",
@@ -41,18 +42,6 @@ __all__ = [
     "MotorConfig",
     "counts_to_angle",
 ]
-
-
-def _require(name: str, value: float, ok: bool, expected: str) -> None:
-    """Raise ConfigurationError naming ``name`` unless ``value`` is finite and ``ok``."""
-    if not (math.isfinite(value) and ok):
-        raise ConfigurationError(name, value, expected)
-
-
-def _require_int(name: str, value: object, low: int, high: int) -> None:
-    """Raise ConfigurationError naming ``name`` unless ``value`` is an int in [low, high]."""
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise ConfigurationError(name, value, f"an integer in [{low}, {high}]")
 
 
 def _finite(function: str, argument: str, value: float) -> float:
@@ -106,10 +95,10 @@ class EncoderConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
-        _require_int("counts_per_revolution", self.counts_per_revolution, 1, 2**31 - 1)
+        require_int("counts_per_revolution", self.counts_per_revolution, 1, 2**31 - 1)
         if not isinstance(self.quadrature_x4, bool):
             raise ConfigurationError("quadrature_x4", self.quadrature_x4, "True or False")
-        _require("offset_rad", self.offset_rad, True, "a finite angle in rad")
+        require("offset_rad", self.offset_rad, True, "a finite angle in rad")
 
     @property
     def counts_per_turn(self) -> int:
@@ -177,8 +166,8 @@ class DacConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
-        _require_int("bits", self.bits, 1, 32)
-        _require("full_scale_v", self.full_scale_v, self.full_scale_v > 0.0, "> 0 V")
+        require_int("bits", self.bits, 1, 32)
+        require("full_scale_v", self.full_scale_v, self.full_scale_v > 0.0, "> 0 V")
 
     @property
     def step_v(self) -> float:
@@ -241,8 +230,8 @@ class CurrentAmplifierConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
-        _require("gain_a_per_v", self.gain_a_per_v, self.gain_a_per_v > 0.0, "> 0 A/V")
-        _require("current_limit_a", self.current_limit_a, self.current_limit_a > 0.0, "> 0 A")
+        require("gain_a_per_v", self.gain_a_per_v, self.gain_a_per_v > 0.0, "> 0 A/V")
+        require("current_limit_a", self.current_limit_a, self.current_limit_a > 0.0, "> 0 A")
 
 
 class CurrentAmplifier(_ScalarDevice):
@@ -309,11 +298,11 @@ class MotorConfig:
         for name in ("torque_constant_nm_per_a", "nominal_torque_nm", "continuous_current_a",
                      "friction_velocity_scale_rad_s"):
             value = getattr(self, name)
-            _require(name, value, value > 0.0, "> 0 (SI units)")
+            require(name, value, value > 0.0, "> 0 (SI units)")
         for name in ("rotor_inertia_kg_m2", "viscous_friction_nm_s_per_rad",
                      "coulomb_friction_nm"):
             value = getattr(self, name)
-            _require(name, value, value >= 0.0, ">= 0 (SI units)")
+            require(name, value, value >= 0.0, ">= 0 (SI units)")
 
 
 class Motor(_ScalarDevice):
@@ -377,11 +366,11 @@ class ForceSensorConfig:
         """Validate the fields, naming the offending one."""
         for name in ("stiffness_n_per_m", "resolution_n", "range_n"):
             value = getattr(self, name)
-            _require(name, value, value > 0.0, "> 0 (SI units)")
+            require(name, value, value > 0.0, "> 0 (SI units)")
         for name in ("damping_n_s_per_m", "noise_std_n"):
             value = getattr(self, name)
-            _require(name, value, value >= 0.0, ">= 0 (SI units)")
-        _require_int("noise_seed", self.noise_seed, 0, 2**63 - 1)
+            require(name, value, value >= 0.0, ">= 0 (SI units)")
+        require_int("noise_seed", self.noise_seed, 0, 2**63 - 1)
 
 
 class ForceSensor:

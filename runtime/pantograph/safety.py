@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.pantograph.faults import Sample
+from haptic_codegen.runtime.core.faults import Sample
 
 __all__ = ["FAULT_NAMES", "WORKSPACE_X_M", "WORKSPACE_Y_M", "SafetyConfig", "Watchdog"]
 

@@ -5,7 +5,7 @@ angles (counts),
 the watchdog and the workspace guard check them, the fused generated control tick computes
 the currents, the DAC (16 bit) and the current amplifier turn them into motor currents, and
 the plant (generated RK4 of the device and the operator's hand) advances T in fixed substeps.
-Every tick is logged in the run-log format of :mod:`haptic_codegen.runtime.log`, with the TRUE
+Every tick is logged in the run-log format of :mod:`haptic_codegen.runtime.core.log`, with the TRUE
 hand-handle
 force beside the observer's estimate.
 """
@@ -19,10 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError
+from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_STATE as CONTROL_STATE
+from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_ENVIRONMENT as PLANT_ENVIRONMENT
+from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_STATE as PLANT_STATE
 from haptic_codegen.generated.native import pantograph
-from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.core.faults import FaultSchedule
+from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state
-from haptic_codegen.runtime.pantograph.faults import FaultSchedule
 from haptic_codegen.runtime.pantograph.hand import HandConfig, HandTrajectory, Stationary
 from haptic_codegen.runtime.pantograph.hardware import (
     CurrentAmplifier,
@@ -139,21 +142,28 @@ class SimulationConfig:
         thetadot = (np.linalg.solve(pantograph.jacobian(theta, p), hand_velocity)
                     if self.hand_trajectory is not None else np.zeros(2))
         controller = initial_state(theta)
-        controller[2:4] = thetadot
-        return np.concatenate([theta, thetadot, hand, hand_velocity]), controller
+        controller[CONTROL_STATE.slice("thetadot_estimate")] = thetadot
+        plant = PLANT_STATE.pack(theta=theta, thetadot=thetadot, hand_position=hand,
+                                 hand_velocity=hand_velocity)
+        return plant, controller
 
     def environment(self) -> np.ndarray:
         """The (14,) environment vector of the generated plant step."""
         hand, sensor, motor = self.hand, self.force_sensor, self.motor
         anchor = self.start_position_m
-        return np.array([
-            0.0 if self.hand_trajectory is None else 1.0, hand.mass_kg, hand.stiffness_n_per_m,
-            hand.damping_n_s_per_m, hand.grasp_stiffness_n_per_m, hand.grasp_damping_n_s_per_m,
-            1.0 if self.sensor_contact else 0.0, sensor.stiffness_n_per_m,
-            sensor.damping_n_s_per_m, anchor[0], anchor[1],
-            motor.viscous_friction_nm_s_per_rad, motor.coulomb_friction_nm,
-            motor.friction_velocity_scale_rad_s,
-        ])
+        return PLANT_ENVIRONMENT.pack(
+            hand_engaged=0.0 if self.hand_trajectory is None else 1.0,
+            hand_mass_kg=hand.mass_kg, hand_stiffness_n_per_m=hand.stiffness_n_per_m,
+            hand_damping_n_s_per_m=hand.damping_n_s_per_m,
+            grasp_stiffness_n_per_m=hand.grasp_stiffness_n_per_m,
+            grasp_damping_n_s_per_m=hand.grasp_damping_n_s_per_m,
+            sensor_engaged=1.0 if self.sensor_contact else 0.0,
+            sensor_stiffness_n_per_m=sensor.stiffness_n_per_m,
+            sensor_damping_n_s_per_m=sensor.damping_n_s_per_m,
+            sensor_anchor_x_m=anchor[0], sensor_anchor_y_m=anchor[1],
+            viscous_friction_nm_s_per_rad=motor.viscous_friction_nm_s_per_rad,
+            coulomb_friction_nm=motor.coulomb_friction_nm,
+            friction_velocity_scale_rad_s=motor.friction_velocity_scale_rad_s)
 
 
 @dataclass(frozen=True)
@@ -250,9 +260,10 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
         if config.hand_trajectory is not None:
             watchdog.check_hand_force(hand_force)
         log["time"][k] = time
-        log["theta"][k] = plant[0:2]
+        true_theta = plant[PLANT_STATE.slice("theta")]
+        log["theta"][k] = true_theta
         log["theta_measured"][k] = theta
-        log["position"][k] = pantograph.forward_kinematics(plant[0:2], p)
+        log["position"][k] = pantograph.forward_kinematics(true_theta, p)
         log["force_reference"][k] = force_reference
         log["felt_force"][k] = hand_force
         log["currents"][k] = currents

@@ -24,11 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.hardware import EncoderConfig
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
-from haptic_codegen.runtime.progress import ProgressBar
 
 __all__ = ["FREQUENCIES_HZ", "Setting", "evaluate", "grid", "run_sweep"]
 

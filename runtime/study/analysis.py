@@ -26,6 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord
 from haptic_codegen.runtime.study.statistics import analyse_measure, group_subject_means
 
@@ -106,10 +107,7 @@ def save_figures(records: list[TrialRecord], out: Path, groups: tuple[str, ...] 
         axis.set_title(measure.replace("_", " "), fontsize=9)
         axis.set_ylabel(column.rsplit("_", 1)[-1].replace("m", "m").replace("s", "s"))
     figure.suptitle("Subject means per feedback group (cf. paper T Fig. 12)")
-    figure.tight_layout()
-    paths = [out / "measures.png"]
-    figure.savefig(paths[0], dpi=110)
-    plt.close(figure)
+    paths = [save_figure(figure, out / "measures.png")]
     figure, axis = plt.subplots(figsize=(6, 3.6))
     for group in groups:
         trials = sorted({r.trial for r in valid if r.group == group})
@@ -119,8 +117,5 @@ def save_figures(records: list[TrialRecord], out: Path, groups: tuple[str, ...] 
     axis.set(xlabel="trial", ylabel="mean relative force [N]",
              title="Learning across trials (cf. paper T Fig. 13)")
     axis.legend()
-    figure.tight_layout()
-    paths.append(out / "learning.png")
-    figure.savefig(paths[1], dpi=110)
-    plt.close(figure)
+    paths.append(save_figure(figure, out / "learning.png"))
     return paths

@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.progress import ProgressBar
+from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.study.measures import MEASURE_NAMES
+from haptic_codegen.runtime.team.operator import SubjectParameters
 
 __all__ = [
     "GROUPS",
@@ -44,25 +45,6 @@ __all__ = [
 
 GROUPS: tuple[str, ...] = ("NF", "DF", "CF", "BF")
 _FIELDS_FILE = "trials.csv"
-
-
-@dataclass(frozen=True)
-class SubjectParameters:
-    """A simulated operator (assumptions, not data: drawn around plausible human values).
-
-    Attributes:
-        reaction_time_s: Delay of the reaction to a rendered cue [s].
-        grip_gain: How strongly the subject closes the fingers per unit of missing cue [-].
-        motor_noise_m: Standard deviation of the hand's positional noise [m].
-        speed_mps: Preferred transport speed [m/s].
-        learning_rate: Per-trial reduction of the excess grip, in (0, 1) [-].
-    """
-
-    reaction_time_s: float
-    grip_gain: float
-    motor_noise_m: float
-    speed_mps: float
-    learning_rate: float
 
 
 def subject_parameters(seed: int, group: str, subject: int) -> SubjectParameters:

@@ -26,6 +26,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
+from haptic_codegen.runtime.core.errors import StudyDesignError
 
 __all__ = [
     "FEEDBACK_GROUPS",
@@ -47,10 +48,6 @@ FloatArray = NDArray[np.float64]
 
 #: The feedback groups of paper T, section V-C ("Independent variables"), in its order.
 FEEDBACK_GROUPS = ("NF", "DF", "CF", "BF")
-
-
-class StudyDesignError(ArgumentRangeError):
-    """The trials do not form a between-subjects design (e.g. a subject in two groups)."""
 
 
 def _values(function: str, argument: str, value: ArrayLike, size: int | None = None) -> FloatArray:

@@ -36,7 +36,7 @@ import qpsolvers
 import scipy.sparse as sparse
 from qpsolvers.exceptions import QPError
 
-from haptic_codegen.generated.exceptions import HapticCodegenError
+from haptic_codegen.runtime.core.errors import AllocatorError
 
 __all__ = [
     "SOLVED",
@@ -53,10 +53,6 @@ SOLVED = "solved"
 
 #: Rows of the constraint matrix per thimble (F_z bounds, two for F_x, two for F_y).
 ROWS_PER_THIMBLE = 5
-
-
-class AllocatorError(HapticCodegenError, RuntimeError):
-    """The QP backend could not be set up (not raised for a failed solve: that falls back)."""
 
 
 def thimble_constraints(

@@ -44,6 +44,7 @@ from scipy.linalg import lapack
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, InputShapeError
 from haptic_codegen.generated.native import lwr4
+from haptic_codegen.runtime.core.validation import require_above
 
 __all__ = [
     "BASE_DISTANCE_M",
@@ -162,11 +163,6 @@ def pad_rotation(tool_axis: np.ndarray) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _positive(name: str, value: float) -> None:
-    if not (math.isfinite(value) and value > 0.0):
-        raise ConfigurationError(name, value, "a finite value > 0")
-
-
 @dataclass(frozen=True)
 class ServoConfig:
     """Joint servo of an arm (the KUKA's position mode, approximated).
@@ -183,8 +179,8 @@ class ServoConfig:
 
     def __post_init__(self) -> None:
         """Reject non-positive gains or a negative noise, naming the field."""
-        _positive("bandwidth_hz", self.bandwidth_hz)
-        _positive("damping_ratio", self.damping_ratio)
+        require_above("bandwidth_hz", self.bandwidth_hz)
+        require_above("damping_ratio", self.damping_ratio)
         if not (math.isfinite(self.torque_noise_std_nm) and self.torque_noise_std_nm >= 0.0):
             raise ConfigurationError("torque_noise_std_nm", self.torque_noise_std_nm, ">= 0 N m")
 
@@ -205,10 +201,10 @@ class IKConfig:
 
     def __post_init__(self) -> None:
         """Reject non-positive gains, naming the field."""
-        _positive("pose_gain_per_s", self.pose_gain_per_s)
+        require_above("pose_gain_per_s", self.pose_gain_per_s)
         if not (math.isfinite(self.posture_gain_per_s) and self.posture_gain_per_s >= 0.0):
             raise ConfigurationError("posture_gain_per_s", self.posture_gain_per_s, ">= 0 1/s")
-        _positive("damping", self.damping)
+        require_above("damping", self.damping)
 
 
 @dataclass(frozen=True)

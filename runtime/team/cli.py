@@ -9,23 +9,22 @@
 
 Each writes ``DIR/summary.json`` (metrics with SI units in their names, the paper's numbers,
 the fault counts, the figure names), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
-format of :mod:`haptic_codegen.runtime.log`) and the figures ``DIR/*.png``. ``--duration`` is the
-logged
-motion of (i) and (ii) and the manipulation phase of (iii) [s]. Wire it into a parent parser
-with :func:`add_arguments` (which adds the ``experiment`` positional) and :func:`main`.
+format of :mod:`haptic_codegen.runtime.core.log`) and the figures ``DIR/*.png``.
+``--duration`` is the logged motion of (i) and (ii) and the manipulation phase of (iii) [s].
+Wire it into a parent parser with :func:`add_arguments` (which adds the ``experiment``
+positional) and :func:`main`.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
-
-from haptic_codegen.runtime.progress import ProgressBar
+from haptic_codegen.runtime.core import results
+from haptic_codegen.runtime.core.progress import ProgressBar
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team import experiments, pick_and_place
 from haptic_codegen.runtime.team.arms import ServoConfig, facing_pair
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
@@ -33,7 +32,7 @@ from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 __all__ = ["DEFAULT_DURATIONS_S", "EXPERIMENTS", "add_arguments", "base_config", "main",
            "run_experiment", "write_result"]
 
-EXPERIMENTS: dict[str, Callable[..., experiments.ExperimentResult]] = {
+EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
     "coop-translation": experiments.cooperative_translation,
     "coop-rotation": experiments.cooperative_rotation,
     "relative-approach": experiments.relative_approach,
@@ -80,7 +79,7 @@ def base_config(arguments: argparse.Namespace) -> TeamSimulationConfig:
 
 def run_experiment(name: str, base: TeamSimulationConfig | None = None,
                    duration_s: float | None = None, show_progress: bool = True,
-                   feedback: str = "DF") -> experiments.ExperimentResult:
+                   feedback: str = "DF") -> ExperimentResult:
     """Run one experiment by its CLI name.
 
     Args:
@@ -105,29 +104,16 @@ def run_experiment(name: str, base: TeamSimulationConfig | None = None,
     return result
 
 
-def _json_default(value: object) -> object:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+def _figures(result: ExperimentResult, out: Path) -> list[Path]:
+    if result.name == "pick-and-place":
+        return pick_and_place.save_figures(result, out)
+    return experiments.save_figures(result, out)
 
 
-def write_result(result: experiments.ExperimentResult, out: Path,
+def write_result(result: ExperimentResult, out: Path,
                  configuration: dict[str, object] | None = None) -> Path:
     """Write summary.json, the logs and the figures of a result into ``out``; return the JSON."""
-    out.mkdir(parents=True, exist_ok=True)
-    for label, log in result.logs.items():
-        log.save(out / "logs" / label)
-    drawn = (pick_and_place.save_figure(result, out) if result.name == "pick-and-place"
-             else experiments.save_figures(result, out))
-    figures = [path.name for path in drawn]
-    summary = {"experiment": result.name, "metrics": result.summary,
-               "fault_counts": result.fault_counts, "figures": figures,
-               "configuration": configuration or {}}
-    path = out / "summary.json"
-    path.write_text(json.dumps(summary, indent=2, sort_keys=True, default=_json_default) + "\n")
-    return path
+    return results.write_result(result, out, _figures, configuration)
 
 
 def main(arguments: argparse.Namespace) -> int:

@@ -60,6 +60,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
+from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.mocap import HeldFrame
 
 __all__ = [
@@ -72,13 +73,6 @@ __all__ = [
     "relative_translation_directions",
     "virtual_object_twist",
 ]
-
-
-def _require(name: str, value: float, ok: bool, expected: str) -> None:
-    """Raise ConfigurationError naming ``name`` unless ``value`` is a finite number and ``ok``."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not (
-            math.isfinite(value) and ok):
-        raise ConfigurationError(name, value, expected)
 
 
 def _points(function: str, argument: str, value: object, rows: int | None = None
@@ -305,16 +299,16 @@ class CommandMappingConfig:
             raise ConfigurationError("robots", self.robots, "an integer >= 2")
         for name in ("translation_scale", "rotation_scale", "radius_scale"):
             value = getattr(self, name)
-            _require(name, value, value > 0.0, "a scaling factor > 0")
+            require(name, value, value > 0.0, "a scaling factor > 0")
         for name in ("velocity_filter_hz", "translation_dead_band_m_s",
                      "rotation_dead_band_rad_s", "radius_dead_band_m_s",
                      "min_fingertip_spread_m"):
             value = getattr(self, name)
-            _require(name, value, value >= 0.0, ">= 0")
+            require(name, value, value >= 0.0, ">= 0")
         for name in ("translation_rate_limit_m_s2", "rotation_rate_limit_rad_s2",
                      "relative_rate_limit_m_s2"):
             value = getattr(self, name)
-            _require(name, value, value > 0.0, "a rate limit > 0")
+            require(name, value, value > 0.0, "a rate limit > 0")
 
 
 @dataclass(frozen=True, eq=False)

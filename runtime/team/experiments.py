@@ -35,8 +35,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.log import RunLog
-from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
+from haptic_codegen.runtime.core.figures import save_figure
+from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.arms import pad_rotation
 from haptic_codegen.runtime.team.grasped_object import (
     SLIP_ONSET_GRIP_N,
@@ -343,13 +344,6 @@ def slip_test(grip_n: float = 20.0, release_rate_n_per_s: float = 2.0, lift_m: f
     return result
 
 
-def _save(figure: plt.Figure, path: Path) -> Path:
-    figure.tight_layout()
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
-    return path
-
-
 def _desired_actual(axis: plt.Axes, time: np.ndarray, desired: np.ndarray,
                     actual: np.ndarray, label: str, unit: str) -> None:
     axis.plot(time, desired, "k--", lw=1.2, label="desired")
@@ -368,7 +362,7 @@ def _translation_figure(log: RunLog, folder: Path) -> Path:
         axes[1, column].plot(time, (actual - desired) * 1e3, "C3", lw=0.8)
         axes[1, column].set(xlabel="t [s]", ylabel=f"Delta v_c,{name} [mm/s]")
     figure.suptitle("(i) Cooperative translation, no operator (cf. paper T Fig. 7)")
-    return _save(figure, folder / "coop_translation.png")
+    return save_figure(figure, folder / "coop_translation.png")
 
 
 def _rotation_figure(log: RunLog, folder: Path) -> Path:
@@ -381,7 +375,7 @@ def _rotation_figure(log: RunLog, folder: Path) -> Path:
     axes[1].plot(time, (actual - desired) * 1e3, "C3", lw=0.8)
     axes[1].set(xlabel="t [s]", ylabel="Delta omega_c,z [mrad/s]")
     figure.suptitle("(ii) Cooperative rotation, no operator (cf. paper T Fig. 8)")
-    return _save(figure, folder / "coop_rotation.png")
+    return save_figure(figure, folder / "coop_rotation.png")
 
 
 def _approach_figures(result: ExperimentResult, folder: Path) -> list[Path]:
@@ -409,7 +403,7 @@ def _approach_figures(result: ExperimentResult, folder: Path) -> list[Path]:
     axes[1, 1].set(xlabel="t [s]", ylabel="v_c [m/s] (dashed: desired)")
     axes[1, 1].legend(fontsize=7)
     figure.suptitle("(iii) Relative approach, grasp and manipulation (cf. paper T Figs. 9, 10)")
-    paths = [_save(figure, folder / "relative_approach.png")]
+    paths = [save_figure(figure, folder / "relative_approach.png")]
     if "slip_test" in result.logs:
         slip = result.logs["slip_test"]
         figure, axes = plt.subplots(1, 2, figsize=(9, 3.2))
@@ -421,7 +415,7 @@ def _approach_figures(result: ExperimentResult, folder: Path) -> list[Path]:
         axes[1].plot(slip["time"], slip["slip_velocity"] * 1e3)
         axes[1].set(xlabel="t [s]", ylabel="box slip velocity [mm/s]")
         figure.suptitle(f"Slip test: onset at {summary['slip_onset_grip_N']:.2f} N")
-        paths.append(_save(figure, folder / "slip_test.png"))
+        paths.append(save_figure(figure, folder / "slip_test.png"))
     return paths
 
 

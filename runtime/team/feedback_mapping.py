@@ -77,6 +77,7 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.command_mapping import minimum_enclosing_sphere
 from haptic_codegen.runtime.team.thimble_device import (
     DISPLACEMENT_RANGE,
@@ -117,13 +118,6 @@ class TiltMapping(Enum):
 
     TOTAL_FORCE = "total_force"  # default: along the total finger force, clamped
     LITERAL = "literal"  # paper T eq. 24 as printed: shear / normal of the external part
-
-
-def _require(name: str, value: float, ok: bool, expected: str) -> None:
-    """Raise ConfigurationError naming ``name`` unless ``value`` is a finite number and ``ok``."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not (
-            math.isfinite(value) and ok):
-        raise ConfigurationError(name, value, expected)
 
 
 def _array(function: str, argument: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
@@ -171,9 +165,9 @@ class FeedbackMappingConfig:
         if self.robots not in _SUBTASK_WRENCHES or isinstance(self.robots, bool):
             raise ConfigurationError("robots", self.robots,
                                      f"one of {sorted(_SUBTASK_WRENCHES)} (generated variants)")
-        _require("force_scale", self.force_scale, self.force_scale > 0.0,
+        require("force_scale", self.force_scale, self.force_scale > 0.0,
                  "> 0 (paper T: s_h = 4.7 / 30)")
-        _require("compliance_m_per_n", self.compliance_m_per_n, self.compliance_m_per_n > 0.0,
+        require("compliance_m_per_n", self.compliance_m_per_n, self.compliance_m_per_n > 0.0,
                  "> 0 m/N (paper T: k_t = 2 mm/N)")
         if not isinstance(self.include_external, bool):
             raise ConfigurationError("include_external", self.include_external, "True or False")
@@ -184,8 +178,8 @@ class FeedbackMappingConfig:
                                      "'object' or 'robot'")
         for name in ("constant_cue_n", "binary_cue_n"):
             value = getattr(self, name)
-            _require(name, value, value > 0.0, "> 0 N")
-        _require("tilt_max_rad", self.tilt_max_rad, 0.0 < self.tilt_max_rad < math.pi / 2,
+            require(name, value, value > 0.0, "> 0 N")
+        require("tilt_max_rad", self.tilt_max_rad, 0.0 < self.tilt_max_rad < math.pi / 2,
                  "in (0, pi/2) rad")
         low, high = self.displacement_range_m
         if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low < high):

@@ -29,12 +29,12 @@ the weight.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.core.validation import require_above
 from haptic_codegen.runtime.team.arms import rotation_from_vector
 
 __all__ = [
@@ -57,13 +57,6 @@ GRIP_FRICTION_COEFFICIENT = 1.0 * GRAVITY_MPS2 / (2.0 * SLIP_ONSET_GRIP_N)
 _UP = np.array([0.0, 0.0, 1.0])
 
 
-def _check(name: str, value: float, minimum: float = 0.0, strict: bool = True) -> None:
-    ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
-    if not ok:
-        raise ConfigurationError(name, value, f"a finite value {'>' if strict else '>='} "
-                                              f"{minimum}")
-
-
 @dataclass(frozen=True)
 class BoxConfig:
     """The grasped object, a homogeneous box.
@@ -81,12 +74,12 @@ class BoxConfig:
 
     def __post_init__(self) -> None:
         """Reject a non-positive mass or size, naming the field."""
-        _check("mass_kg", self.mass_kg)
+        require_above("mass_kg", self.mass_kg)
         if len(self.size_m) != 3:
             raise ConfigurationError("size_m", self.size_m, "three edge lengths [m]")
         for edge in self.size_m:
-            _check("size_m", edge)
-        _check("drop_speed_mps", self.drop_speed_mps)
+            require_above("size_m", edge)
+        require_above("drop_speed_mps", self.drop_speed_mps)
 
     @property
     def inertia_kgm2(self) -> np.ndarray:
@@ -117,12 +110,13 @@ class ContactConfig:
 
     def __post_init__(self) -> None:
         """Reject non-physical values, naming the field."""
-        _check("normal_stiffness_n_per_m", self.normal_stiffness_n_per_m)
-        _check("tangential_stiffness_n_per_m", self.tangential_stiffness_n_per_m)
-        _check("normal_damping_n_s_per_m", self.normal_damping_n_s_per_m, strict=False)
-        _check("tangential_damping_n_s_per_m", self.tangential_damping_n_s_per_m, strict=False)
-        _check("friction_coefficient", self.friction_coefficient, strict=False)
-        _check("patch_half_width_m", self.patch_half_width_m)
+        require_above("normal_stiffness_n_per_m", self.normal_stiffness_n_per_m)
+        require_above("tangential_stiffness_n_per_m", self.tangential_stiffness_n_per_m)
+        require_above("normal_damping_n_s_per_m", self.normal_damping_n_s_per_m, strict=False)
+        require_above("tangential_damping_n_s_per_m", self.tangential_damping_n_s_per_m,
+                      strict=False)
+        require_above("friction_coefficient", self.friction_coefficient, strict=False)
+        require_above("patch_half_width_m", self.patch_half_width_m)
 
 
 @dataclass(frozen=True)

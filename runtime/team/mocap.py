@@ -20,7 +20,7 @@ hold, then stop commanding after a timeout".
   frame, both capped at 1), so that onsets arrive at ``dropout_rate_hz`` per second of
   visible time and last ``dropout_mean_duration_s`` on average (geometric, at least one
   frame), and (b) scheduled windows: the ``DROPOUT`` faults of
-  a :class:`~haptic_codegen.runtime.pantograph.faults.FaultSchedule` (``channel`` = marker index,
+  a :class:`~haptic_codegen.runtime.core.faults.FaultSchedule` (``channel`` = marker index,
   None = all),
   active at the capture instant. A lost marker reads NaN with ``valid`` False;
 * latency: a delay line: frame k is delivered by the first call with time >= t_k + latency.
@@ -47,7 +47,8 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.pantograph.faults import FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.faults import FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.validation import require
 
 __all__ = [
     "HeldFrame",
@@ -59,13 +60,6 @@ __all__ = [
 ]
 
 _TIME_TOLERANCE_S = 1e-9  # [s] slack when comparing a call's time with a frame instant
-
-
-def _require(name: str, value: float, ok: bool, expected: str) -> None:
-    """Raise ConfigurationError naming ``name`` unless ``value`` is a finite number and ``ok``."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not (
-            math.isfinite(value) and ok):
-        raise ConfigurationError(name, value, expected)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -98,14 +92,14 @@ class MocapConfig:
                 and len(set(names)) == len(names)):
             raise ConfigurationError("marker_names", names,
                                      "a non-empty tuple of distinct marker names (str)")
-        _require("rate_hz", self.rate_hz, self.rate_hz > 0.0, "> 0 Hz (Qualisys: 100 Hz)")
-        _require("latency_s", self.latency_s, 0.0 <= self.latency_s <= 1.0,
+        require("rate_hz", self.rate_hz, self.rate_hz > 0.0, "> 0 Hz (Qualisys: 100 Hz)")
+        require("latency_s", self.latency_s, 0.0 <= self.latency_s <= 1.0,
                  "in [0, 1] s (docs/models.md#operator: 6-10 ms)")
-        _require("noise_std_m", self.noise_std_m, self.noise_std_m >= 0.0,
+        require("noise_std_m", self.noise_std_m, self.noise_std_m >= 0.0,
                  ">= 0 m (docs/models.md#operator: 0.1-0.3 mm)")
-        _require("dropout_rate_hz", self.dropout_rate_hz, self.dropout_rate_hz >= 0.0,
+        require("dropout_rate_hz", self.dropout_rate_hz, self.dropout_rate_hz >= 0.0,
                  ">= 0 onsets per second")
-        _require("dropout_mean_duration_s", self.dropout_mean_duration_s,
+        require("dropout_mean_duration_s", self.dropout_mean_duration_s,
                  self.dropout_mean_duration_s > 0.0, "> 0 s")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigurationError("seed", self.seed, "an integer >= 0")
@@ -271,7 +265,7 @@ class HoldConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
-        _require("timeout_s", self.timeout_s, self.timeout_s > 0.0, "> 0 s (e.g. 0.1 s)")
+        require("timeout_s", self.timeout_s, self.timeout_s > 0.0, "> 0 s (e.g. 0.1 s)")
 
 
 @dataclass(frozen=True, eq=False)

@@ -61,10 +61,9 @@ from enum import IntEnum
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.study.runner import SubjectParameters
 from haptic_codegen.runtime.team.feedback_mapping import SCALE_HAND, FeedbackType
 
-__all__ = ["Operator", "OperatorConfig", "Phase", "minimum_jerk"]
+__all__ = ["Operator", "OperatorConfig", "Phase", "SubjectParameters", "minimum_jerk"]
 
 
 class Phase(IntEnum):
@@ -85,6 +84,25 @@ def minimum_jerk(fraction: float) -> float:
     """Minimum-jerk profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau clipped to [0, 1]."""
     tau = min(max(fraction, 0.0), 1.0)
     return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+
+
+@dataclass(frozen=True)
+class SubjectParameters:
+    """A simulated operator (assumptions, not data: drawn around plausible human values).
+
+    Attributes:
+        reaction_time_s: Delay of the reaction to a rendered cue [s].
+        grip_gain: How strongly the subject closes the fingers per unit of missing cue [-].
+        motor_noise_m: Standard deviation of the hand's positional noise [m].
+        speed_mps: Preferred transport speed [m/s].
+        learning_rate: Per-trial reduction of the excess grip, in (0, 1) [-].
+    """
+
+    reaction_time_s: float
+    grip_gain: float
+    motor_noise_m: float
+    speed_mps: float
+    learning_rate: float
 
 
 @dataclass(frozen=True)

@@ -43,10 +43,10 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.generated.native import team
-from haptic_codegen.runtime.log import RunLog
-from haptic_codegen.runtime.pantograph.experiments import ExperimentResult
-from haptic_codegen.runtime.pantograph.faults import FaultSchedule
-from haptic_codegen.runtime.study.runner import SubjectParameters
+from haptic_codegen.runtime.core.faults import FaultSchedule
+from haptic_codegen.runtime.core.figures import save_figure
+from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
 from haptic_codegen.runtime.team.command_mapping import (
     CommandMapping,
@@ -60,7 +60,7 @@ from haptic_codegen.runtime.team.feedback_mapping import (
     thimble_rotations,
 )
 from haptic_codegen.runtime.team.mocap import HoldConfig, HoldThenStop, MocapConfig, MotionCapture
-from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase
+from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase, SubjectParameters
 from haptic_codegen.runtime.team.simulation import (
     TeamSimulation,
     TeamSimulationConfig,
@@ -75,7 +75,7 @@ from haptic_codegen.runtime.team.thimble_device import (
 )
 
 __all__ = ["PAPER_COOP_VELOCITY_ERROR_MPS", "LoopConfig", "LoopResult", "TrialSeries",
-           "pick_and_place", "run_loop", "save_figure", "study_trial"]
+           "pick_and_place", "run_loop", "save_figures", "study_trial"]
 
 #: Paper T section V-B (iv): mean cooperative velocity errors [x, y, z] [m/s].
 PAPER_COOP_VELOCITY_ERROR_MPS = (2.54e-4, 9.94e-4, 11e-4)
@@ -395,7 +395,7 @@ def pick_and_place(base: TeamSimulationConfig | None = None, feedback: str = "DF
     return result
 
 
-def save_figure(result: ExperimentResult, folder: Path) -> list[Path]:
+def save_figures(result: ExperimentResult, folder: Path) -> list[Path]:
     """Paper T Figs. 10-11 style: v_c desired/actual per axis; f_r,y and the index thimble force.
 
     Args:
@@ -421,11 +421,7 @@ def save_figure(result: ExperimentResult, folder: Path) -> list[Path]:
     axes[1, 1].legend(fontsize=7)
     figure.suptitle(f"(iv) Pick and place, operator in the loop, {result.summary['feedback']}"
                     " (cf. paper T Figs. 10, 11)")
-    figure.tight_layout()
-    path = folder / "pick_and_place.png"
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
-    return [path]
+    return [save_figure(figure, folder / "pick_and_place.png")]
 
 
 # ------------------------------------------------------------------------ one study trial

@@ -43,7 +43,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.generated.native import team
-from haptic_codegen.runtime.log import RunLog
+from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.arms import (
     Arm,
     ArmConfig,

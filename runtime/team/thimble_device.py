@@ -63,7 +63,8 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.generated.native import thimble
-from haptic_codegen.runtime.pantograph.faults import FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.faults import FaultKind, FaultSchedule
+from haptic_codegen.runtime.core.validation import require
 
 __all__ = [
     "DISPLACEMENT_RANGE",
@@ -96,13 +97,6 @@ _DEFAULT_GEOMETRY: tuple[float, float, float] = (
     float(thimble.DEFAULT_PARAMETERS[2]))
 
 T = TypeVar("T")
-
-
-def _require(name: str, value: float, ok: bool, expected: str) -> None:
-    """Raise ConfigurationError naming ``name`` unless ``value`` is a finite number and ``ok``."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not (
-            math.isfinite(value) and ok):
-        raise ConfigurationError(name, value, expected)
 
 
 def _vector(function: str, argument: str, value: object, size: int) -> np.ndarray:
@@ -215,10 +209,10 @@ class LinkConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
-        _require("rate_hz", self.rate_hz, self.rate_hz > 0.0, "> 0 Hz (paper T: 100 Hz)")
-        _require("latency_s", self.latency_s, 0.0 <= self.latency_s <= 1.0, "in [0, 1] s")
-        _require("jitter_s", self.jitter_s, 0.0 <= self.jitter_s <= 1.0, "in [0, 1] s")
-        _require("loss_probability", self.loss_probability,
+        require("rate_hz", self.rate_hz, self.rate_hz > 0.0, "> 0 Hz (paper T: 100 Hz)")
+        require("latency_s", self.latency_s, 0.0 <= self.latency_s <= 1.0, "in [0, 1] s")
+        require("jitter_s", self.jitter_s, 0.0 <= self.jitter_s <= 1.0, "in [0, 1] s")
+        require("loss_probability", self.loss_probability,
                  0.0 <= self.loss_probability < 1.0, "in [0, 1)")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigurationError("seed", self.seed, "an integer >= 0")
@@ -341,14 +335,14 @@ class FsrConfig:
 
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
-        _require("threshold_n", self.threshold_n, self.threshold_n >= 0.0, ">= 0 N")
-        _require("exponent", self.exponent, self.exponent > 0.0, "> 0")
-        _require("reference_force_n", self.reference_force_n, self.reference_force_n > 0.0,
+        require("threshold_n", self.threshold_n, self.threshold_n >= 0.0, ">= 0 N")
+        require("exponent", self.exponent, self.exponent > 0.0, "> 0")
+        require("reference_force_n", self.reference_force_n, self.reference_force_n > 0.0,
                  "> 0 N")
-        _require("reference_resistance_ohm", self.reference_resistance_ohm,
+        require("reference_resistance_ohm", self.reference_resistance_ohm,
                  self.reference_resistance_ohm > 0.0, "> 0 ohm")
-        _require("hysteresis", self.hysteresis, 0.0 <= self.hysteresis < 1.0, "in [0, 1)")
-        _require("hysteresis_width_n", self.hysteresis_width_n, self.hysteresis_width_n > 0.0,
+        require("hysteresis", self.hysteresis, 0.0 <= self.hysteresis < 1.0, "in [0, 1)")
+        require("hysteresis_width_n", self.hysteresis_width_n, self.hysteresis_width_n > 0.0,
                  "> 0 N")
 
 
@@ -441,16 +435,16 @@ class ThimbleDeviceConfig:
         if not (isinstance(geometry, tuple) and len(geometry) == 3):
             raise ConfigurationError("geometry", geometry, "(r_base, r_platform, h0) in m")
         for name, value in zip(thimble.PARAMETER_NAMES, geometry, strict=True):
-            _require(f"geometry.{name}", value, value > 0.0, "a length > 0 m")
-        _require("servo_speed_deg_s", self.servo_speed_deg_s, self.servo_speed_deg_s > 0.0,
+            require(f"geometry.{name}", value, value > 0.0, "a length > 0 m")
+        require("servo_speed_deg_s", self.servo_speed_deg_s, self.servo_speed_deg_s > 0.0,
                  "> 0 deg/s")
-        _require("spool_radius_m", self.spool_radius_m, self.spool_radius_m > 0.0, "> 0 m")
-        _require("pad_compliance_m_per_n", self.pad_compliance_m_per_n,
+        require("spool_radius_m", self.spool_radius_m, self.spool_radius_m > 0.0, "> 0 m")
+        require("pad_compliance_m_per_n", self.pad_compliance_m_per_n,
                  self.pad_compliance_m_per_n > 0.0, "> 0 m/N (paper T: 2 mm/N)")
-        _require("contact_offset_m", self.contact_offset_m, self.contact_offset_m >= 0.0,
+        require("contact_offset_m", self.contact_offset_m, self.contact_offset_m >= 0.0,
                  ">= 0 m")
-        _require("link_timeout_s", self.link_timeout_s, self.link_timeout_s > 0.0, "> 0 s")
-        _require("tilt_max_rad", self.tilt_max_rad, 0.0 < self.tilt_max_rad <= TILT_MAX,
+        require("link_timeout_s", self.link_timeout_s, self.link_timeout_s > 0.0, "> 0 s")
+        require("tilt_max_rad", self.tilt_max_rad, 0.0 < self.tilt_max_rad <= TILT_MAX,
                  f"in (0, {TILT_MAX:.4f}] rad (the kinematics are valid within 30 deg)")
         low, high = self.displacement_range_m
         if not DISPLACEMENT_RANGE[0] <= low < high <= DISPLACEMENT_RANGE[1]:

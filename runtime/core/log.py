@@ -89,7 +89,7 @@ def load(path: Path) -> RunLog:
         columns = {name: archive[name] for name in archive.files if name != "__meta__"}
     rows = {len(array) for array in columns.values()}
     if len(rows) > 1:
-        raise InputShapeError("haptic_codegen.runtime.log.load", str(path),
+        raise InputShapeError("haptic_codegen.runtime.core.log.load", str(path),
                               tuple(sorted(rows)), (max(rows),))
     log = RunLog(rows.pop() if rows else 0, dict(meta["units"]), dict(meta["metadata"]))
     log._columns = columns

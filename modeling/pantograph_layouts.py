@@ -1,0 +1,100 @@
+"""The named layouts of the Pantograph's vectors: parameters, controller state, gains, plant.
+
+The one definition of what each entry of a flat vector means: the symbolic models read their
+inputs through these layouts, ``make codegen`` writes them to
+``haptic_codegen.generated.layouts``, and the runtime and the tests pack and unpack by name.
+See docs/conventions.md#pantograph (parameters) and docs/models.md#dobc (controller).
+"""
+
+from __future__ import annotations
+
+from haptic_codegen.generated._layout import Field, Layout
+
+__all__ = ["CONTROL_GAINS", "CONTROL_STATE", "LOOP_HARDWARE", "LOOP_STATE", "PARAMETERS",
+           "PLANT_ENVIRONMENT", "PLANT_STATE"]
+
+
+def _links(prefix: str, unit: str, what: str) -> tuple[Field, ...]:
+    return tuple(Field(f"{prefix}{i}", 1, unit, f"{what} of link {i}") for i in range(1, 5))
+
+
+#: The 18-entry parameter vector p (TABLE II of paper P; docs/conventions.md#pantograph).
+PARAMETERS = Layout("pantograph.parameters", (
+    *(Field(f"l{i}", 1, "m", f"length of link {i}") for i in range(1, 5)),
+    Field("l5", 1, "m", "base length: motor 2 at (-l5, 0)"),
+    *_links("m", "kg", "mass"),
+    *_links("c", "m", "proximal joint to centre of mass"),
+    *_links("Ic", "kg m^2", "inertia about the centre of mass"),
+    Field("I_motor", 1, "kg m^2", "rotor inertia of each motor"),
+))
+
+#: State of the fused DOBC control tick (paper P eqs. 18-24 as in docs/models.md#dobc).
+CONTROL_STATE = Layout("pantograph.control_state", (
+    Field("theta_previous", 2, "rad", "last measured motor angles"),
+    Field("thetadot_estimate", 2, "rad/s", "filtered motor rates"),
+    Field("velocity_previous", 2, "m/s", "last task velocity estimate, base frame"),
+    Field("acceleration_estimate", 2, "m/s^2", "filtered task acceleration, base frame"),
+    Field("observer_state", 2, "N", "z of paper P eq. 22, or sigma [N s] of the momentum form"),
+    Field("applied_force_previous", 2, "N", "J^-T K_t I of the last tick, base frame"),
+    Field("inertia_force_previous", 2, "N", "F_inertia of the last tick (literal law)"),
+    Field("force_estimate_previous", 2, "N", "F_hat_h of the last tick"),
+))
+
+#: Gains of the control tick.
+CONTROL_GAINS = Layout("pantograph.control_gains", (
+    Field("control_period_s", 1, "s", "T, the control period"),
+    Field("observer_gain_radps", 1, "rad/s", "g, the observer bandwidth"),
+    Field("velocity_cutoff_hz", 1, "Hz", "f_v, low-pass of the velocity estimate"),
+    Field("acceleration_cutoff_hz", 1, "Hz", "f_a, low-pass of the acceleration estimate"),
+    Field("torque_constant_nm_per_a", 1, "N m/A", "K_t of the motors"),
+    Field("current_limit_a", 1, "A", "I_max, continuous current limit (by magnitude)"),
+))
+
+#: State of the plant step: the device and the operator's hand.
+PLANT_STATE = Layout("pantograph.plant_state", (
+    Field("theta", 2, "rad", "motor angles [theta1, theta5]"),
+    Field("thetadot", 2, "rad/s", "motor rates"),
+    Field("hand_position", 2, "m", "position of the operator's hand, base frame"),
+    Field("hand_velocity", 2, "m/s", "velocity of the operator's hand, base frame"),
+))
+
+#: Environment of the plant step: the hand model, the Nano17 contact and joint friction.
+PLANT_ENVIRONMENT = Layout("pantograph.plant_environment", (
+    Field("hand_engaged", 1, "1", "1 when the hand grasps the handle, else 0"),
+    Field("hand_mass_kg", 1, "kg", "mass of the hand model"),
+    Field("hand_stiffness_n_per_m", 1, "N/m", "hand to its reference trajectory"),
+    Field("hand_damping_n_s_per_m", 1, "N s/m", "hand to its reference trajectory"),
+    Field("grasp_stiffness_n_per_m", 1, "N/m", "hand-handle coupling"),
+    Field("grasp_damping_n_s_per_m", 1, "N s/m", "hand-handle coupling"),
+    Field("sensor_engaged", 1, "1", "1 when the handle is clamped on the Nano17, else 0"),
+    Field("sensor_stiffness_n_per_m", 1, "N/m", "Nano17 contact"),
+    Field("sensor_damping_n_s_per_m", 1, "N s/m", "Nano17 contact"),
+    Field("sensor_anchor_x_m", 1, "m", "Nano17 anchor, base frame"),
+    Field("sensor_anchor_y_m", 1, "m", "Nano17 anchor, base frame"),
+    Field("viscous_friction_nm_s_per_rad", 1, "N m s/rad", "joint friction"),
+    Field("coulomb_friction_nm", 1, "N m", "joint friction"),
+    Field("friction_velocity_scale_rad_s", 1, "rad/s", "smoothing of the Coulomb term"),
+))
+
+#: Hardware and safety settings of the closed-loop tick.
+LOOP_HARDWARE = Layout("pantograph.loop_hardware", (
+    Field("encoder_counts_per_turn", 1, "1", "counts per revolution after decoding"),
+    Field("dac_step_v", 1, "V", "DAC resolution"),
+    Field("dac_half_range_codes", 1, "1", "2^(bits - 1)"),
+    Field("amplifier_gain_a_per_v", 1, "A/V", "alpha of I = alpha V"),
+    Field("amplifier_limit_a", 1, "A", "amplifier output limit (by magnitude)"),
+    Field("workspace_x_min_m", 1, "m", "workspace rectangle, base frame"),
+    Field("workspace_x_max_m", 1, "m", "workspace rectangle, base frame"),
+    Field("workspace_y_min_m", 1, "m", "workspace rectangle, base frame"),
+    Field("workspace_y_max_m", 1, "m", "workspace rectangle, base frame"),
+    Field("min_transmission_rad", 1, "rad", "smallest transmission angle that renders"),
+    Field("hand_force_limit_n", 1, "N", "felt force above which the loop latches"),
+))
+
+#: State of the closed-loop tick: plant, controller, and the safety latch.
+LOOP_STATE = Layout("pantograph.loop_state", (
+    Field("plant", PLANT_STATE.size, "SI", "the plant state, layout pantograph.plant_state"),
+    Field("controller", CONTROL_STATE.size, "SI",
+          "the controller state, layout pantograph.control_state"),
+    Field("latched", 1, "1", "1 once a safety limit latched (read as a boolean), else 0"),
+))

@@ -1,0 +1,44 @@
+"""The runtime's one exception hierarchy: the package's errors plus the runtime's own.
+
+The base classes live in :mod:`haptic_codegen.generated.exceptions` (the one module every part
+imports without CasADi); this module re-exports them and adds the errors only the runtime
+raises. Every message names the value, what was expected and how to fix it.
+"""
+
+from haptic_codegen.generated.exceptions import (
+    ArgumentRangeError,
+    CodegenError,
+    ConfigurationError,
+    DomainError,
+    HapticCodegenError,
+    InputShapeError,
+    InputTypeError,
+    NativeLibraryError,
+    NonFiniteInputError,
+    ParameterError,
+    StaleBuildError,
+)
+
+__all__ = [
+    "AllocatorError",
+    "ArgumentRangeError",
+    "CodegenError",
+    "ConfigurationError",
+    "DomainError",
+    "HapticCodegenError",
+    "InputShapeError",
+    "InputTypeError",
+    "NativeLibraryError",
+    "NonFiniteInputError",
+    "ParameterError",
+    "StaleBuildError",
+    "StudyDesignError",
+]
+
+
+class AllocatorError(HapticCodegenError, RuntimeError):
+    """The QP backend could not be set up (not raised for a failed solve: that falls back)."""
+
+
+class StudyDesignError(ArgumentRangeError):
+    """The trials do not form a between-subjects design (e.g. a subject in two groups)."""

@@ -1,0 +1,114 @@
+"""The import rules of the package, checked over its import graph (every import statement).
+
+Layers: ``modeling`` derives (CasADi), ``generated`` is its output (importable without
+CasADi), ``runtime`` runs the generated functions. So ``generated`` imports neither of the
+others, ``modeling`` never imports ``runtime``, and ``runtime`` never imports ``modeling``,
+except the command-line entry point, which dispatches ``haptic-codegen codegen`` and
+``haptic-codegen check`` to the code generator. Inside ``runtime``: ``core`` imports no other
+runtime package, ``pantograph`` and ``team`` import only ``core``, ``study`` imports ``core``
+and ``team``. No module imports itself through a cycle.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from haptic_codegen.modeling.codegen.driver import REPOSITORY
+
+PACKAGE = "haptic_codegen"
+LAYERS = ("modeling", "generated", "runtime")
+#: Runtime package -> the runtime packages it may import.
+RUNTIME_DIRECTIONS = {"core": set(), "pantograph": {"core"}, "team": {"core"},
+                      "study": {"core", "team"}, "embedded": set()}
+#: The one upward import: the CLI entry point dispatching to the code generator.
+CLI_EXCEPTION = ("haptic_codegen.runtime.cli", "haptic_codegen.modeling.codegen")
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(REPOSITORY).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join([PACKAGE, *parts])
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """Module -> the haptic_codegen modules it imports (anywhere in its body)."""
+    graph: dict[str, set[str]] = {}
+    for layer in LAYERS:
+        for path in sorted((REPOSITORY / layer).rglob("*.py")):
+            name = _module_name(path)
+            imported: set[str] = set()
+            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+                if isinstance(node, ast.Import):
+                    imported |= {alias.name for alias in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                    imported.add(node.module)
+                    imported |= {f"{node.module}.{alias.name}" for alias in node.names}
+            graph[name] = {target for target in imported if target.startswith(PACKAGE + ".")}
+    modules = set(graph)
+    # "from package import module" names a module; "from module import name" does not.
+    return {name: {target for target in targets if target in modules} for name, targets
+            in graph.items()}
+
+
+GRAPH = _import_graph()
+
+
+def _layer(module: str) -> str:
+    return module.split(".")[1]
+
+
+def _runtime_package(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[2] if len(parts) > 3 and parts[1] == "runtime" else None
+
+
+def test_the_graph_covers_the_package() -> None:
+    assert len(GRAPH) > 80
+    assert "haptic_codegen.runtime.core.errors" in GRAPH["haptic_codegen.runtime.core.validation"]
+
+
+@pytest.mark.parametrize("module", sorted(GRAPH))
+def test_layers_import_downwards_only(module: str) -> None:
+    allowed = {"generated": {"generated"}, "modeling": {"modeling", "generated"},
+               "runtime": {"runtime", "generated"}}[_layer(module)]
+    for target in GRAPH[module]:
+        if (module, target[:len(CLI_EXCEPTION[1])]) == CLI_EXCEPTION:
+            continue
+        assert _layer(target) in allowed, f"{module} imports {target}"
+
+
+@pytest.mark.parametrize("module", sorted(m for m in GRAPH if _runtime_package(m)))
+def test_runtime_packages_keep_their_directions(module: str) -> None:
+    package = _runtime_package(module)
+    assert package in RUNTIME_DIRECTIONS, f"{package}: add it to RUNTIME_DIRECTIONS"
+    for target in GRAPH[module]:
+        other = _runtime_package(target)
+        if other is None or other == package:
+            continue
+        assert other in RUNTIME_DIRECTIONS[package], f"{module} imports {target}"
+
+
+def test_no_import_cycles() -> None:
+    """Depth-first search over the graph; a back edge is a cycle (reported with its path)."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(module: str) -> None:
+        state[module] = 1
+        stack.append(module)
+        for target in sorted(GRAPH[module]):
+            if state.get(target) == 1:
+                cycle = [*stack[stack.index(target):], target]
+                pytest.fail("import cycle: " + " -> ".join(cycle))
+            if target not in state:
+                visit(target)
+        stack.pop()
+        state[module] = 2
+
+    for module in sorted(GRAPH):
+        if module not in state:
+            visit(module)
