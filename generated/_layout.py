@@ -28,12 +28,26 @@ class Field:
         size: Number of entries (>= 1).
         unit: SI unit of the entries.
         description: One line: what the entries are, and their frame.
+        minimum: Lower bound of every entry, or None for any finite value.
+        strict: True when the bound is exclusive (> minimum), else inclusive (>=).
+        at_most: Name of a size-1 field this one may not exceed (a centre of mass within
+            its link), or None.
     """
 
     name: str
     size: int
     unit: str
     description: str
+    minimum: float | None = None
+    strict: bool = False
+    at_most: str | None = None
+
+    def expected(self) -> str:
+        """The accepted range, for messages."""
+        bound = "a finite value" if self.minimum is None else (
+            f"a finite value {'>' if self.strict else '>='} {self.minimum:g} {self.unit}")
+        limit = f", at most {self.at_most}" if self.at_most else ""
+        return f"{bound}{limit} ({self.description})"
 
 
 @dataclass(frozen=True)
@@ -137,6 +151,27 @@ class Layout:
                                          f"{part.stop - part.start} entries")
             vector[part] = entries
         return vector
+
+    def validate(self, vector: np.ndarray) -> None:
+        """Refuse a vector with an entry outside its field's range, naming the field.
+
+        Raises:
+            InputShapeError: the vector has another length.
+            ConfigurationError: an entry is not finite, below its field's minimum, or above
+                the field named by ``at_most``; the message names the field and its range.
+        """
+        values = self.unpack(np.asarray(vector, dtype=np.float64))
+        for field in self.fields:
+            entries = np.atleast_1d(values[field.name])
+            low = field.minimum
+            bad = ~np.isfinite(entries)
+            if low is not None:
+                bad |= (entries <= low) if field.strict else (entries < low)
+            if field.at_most is not None:
+                bad |= entries > values[field.at_most]
+            if np.any(bad):
+                shown = values[field.name]
+                raise ConfigurationError(field.name, shown, field.expected())
 
     def _checked(self, vector: np.ndarray) -> np.ndarray:
         array = np.asarray(vector)

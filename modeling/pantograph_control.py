@@ -52,10 +52,12 @@ __all__ = [
     "OBSERVERS",
     "STATE_LAYOUT",
     "STATE_SIZE",
+    "TINY",
     "ControlTickSymbols",
     "LawName",
     "ObserverName",
     "build_control_tick",
+    "flush_tiny",
 ]
 
 LawName = Literal["none", "coriolis", "literal", "inertia"]
@@ -174,19 +176,38 @@ def build_control_tick(
                    acceleration, observer_state, inertia_force, force_estimate, motor_force)
 
 
+#: Magnitude below which a filter state is flushed to zero: far below any physical value
+#: (1e-200 m/s), far above the subnormal range (< 2.2e-308) whose arithmetic is ~100x slower.
+TINY = 1e-200
+
+
+def flush_tiny(values: ca.SX) -> ca.SX:
+    """``values`` with every entry of magnitude below :data:`TINY` set to exactly zero.
+
+    A filter whose input stays zero (a still hand, quantised encoders) decays geometrically
+    into subnormal numbers after minutes; flushing keeps the tick's speed constant.
+    """
+    return ca.if_else(ca.fabs(values) < TINY, 0.0, values)
+
+
 def _finish(model: PantographSymbols, theta: ca.SX, state: ca.SX, force_reference: ca.SX,
             gains: ca.SX, thetadot: ca.SX, jacobian: ca.SX, velocity: ca.SX,
             acceleration: ca.SX, observer_state: ca.SX, inertia_force: ca.SX,
             force_estimate: ca.SX, motor_force: ca.SX) -> ControlTickSymbols:
-    """Step 5: currents with direction-preserving saturation, applied force, next state."""
-    torque_constant, limit = gains[4], gains[5]
+    """Step 5: currents with direction-preserving saturation, applied force, next state.
+
+    K_t and I_max are taken by magnitude, so a negative entry can neither reverse nor enlarge
+    the currents; filter states below 1e-200 are flushed to zero (see :func:`flush_tiny`).
+    """
+    torque_constant, limit = ca.fabs(gains[4]), ca.fabs(gains[5])
     raw_currents = ca.mtimes(jacobian.T, motor_force) / torque_constant
     largest = ca.fmax(ca.fabs(raw_currents[0]), ca.fabs(raw_currents[1]))
     scale = ca.fmin(1.0, limit / ca.fmax(largest, 1e-300))  # no 0/0 when F_m = 0
     currents = scale * raw_currents
     applied = ca.solve(jacobian.T, torque_constant * currents)
-    next_state = ca.vertcat(theta, thetadot, velocity, acceleration, observer_state, applied,
-                            inertia_force, force_estimate)
+    next_state = ca.vertcat(theta, flush_tiny(ca.vertcat(
+        thetadot, velocity, acceleration, observer_state, applied, inertia_force,
+        force_estimate)))
     return ControlTickSymbols(
         theta=theta, state=state, force_reference=force_reference,
         parameters=model.parameters, gains=gains, currents=currents, next_state=next_state,

@@ -14,18 +14,24 @@ __all__ = ["CONTROL_GAINS", "CONTROL_STATE", "LOOP_HARDWARE", "LOOP_STATE", "PAR
            "PLANT_ENVIRONMENT", "PLANT_STATE"]
 
 
-def _links(prefix: str, unit: str, what: str) -> tuple[Field, ...]:
-    return tuple(Field(f"{prefix}{i}", 1, unit, f"{what} of link {i}") for i in range(1, 5))
+def _links(prefix: str, unit: str, what: str, strict: bool = True,
+           within_link: bool = False) -> tuple[Field, ...]:
+    return tuple(Field(f"{prefix}{i}", 1, unit, f"{what} of link {i}", minimum=0.0,
+                       strict=strict, at_most=f"l{i}" if within_link else None)
+                 for i in range(1, 5))
 
 
-#: The 18-entry parameter vector p (TABLE II of paper P; docs/conventions.md#pantograph).
+#: The 18-entry parameter vector p (TABLE II of paper P; docs/conventions.md#pantograph), with
+#: the physical range of each entry: positive lengths, masses and centroidal inertias, centres
+#: of mass on their links.
 PARAMETERS = Layout("pantograph.parameters", (
-    *(Field(f"l{i}", 1, "m", f"length of link {i}") for i in range(1, 5)),
-    Field("l5", 1, "m", "base length: motor 2 at (-l5, 0)"),
+    *_links("l", "m", "length"),
+    Field("l5", 1, "m", "base length: motor 2 at (-l5, 0)", minimum=0.0, strict=True),
     *_links("m", "kg", "mass"),
-    *_links("c", "m", "proximal joint to centre of mass"),
-    *_links("Ic", "kg m^2", "inertia about the centre of mass"),
-    Field("I_motor", 1, "kg m^2", "rotor inertia of each motor"),
+    *_links("c", "m", "distance from the proximal joint to the centre of mass",
+            strict=False, within_link=True),
+    *_links("Ic", "kg m^2", "inertia about the centre of mass (joint value - m c^2)"),
+    Field("I_motor", 1, "kg m^2", "rotor inertia of each motor", minimum=0.0),
 ))
 
 #: State of the fused DOBC control tick (paper P eqs. 18-24 as in docs/models.md#dobc).
@@ -89,6 +95,8 @@ LOOP_HARDWARE = Layout("pantograph.loop_hardware", (
     Field("workspace_y_max_m", 1, "m", "workspace rectangle, base frame"),
     Field("min_transmission_rad", 1, "rad", "smallest transmission angle that renders"),
     Field("hand_force_limit_n", 1, "N", "felt force above which the loop latches"),
+    Field("brake_damping_nm_s_per_rad", 1, "N m s/rad",
+          "joint damping of the velocity brake outside the workspace"),
 ))
 
 #: State of the closed-loop tick: plant, controller, and the safety latch.

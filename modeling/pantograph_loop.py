@@ -18,7 +18,12 @@ from dataclasses import dataclass
 import casadi as ca
 
 from haptic_codegen.modeling.pantograph import PantographSymbols
-from haptic_codegen.modeling.pantograph_control import STATE_SIZE, build_control_tick
+from haptic_codegen.modeling.pantograph_control import (
+    STATE_LAYOUT,
+    STATE_SIZE,
+    build_control_tick,
+    flush_tiny,
+)
 from haptic_codegen.modeling.pantograph_layouts import LOOP_HARDWARE, LOOP_STATE
 from haptic_codegen.modeling.pantograph_plant import build_plant_step
 
@@ -93,7 +98,8 @@ def build_closed_loop_tick(model: PantographSymbols) -> LoopSymbols:
     hand_reference = ca.SX.sym("hand_reference", 4)
     parts = LOOP_STATE.slices()
     plant_state, controller_state = state[parts["plant"]], state[parts["controller"]]
-    latched = state[parts["latched"]]
+    # The latch is a boolean: any non-zero (or NaN) entry means latched; it never scales.
+    latched = state[parts["latched"]] != 0
     p = model.parameters
 
     theta = ca.vertcat(*[_quantise_angle(plant_state[i], h["encoder_counts_per_turn"])
@@ -110,17 +116,25 @@ def build_closed_loop_tick(model: PantographSymbols) -> LoopSymbols:
         [tick.theta, tick.state, tick.force_reference],
         [theta, controller_state, force_reference])
     currents_tick, next_controller, estimate, inertia_force, scale = outputs
-    currents = rendering * currents_tick
+    # Outside the workspace (and not latched): the velocity brake tau = -B thetadot, thetadot
+    # from the last two encoder angles, within the current limit (it only removes energy).
+    limit = ca.fabs(tick.gains[5])
+    rate = (theta - controller_state[STATE_LAYOUT["theta_previous"]]) / tick.gains[0]
+    brake = ca.fmin(ca.fmax(-ca.fabs(h["brake_damping_nm_s_per_rad"]) * rate
+                            / ca.fabs(tick.gains[4]), -limit), limit)
+    currents = rendering * currents_tick + (1 - inside) * (1 - latched) * brake
     rest = ca.vertcat(theta, ca.SX.zeros(STATE_SIZE - 2, 1))
     next_controller = ca.if_else(rendering, next_controller, rest)
 
-    torque_constant = tick.gains[4]
+    # Gains and limits by magnitude, as in the controller: a sign error cannot reverse torque.
+    torque_constant = ca.fabs(tick.gains[4])
+    half_range, current_limit = ca.fabs(h["dac_half_range_codes"]), ca.fabs(h["amplifier_limit_a"])
     torques = []
     for j in range(2):
         code = ca.floor(currents[j] / h["amplifier_gain_a_per_v"] / h["dac_step_v"] + 0.5)
-        code = ca.fmin(ca.fmax(code, -h["dac_half_range_codes"]), h["dac_half_range_codes"] - 1)
+        code = ca.fmin(ca.fmax(code, -half_range), half_range - 1)
         current = ca.fmin(ca.fmax(h["amplifier_gain_a_per_v"] * code * h["dac_step_v"],
-                                  -h["amplifier_limit_a"]), h["amplifier_limit_a"])
+                                  -current_limit), current_limit)
         torques.append(torque_constant * current)
     step = tick.gains[0] / PLANT_SUBSTEPS
     held = [ca.vertcat(*torques), hand_reference, step]
@@ -136,8 +150,8 @@ def build_closed_loop_tick(model: PantographSymbols) -> LoopSymbols:
     final_position = ca.substitute([model.position], [model.theta], [advanced[0:2]])[0]
     magnitude = ca.sqrt(ca.sumsqr(felt))
     hand_on = plant.environment[0]
-    latched_next = ca.fmax(latched, hand_on * (magnitude > h["hand_force_limit_n"]))
-    next_state = ca.vertcat(advanced, next_controller, latched_next)
+    latched_next = ca.fmax(latched, hand_on * (magnitude > ca.fabs(h["hand_force_limit_n"])))
+    next_state = ca.vertcat(flush_tiny(advanced), next_controller, latched_next)
     return LoopSymbols(
         state=state, force_reference=force_reference, hand_reference=hand_reference,
         environment=plant.environment, gains=tick.gains, hardware=hardware, parameters=p,

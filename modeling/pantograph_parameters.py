@@ -12,13 +12,13 @@ the generated modules, and the runtime uses :class:`PantographParameters` direct
 
 from __future__ import annotations
 
-import math
 from dataclasses import astuple, dataclass, fields
 from typing import Literal
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, ParameterError
+from haptic_codegen.generated.exceptions import ParameterError
+from haptic_codegen.modeling.pantograph_layouts import PARAMETERS
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -64,28 +64,13 @@ class PantographParameters:
     I_motor: float  # [kg m^2] rotor inertia of each motor (Maxon RE 25)
 
     def __post_init__(self) -> None:
-        """Reject non-finite, non-positive or inconsistent values, naming the field."""
-        for field in fields(self):
-            value = getattr(self, field.name)
-            if not math.isfinite(value):
-                raise ConfigurationError(field.name, value, "a finite number")
-        for name in ("l1", "l2", "l3", "l4", "l5", "m1", "m2", "m3", "m4"):
-            if getattr(self, name) <= 0.0:
-                raise ConfigurationError(name, getattr(self, name), "> 0 (SI units: m, kg)")
-        for index in range(1, 5):
-            c, length = getattr(self, f"c{index}"), getattr(self, f"l{index}")
-            if not 0.0 <= c <= length:
-                raise ConfigurationError(
-                    f"c{index}", c, f"a distance along link {index}, in [0, l{index}={length}] m"
-                )
-            if getattr(self, f"Ic{index}") <= 0.0:
-                raise ConfigurationError(
-                    f"Ic{index}", getattr(self, f"Ic{index}"),
-                    "> 0 kg m^2 (an inertia about the centre of mass; if TABLE II's value is "
-                    "about the proximal joint, subtract m c^2 once, not twice)",
-                )
-        if self.I_motor < 0.0:
-            raise ConfigurationError("I_motor", self.I_motor, ">= 0 kg m^2")
+        """Reject non-finite, non-positive or inconsistent values, naming the field.
+
+        The ranges are those of the layout ``pantograph.parameters`` (positive lengths,
+        masses and centroidal inertias, each centre of mass on its link), the same checks
+        the runtime applies to a parameter vector.
+        """
+        PARAMETERS.validate(self.as_vector())
 
     def as_vector(self) -> np.ndarray:
         """The (18,) parameter vector of the generated functions, order of PARAMETER_NAMES."""

@@ -77,9 +77,10 @@ def test_integer_arrays_are_converted(module: ModuleType) -> None:
 
 @pytest.mark.parametrize(
     ("field", "value", "message"),
-    [("m2", -0.01, "'m2' = -0.01: expected > 0"), ("l5", 0.0, "'l5' = 0.0"),
-     ("c3", 0.2, "'c3' = 0.2: expected a distance along link 3"),
-     ("Ic1", -1e-6, "'Ic1'.*subtract m c"), ("I_motor", float("nan"), "'I_motor'.*finite")],
+    [("m2", -0.01, "'m2' = -0.01: expected a finite value > 0 kg"), ("l5", 0.0, "'l5' = 0.0"),
+     ("c3", 0.2, "'c3' = 0.2: expected .*at most l3 .*centre of mass of link 3"),
+     ("Ic1", -1e-6, r"'Ic1'.*centre of mass \(joint value - m c\^2\)"),
+     ("I_motor", float("nan"), "'I_motor'.*finite")],
 )
 def test_parameter_dataclass_rejects_bad_fields(field: str, value: float, message: str) -> None:
     values = dict(PARAMETER_SETS["default"].__dict__)

@@ -45,7 +45,7 @@ HARDWARE = LOOP_HARDWARE.pack(
     encoder_counts_per_turn=1e5, dac_step_v=20 / 65536, dac_half_range_codes=32768,
     amplifier_gain_a_per_v=0.5, amplifier_limit_a=1.5, workspace_x_min_m=-0.087,
     workspace_x_max_m=0.062, workspace_y_min_m=0.039, workspace_y_max_m=0.101,
-    min_transmission_rad=0.35, hand_force_limit_n=5.0)
+    min_transmission_rad=0.35, hand_force_limit_n=5.0, brake_damping_nm_s_per_rad=2e-3)
 
 
 def _arguments(quantity: str, index: int, p: np.ndarray) -> list[np.ndarray]:

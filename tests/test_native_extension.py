@@ -52,7 +52,7 @@ HARDWARE = LOOP_HARDWARE.pack(
     encoder_counts_per_turn=1e5, dac_step_v=20 / 65536, dac_half_range_codes=32768,
     amplifier_gain_a_per_v=0.5, amplifier_limit_a=1.5, workspace_x_min_m=-0.087,
     workspace_x_max_m=0.062, workspace_y_min_m=0.039, workspace_y_max_m=0.101,
-    min_transmission_rad=0.35, hand_force_limit_n=5.0)
+    min_transmission_rad=0.35, hand_force_limit_n=5.0, brake_damping_nm_s_per_rad=2e-3)
 
 
 def _scan_arguments(count: int) -> tuple[object, ...]:
@@ -162,13 +162,6 @@ import numpy as np
 sys.path.insert(0, {tests!r})
 from test_native_extension import _scan_arguments
 from haptic_codegen.generated.native import pantograph
-
-CONTROL_GAINS = layouts.PANTOGRAPH_CONTROL_GAINS
-CONTROL_STATE = layouts.PANTOGRAPH_CONTROL_STATE
-LOOP_HARDWARE = layouts.PANTOGRAPH_LOOP_HARDWARE
-LOOP_STATE = layouts.PANTOGRAPH_LOOP_STATE
-PLANT_ENVIRONMENT = layouts.PANTOGRAPH_PLANT_ENVIRONMENT
-PLANT_STATE = layouts.PANTOGRAPH_PLANT_STATE
 count = 5_000_000
 arguments = _scan_arguments(count)
 print("ready", flush=True)

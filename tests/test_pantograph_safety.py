@@ -37,7 +37,7 @@ def _encoder_fault(kind: FaultKind) -> DeviceFaults:
 @pytest.mark.parametrize(("kind", "name", "delay_ticks"), [
     (FaultKind.NAN, "encoder_nonfinite", 0),
     (FaultKind.STALE, "encoder_stale", 3),  # older than 2 periods at the third tick
-    (FaultKind.DROPOUT, "encoder_stale", 3),
+    (FaultKind.DROPOUT, "encoder_dropout", 3),  # invalid for longer than 2 periods
 ])
 def test_encoder_faults_render_zero_current_and_latch(kind: FaultKind, name: str,
                                                       delay_ticks: int) -> None:
@@ -81,7 +81,7 @@ def test_hand_force_beyond_the_limit_latches() -> None:
     np.testing.assert_array_equal(result.log["currents"][latched + 1:], 0.0)
 
 
-def test_leaving_the_workspace_stops_rendering_until_back_inside() -> None:
+def test_leaving_the_workspace_brakes_until_back_inside() -> None:
     # a hand moving 60 mm to the left of home crosses x = -87 mm... and comes back
     config = _config(duration_s=1.0, start_position_m=(-0.060, 0.080),
                      hand_trajectory=Sinusoid(np.array([-0.060, 0.080]), np.array([0.04, 0.0]),
@@ -94,7 +94,13 @@ def test_leaving_the_workspace_stops_rendering_until_back_inside() -> None:
     rendering = log["rendering"] > 0
     assert not rendering[outside].any()
     assert rendering[inside].all()  # no latch: rendering resumes once back inside
-    np.testing.assert_array_equal(log["currents"][~rendering], 0.0)
+    braking = log["braking"] > 0
+    assert braking[outside].all() and not (braking & rendering).any()
+    # the brake opposes the joint motion measured over the tick before: it only dissipates
+    rate = np.diff(log["theta_measured"], axis=0, prepend=log["theta_measured"][:1]) / PERIOD
+    brake = log["currents"][braking]
+    assert np.all(brake * rate[braking] <= 0.0) and np.abs(brake).max() > 0.0
+    assert np.abs(brake).max() <= 1.5
 
 
 def test_current_saturation_is_counted() -> None:

@@ -13,7 +13,7 @@ static int hc_all_finite(const double *values, long count) {
   return 1;
 }
 
-const char *hc_pantograph_stamp(void) { return "c4dc10462ea8bc184c9542d2ea573412"; }
+const char *hc_pantograph_stamp(void) { return "7c0af2cacdcc0bba3d9879344239f8b7"; }
 
 /* End-effector position E in the base frame. (docs/models.md#kinematics; paper P eq. 5 (circle intersection, l2 != l3 allowed)) */
 int hc_pantograph_forward_kinematics(const double *theta, const double *p, double *position_in_base_out) {
@@ -291,7 +291,7 @@ int hc_pantograph_control_tick_none_printed(const double *theta, const double *s
   const casadi_real *arg[5];
   casadi_real *res[6];
   casadi_int iw[1];
-  casadi_real w[169];
+  casadi_real w[170];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(theta, 2)) status |= 1 << 0;
   if (!hc_all_finite(state, 16)) status |= 1 << 1;
@@ -320,7 +320,7 @@ int hc_pantograph_control_tick_none_corrected(const double *theta, const double 
   const casadi_real *arg[5];
   casadi_real *res[6];
   casadi_int iw[1];
-  casadi_real w[171];
+  casadi_real w[172];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(theta, 2)) status |= 1 << 0;
   if (!hc_all_finite(state, 16)) status |= 1 << 1;
@@ -349,7 +349,7 @@ int hc_pantograph_control_tick_none_momentum(const double *theta, const double *
   const casadi_real *arg[5];
   casadi_real *res[6];
   casadi_int iw[1];
-  casadi_real w[167];
+  casadi_real w[168];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(theta, 2)) status |= 1 << 0;
   if (!hc_all_finite(state, 16)) status |= 1 << 1;
@@ -667,14 +667,14 @@ int hc_pantograph_closed_loop_tick(const double *state, const double *force_refe
   const casadi_real *arg[7];
   casadi_real *res[7];
   casadi_int iw[1];
-  casadi_real w[283];
+  casadi_real w[287];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 25)) status |= 1 << 0;
   if (!hc_all_finite(force_reference, 2)) status |= 1 << 1;
   if (!hc_all_finite(hand_reference, 4)) status |= 1 << 2;
   if (!hc_all_finite(environment, 14)) status |= 1 << 3;
   if (!hc_all_finite(gains, 6)) status |= 1 << 4;
-  if (!hc_all_finite(hardware, 11)) status |= 1 << 5;
+  if (!hc_all_finite(hardware, 12)) status |= 1 << 5;
   if (!hc_all_finite(p, 18)) status |= 1 << 6;
   if (status != HC_STATUS_OK) return status;
   arg[0] = state;
@@ -736,7 +736,7 @@ int hc_pantograph_closed_loop_tick_scan(long count, const double *state, const d
   const casadi_real *arg[7];
   casadi_real *res[7];
   casadi_int iw[1];
-  casadi_real w[283];
+  casadi_real w[287];
   double current[25];
   long k;
   int i, status = HC_STATUS_OK;
@@ -746,7 +746,7 @@ int hc_pantograph_closed_loop_tick_scan(long count, const double *state, const d
   if (!hc_all_finite(hand_reference, count * 4)) status |= 1 << 2;
   if (!hc_all_finite(environment, 14)) status |= 1 << 3;
   if (!hc_all_finite(gains, 6)) status |= 1 << 4;
-  if (!hc_all_finite(hardware, 11)) status |= 1 << 5;
+  if (!hc_all_finite(hardware, 12)) status |= 1 << 5;
   if (!hc_all_finite(p, 18)) status |= 1 << 6;
   if (status != HC_STATUS_OK) return status;
   for (i = 0; i < 25; ++i) current[i] = state[i];

@@ -1589,7 +1589,7 @@ fail:
   return result;
 }
 
-static const char hc_doc_closed_loop_tick[] = "closed_loop_tick(state, force_reference, hand_reference, environment, gains, hardware, p)\n--\n\nOne fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.\n\nImplements docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph_loop (default law and observer).\n\nArgs:\n    state: [plant (8), controller (16), latched], shape (25,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (11,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (25,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_closed_loop_tick[] = "closed_loop_tick(state, force_reference, hand_reference, environment, gains, hardware, p)\n--\n\nOne fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.\n\nImplements docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph_loop (default law and observer).\n\nArgs:\n    state: [plant (8), controller (16), latched], shape (25,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (25,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
 
 static PyObject *hc_py_closed_loop_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p"};
@@ -1599,7 +1599,7 @@ static PyObject *hc_py_closed_loop_tick(PyObject *self, PyObject *const *args, P
   double in2[4];
   double in3[14];
   double in4[6];
-  double in5[11];
+  double in5[12];
   double in6[18];
   PyObject *out0 = NULL;
   PyObject *out1 = NULL;
@@ -1617,7 +1617,7 @@ static PyObject *hc_py_closed_loop_tick(PyObject *self, PyObject *const *args, P
   if (hc_read(values[2], 1, 4, 1, in2, "closed_loop_tick", "hand_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 14, 1, in3, "closed_loop_tick", "environment", 0)) goto fail;
   if (hc_read(values[4], 1, 6, 1, in4, "closed_loop_tick", "gains", 0)) goto fail;
-  if (hc_read(values[5], 1, 11, 1, in5, "closed_loop_tick", "hardware", 0)) goto fail;
+  if (hc_read(values[5], 1, 12, 1, in5, "closed_loop_tick", "hardware", 0)) goto fail;
   if (hc_read(values[6], 1, 18, 1, in6, "closed_loop_tick", "p", 1)) goto fail;
   out0 = hc_vector(25);
   if (out0 == NULL) goto fail;
@@ -1675,7 +1675,7 @@ static PyObject *hc_py_closed_loop_tick_scan(PyObject *self, PyObject *const *ar
   PyObject *steps2 = NULL;
   double in3[14];
   double in4[6];
-  double in5[11];
+  double in5[12];
   double in6[18];
   PyObject *out0 = NULL;
   PyObject *out1 = NULL;
@@ -1698,7 +1698,7 @@ static PyObject *hc_py_closed_loop_tick_scan(PyObject *self, PyObject *const *ar
   if (steps2 == NULL) goto fail;
   if (hc_read(values[4], 1, 14, 1, in3, "closed_loop_tick_scan", "environment", 0)) goto fail;
   if (hc_read(values[5], 1, 6, 1, in4, "closed_loop_tick_scan", "gains", 0)) goto fail;
-  if (hc_read(values[6], 1, 11, 1, in5, "closed_loop_tick_scan", "hardware", 0)) goto fail;
+  if (hc_read(values[6], 1, 12, 1, in5, "closed_loop_tick_scan", "hardware", 0)) goto fail;
   if (hc_read(values[7], 1, 18, 1, in6, "closed_loop_tick_scan", "p", 1)) goto fail;
   out0 = hc_vector(25);
   if (out0 == NULL) goto fail;

@@ -15,7 +15,7 @@ from haptic_codegen.generated.native._support import load_extension
 __all__ = ['AS_PRINTED_PARAMETERS', 'CONTROL_GAIN_NAMES', 'CONTROL_LAWS', 'CONTROL_OBSERVERS', 'DEFAULT_PARAMETERS', 'LOOP_HARDWARE_NAMES', 'LOOP_PLANT_SUBSTEPS', 'PARAMETER_NAMES', 'PLANT_ENVIRONMENT_NAMES', 'STAMP', 'closed_loop_tick', 'closed_loop_tick_scan', 'control_tick', 'control_tick_coriolis_corrected', 'control_tick_coriolis_momentum', 'control_tick_coriolis_printed', 'control_tick_inertia_corrected', 'control_tick_inertia_momentum', 'control_tick_inertia_printed', 'control_tick_literal_corrected', 'control_tick_literal_momentum', 'control_tick_literal_printed', 'control_tick_none_corrected', 'control_tick_none_momentum', 'control_tick_none_printed', 'forward_kinematics', 'inverse_kinematics', 'jacobian', 'joint_coriolis', 'joint_inertia', 'kinetic_energy', 'passive_angles', 'plant_step', 'plant_step_repeat', 'task_coriolis', 'task_inertia', 'task_inertia_paper', 'task_inertia_rate', 'transmission_angles', 'velocity_map']
 
 _extension = load_extension('pantograph')
-STAMP = 'c4dc10462ea8bc184c9542d2ea573412'
+STAMP = '7c0af2cacdcc0bba3d9879344239f8b7'
 
 PARAMETER_NAMES = ('l1', 'l2', 'l3', 'l4', 'l5', 'm1', 'm2', 'm3', 'm4', 'c1', 'c2', 'c3', 'c4', 'Ic1', 'Ic2', 'Ic3', 'Ic4', 'I_motor')
 DEFAULT_PARAMETERS = np.array([0.063, 0.075, 0.075, 0.063, 0.025, 0.03047, 0.01401, 0.015090000000000001, 0.03047, 0.02165, 0.03804, 0.03657, 0.02165, 1.8187905425000004e-05, 7.387537184000006e-06, 6.600093659000004e-06, 1.8187905425000004e-05, 9.109999999999999e-07])
@@ -26,7 +26,7 @@ CONTROL_GAIN_NAMES = ('control_period_s', 'observer_gain_radps', 'velocity_cutof
 CONTROL_LAWS = ('none', 'coriolis', 'literal', 'inertia')
 CONTROL_OBSERVERS = ('printed', 'corrected', 'momentum')
 PLANT_ENVIRONMENT_NAMES = ('hand_engaged', 'hand_mass_kg', 'hand_stiffness_n_per_m', 'hand_damping_n_s_per_m', 'grasp_stiffness_n_per_m', 'grasp_damping_n_s_per_m', 'sensor_engaged', 'sensor_stiffness_n_per_m', 'sensor_damping_n_s_per_m', 'sensor_anchor_x_m', 'sensor_anchor_y_m', 'viscous_friction_nm_s_per_rad', 'coulomb_friction_nm', 'friction_velocity_scale_rad_s')
-LOOP_HARDWARE_NAMES = ('encoder_counts_per_turn', 'dac_step_v', 'dac_half_range_codes', 'amplifier_gain_a_per_v', 'amplifier_limit_a', 'workspace_x_min_m', 'workspace_x_max_m', 'workspace_y_min_m', 'workspace_y_max_m', 'min_transmission_rad', 'hand_force_limit_n')
+LOOP_HARDWARE_NAMES = ('encoder_counts_per_turn', 'dac_step_v', 'dac_half_range_codes', 'amplifier_gain_a_per_v', 'amplifier_limit_a', 'workspace_x_min_m', 'workspace_x_max_m', 'workspace_y_min_m', 'workspace_y_max_m', 'min_transmission_rad', 'hand_force_limit_n', 'brake_damping_nm_s_per_rad')
 LOOP_PLANT_SUBSTEPS = np.array([4.0])
 LOOP_PLANT_SUBSTEPS.setflags(write=False)
 

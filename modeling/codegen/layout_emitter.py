@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from haptic_codegen.generated._layout import Layout
+from haptic_codegen.generated._layout import Field, Layout
 from haptic_codegen.modeling.registry import SystemExport
 
 __all__ = ["constant_name", "emit_layouts_module"]
@@ -38,9 +38,20 @@ def constant_name(layout: Layout) -> str:
     return layout.name.replace(".", "_").upper()
 
 
+def _field_source(field: Field) -> str:
+    bounds = []
+    if field.minimum is not None:
+        bounds.append(f"minimum={field.minimum!r}, strict={field.strict!r}")
+    if field.at_most is not None:
+        bounds.append(f"at_most={field.at_most!r}")
+    lines = [f"{field.name!r}, {field.size}, {field.unit!r}", repr(field.description)]
+    if bounds:
+        lines.append(", ".join(bounds))
+    return "    Field(" + ",\n          ".join(lines) + "),\n"
+
+
 def _layout_source(layout: Layout) -> str:
-    fields = "".join(f"    Field({field.name!r}, {field.size}, {field.unit!r}, "
-                     f"{field.description!r}),\n" for field in layout.fields)
+    fields = "".join(_field_source(field) for field in layout.fields)
     return f"{constant_name(layout)} = Layout({layout.name!r}, (\n{fields}))\n"
 
 

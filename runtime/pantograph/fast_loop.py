@@ -21,6 +21,7 @@ from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_HARDWARE as LOOP_HA
 from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_STATE as LOOP_STATE
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.pantograph.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FAST_PLANT_SUBSTEPS", "simulate_fast"]
@@ -39,7 +40,8 @@ def _hardware(config: SimulationConfig) -> np.ndarray:
         workspace_y_min_m=safety.workspace_y_m[0], workspace_y_max_m=safety.workspace_y_m[1],
         min_transmission_rad=math.radians(safety.min_transmission_deg),
         hand_force_limit_n=(safety.hand_force_limit_n if config.hand_trajectory is not None
-                            else math.inf))
+                            else math.inf),
+        brake_damping_nm_s_per_rad=safety.brake_damping_nm_s_per_rad)
 
 
 def simulate_fast(config: SimulationConfig) -> SimulationResult:
@@ -76,7 +78,7 @@ def simulate_fast(config: SimulationConfig) -> SimulationResult:
         [np.concatenate([trajectory.position(t), trajectory.velocity(t)]) for t in times])
     plant, controller_state = config.initial_conditions()
     state = LOOP_STATE.pack(plant=plant, controller=controller_state, latched=0.0)
-    _, felt, estimate, inertia, currents, position, flags = pantograph.closed_loop_tick_scan(
+    final, felt, estimate, inertia, currents, position, flags = pantograph.closed_loop_tick_scan(
         ticks, state, forces, hands, config.environment(), controller.gains(),
         _hardware(config), p)
     log = RunLog(ticks)
@@ -89,11 +91,11 @@ def simulate_fast(config: SimulationConfig) -> SimulationResult:
         log.add(name, unit, 1 if values.ndim == 1 else values.shape[1])[...] = values
     log.metadata.update({"rate_hz": controller.rate_hz, "law": controller.law,
                          "observer": controller.observer, "path": "fast (closed_loop_tick_scan)",
-                         "plant_step_s": config.plant_step_s})
+                         "plant_step_s": config.plant_step_s, "final_state": final.tolist()})
     rendering = flags[:, 0] > 0.5
     entries = int(np.count_nonzero(rendering[:-1] & ~rendering[1:])) + int(not rendering[0])
-    counts = {"encoder_stale": 0, "encoder_nonfinite": 0,
-              "hand_force_limit": int(flags[-1, 2] > 0.5),
-              "workspace": entries if not flags[-1, 2] > 0.5 else entries - 1,
-              "current_saturation": int(np.count_nonzero(flags[:, 1] > 0.5))}
+    counts = dict.fromkeys(FAULT_NAMES, 0)  # no injected faults on this path
+    counts.update({"hand_force_limit": int(flags[-1, 2] > 0.5),
+                   "workspace": entries if not flags[-1, 2] > 0.5 else entries - 1,
+                   "current_saturation": int(np.count_nonzero(flags[:, 1] > 0.5))})
     return SimulationResult(log, counts, False)

@@ -426,6 +426,15 @@ class ForceSensor:
         force = np.clip(force, -c.range_n, c.range_n)
         return np.round(force / c.resolution_n) * c.resolution_n, clipped
 
+    def sample(self, force_n: np.ndarray, time_s: float) -> Sample[np.ndarray]:
+        """Read a true force (2,) [N] at ``time_s`` [s], with the injected faults.
+
+        Returns:
+            A sample whose value is the (2,) reading [Fx, Fy] in the base frame [N].
+        """
+        reading, clipped = self.measure(force_n)
+        return self._stream.publish(reading, time_s, clipped)
+
     def read(self, handle_position: np.ndarray, handle_velocity: np.ndarray,
              contact_position: np.ndarray, contact_velocity: np.ndarray,
              time_s: float) -> Sample[np.ndarray]:

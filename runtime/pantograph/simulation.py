@@ -20,6 +20,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError
 from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_STATE as CONTROL_STATE
+from haptic_codegen.generated.layouts import PANTOGRAPH_PARAMETERS as PARAMETERS
 from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_ENVIRONMENT as PLANT_ENVIRONMENT
 from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_STATE as PLANT_STATE
 from haptic_codegen.generated.native import pantograph
@@ -54,13 +55,19 @@ def _zero_force(_: float, __: np.ndarray | None) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DeviceFaults:
-    """Fault schedules per device (docs/hardware.md#safety), each optional."""
+    """Fault schedules per device (docs/hardware.md#safety), each optional.
+
+    ``dac`` and ``amplifier`` are the channels of joint 1, ``dac5`` and ``amplifier5`` those
+    of joint 5.
+    """
 
     encoder1: FaultSchedule | None = None
     encoder5: FaultSchedule | None = None
     dac: FaultSchedule | None = None
     amplifier: FaultSchedule | None = None
     force_sensor: FaultSchedule | None = None
+    dac5: FaultSchedule | None = None
+    amplifier5: FaultSchedule | None = None
 
 
 @dataclass(frozen=True)
@@ -103,7 +110,13 @@ class SimulationConfig:
     watchdog_reset_s: float | None = None
 
     def __post_init__(self) -> None:
-        """Reject a duration, plant step or start pose that cannot run, naming the field."""
+        """Reject parameters, a duration, plant step or start pose that cannot run.
+
+        The parameter vector is checked field by field (layout ``pantograph.parameters``:
+        positive lengths, masses and inertias, centres of mass on their links) before the
+        start pose, so a bad parameter is named as such.
+        """
+        PARAMETERS.validate(np.asarray(self.parameters, dtype=np.float64))
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ConfigurationError("duration_s", self.duration_s, "a finite time > 0 s")
         ratio = self.controller.period_s / self.plant_step_s
@@ -115,8 +128,10 @@ class SimulationConfig:
             pantograph.inverse_kinematics(np.array(self.start_position_m),
                                           np.array(self.parameters))
         except DomainError as error:
-            raise ConfigurationError("start_position_m", self.start_position_m,
-                                     "a reachable position (home is (-0.0125, 0.080) m)") from error
+            raise ConfigurationError(
+                "start_position_m", self.start_position_m,
+                "a position where the chain with these link lengths can be assembled (home "
+                "is (-0.0125, 0.080) m)") from error
 
     @property
     def substeps(self) -> int:
@@ -168,11 +183,19 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """The log and the fault counts of a run."""
+    """The log and the fault counts of a run.
+
+    Attributes:
+        log: One row per control tick run (fewer than planned when the run ended early).
+        fault_counts: Fault kind -> events (``safety.FAULT_NAMES``).
+        stopped_early: Whether the run ended before its duration.
+        stop_cause: Why it ended early (a fault kind or ``"outside_workspace"``), else None.
+    """
 
     log: RunLog
     fault_counts: dict[str, int]
     stopped_early: bool
+    stop_cause: str | None = None
 
 
 def _new_log(rows: int) -> RunLog:
@@ -181,15 +204,37 @@ def _new_log(rows: int) -> RunLog:
         ("time", "s", 1), ("theta", "rad", 2), ("theta_measured", "rad", 2),
         ("position", "m", 2), ("force_reference", "N", 2), ("felt_force", "N", 2),
         ("force_estimate", "N", 2), ("inertia_force", "N", 2), ("motor_force", "N", 2),
-        ("currents", "A", 2), ("sensor_reading", "N", 2), ("rendering", "1", 1),
+        ("currents", "A", 2), ("motor_current", "A", 2), ("sensor_reading", "N", 2),
+        ("rendering", "1", 1), ("braking", "1", 1),
     ):
         log.add(name, unit, width)
     return log
 
 
+def _drive(dacs: tuple[Dac, Dac], amplifiers: tuple[CurrentAmplifier, CurrentAmplifier],
+           motors: tuple[Motor, Motor], commanded: np.ndarray, alpha: float,
+           watchdog: Watchdog, time: float) -> tuple[np.ndarray, np.ndarray]:
+    """DAC -> amplifier -> current monitor -> motors; (torques (2,) [N m], currents [A]).
+
+    The monitor sees the measured currents before they reach the windings: on any fault it
+    cuts both motors (zero current, hence zero torque) the same tick.
+    """
+    dac = tuple(dacs[j].write(commanded[j] / alpha, time) for j in range(2))
+    amplifier = tuple(amplifiers[j].write(dac[j].value, time) for j in range(2))
+    measured = np.array([sample.value for sample in amplifier])
+    if not watchdog.check_drive(dac, amplifier, commanded, time):
+        measured = np.zeros(2)
+    torque = np.array([motors[j].write(float(measured[j]), time).value for j in range(2)])
+    return torque, measured
+
+
 def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
              progress: Callable[[int, int], None] | None = None) -> SimulationResult:
     """Run the closed loop (module docstring) and log every control tick.
+
+    Never raises for what happens during the run: a fault leaves the device safe and is
+    counted; a pose where the chain cannot be assembled ends the run with that cause and
+    the log so far.
 
     Args:
         config: The run.
@@ -197,27 +242,30 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
         progress: Called as progress(done_ticks, total_ticks) every 1000 ticks.
 
     Returns:
-        The log (one row per tick), the fault counts, and whether the run stopped early.
+        The log (one row per tick), the fault counts, and whether (and why) the run stopped
+        early.
     """
     faults = faults or DeviceFaults()
     p = np.array(config.parameters)
     period = config.controller.period_s
     ticks = round(config.duration_s / period)
     encoders = (Encoder(config.encoder, faults.encoder1), Encoder(config.encoder, faults.encoder5))
-    dacs = (Dac(config.dac, faults.dac), Dac(config.dac, None))
+    dacs = (Dac(config.dac, faults.dac), Dac(config.dac, faults.dac5))
     amplifiers = (CurrentAmplifier(config.amplifier, faults.amplifier),
-                  CurrentAmplifier(config.amplifier, None))
+                  CurrentAmplifier(config.amplifier, faults.amplifier5))
     motors = (Motor(config.motor), Motor(config.motor))
     sensor = ForceSensor(config.force_sensor, faults.force_sensor)
     trajectory = config.trajectory
     controller = Controller(config.controller, p)
-    watchdog = Watchdog(config.safety, period)
+    watchdog = Watchdog(config.safety, period, config.encoder.counts_per_turn,
+                        config.controller.current_limit_a)
     environment, substeps, step = config.environment(), config.substeps, config.plant_step_s
     plant, state = config.initial_conditions()
     log = _new_log(ticks)
     alpha = config.amplifier.gain_a_per_v
     hand_force = sensor_force = np.zeros(2)
-    stopped_early = False
+    stop_cause: str | None = None
+    theta_previous = plant[PLANT_STATE.slice("theta")].copy()
     for k in range(ticks):
         time = k * period
         samples = (encoders[0].read(plant[0], time), encoders[1].read(plant[1], time))
@@ -235,8 +283,10 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
             except DomainError:
                 position = None
         inside = watchdog.check_workspace(position, transmission) if usable else False
-        force_reference = config.force_reference(time, position)
-        rendering = usable and inside and watchdog.latched is None
+        force_reference = np.asarray(config.force_reference(time, position), dtype=float)
+        finite_reference = watchdog.check_reference(force_reference)
+        rendering = usable and inside and finite_reference and watchdog.latched is None
+        braking = usable and not inside and watchdog.latched is None
         if rendering:
             result = controller.tick(theta, state, force_reference)
             state, currents = result.state, result.currents
@@ -244,40 +294,51 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
             log["force_estimate"][k] = result.force_estimate
             log["inertia_force"][k] = result.inertia_force
             log["motor_force"][k] = result.motor_force
-        else:  # safe state: no force; the observer restarts from rest when force resumes
-            currents = np.zeros(2)
+        else:  # safe state; the observer restarts from rest when force resumes
+            currents = (watchdog.brake_currents(theta, theta_previous,
+                                                config.controller.torque_constant_nm_per_a)
+                        if braking else np.zeros(2))
             if usable:
                 state = initial_state(theta)
-        torque = np.empty(2)
-        for j in range(2):
-            volts = dacs[j].write(currents[j] / alpha, time).value
-            current = amplifiers[j].write(volts, time).value
-            torque[j] = motors[j].write(current if math.isfinite(current) else 0.0, time).value
-        plant, hand_force, sensor_force = pantograph.plant_step_repeat(
-            substeps, plant, torque, np.concatenate([trajectory.position(time),
-                                                      trajectory.velocity(time)]),
-            environment, step, p)
+        if usable:
+            theta_previous = theta
+        torque, measured = _drive(dacs, amplifiers, motors, currents, alpha, watchdog, time)
+        try:
+            plant, hand_force, sensor_force = pantograph.plant_step_repeat(
+                substeps, plant, torque, np.concatenate([trajectory.position(time),
+                                                          trajectory.velocity(time)]),
+                environment, step, p)
+            true_position = pantograph.forward_kinematics(plant[PLANT_STATE.slice("theta")], p)
+        except DomainError:
+            watchdog.note_unassemblable()
+            stop_cause = "chain_unassemblable"
+            log.truncate(k)
+            break
         if config.hand_trajectory is not None:
             watchdog.check_hand_force(hand_force)
         log["time"][k] = time
-        true_theta = plant[PLANT_STATE.slice("theta")]
-        log["theta"][k] = true_theta
+        log["theta"][k] = plant[PLANT_STATE.slice("theta")]
         log["theta_measured"][k] = theta
-        log["position"][k] = pantograph.forward_kinematics(true_theta, p)
+        log["position"][k] = true_position
         log["force_reference"][k] = force_reference
         log["felt_force"][k] = hand_force
         log["currents"][k] = currents
+        log["motor_current"][k] = measured
         log["rendering"][k] = float(rendering)
+        log["braking"][k] = float(braking)
         if config.sensor_contact:
-            log["sensor_reading"][k] = sensor.measure(-sensor_force)[0]
+            reading = sensor.sample(-sensor_force, time)
+            watchdog.check_force_sensor(reading, time)
+            log["sensor_reading"][k] = reading.value
         if progress is not None and k % 1000 == 0:
             progress(k, ticks)
         if config.stop_outside_workspace and not inside and k > 0:
-            stopped_early = True
+            stop_cause = "outside_workspace"
             log.truncate(k + 1)
             break
     log.metadata.update({"rate_hz": config.controller.rate_hz, "law": config.controller.law,
                          "observer": config.controller.observer,
                          "plant_step_s": config.plant_step_s,
-                         "observer_gain_radps": config.controller.observer_gain_radps})
-    return SimulationResult(log, dict(watchdog.counts), stopped_early)
+                         "observer_gain_radps": config.controller.observer_gain_radps,
+                         "stop_cause": stop_cause})
+    return SimulationResult(log, dict(watchdog.counts), stop_cause is not None, stop_cause)
