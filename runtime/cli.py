@@ -90,6 +90,11 @@ def main(argv: list[str] | None = None) -> int:
     study = commands.add_parser("study", help="paper T's simulated user study")
     study_cli.add_arguments(study)
     study.set_defaults(run=study_cli.main)
+    from haptic_codegen.runtime.fault_campaign import cli as faults_cli
+
+    faults = commands.add_parser("faults", help="fault campaign of both systems, as a table")
+    faults_cli.add_arguments(faults)
+    faults.set_defaults(run=faults_cli.main)
     from haptic_codegen.modeling.codegen import device_cli
 
     codegen = commands.add_parser("codegen", help="generate a package for your own device")

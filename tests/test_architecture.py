@@ -5,8 +5,11 @@ CasADi), ``runtime`` runs the generated functions. So ``generated`` imports neit
 others, ``modeling`` never imports ``runtime``, and ``runtime`` never imports ``modeling``,
 except the command-line entry point, which dispatches ``haptic-codegen codegen`` and
 ``haptic-codegen check`` to the code generator. Inside ``runtime``: ``core`` imports no other
-runtime package, ``pantograph`` and ``team`` import only ``core``, ``study`` imports ``core``
-and ``team``. No module imports itself through a cycle.
+runtime package, ``campaign`` (experiment campaigns: spec, store, executors) imports only
+``core``, ``team`` imports only ``core``, ``pantograph`` imports ``core`` and ``campaign``,
+``study`` imports ``core``, ``team`` and ``campaign``; ``fault_campaign`` (the command
+``haptic-codegen faults``) imports ``core``, ``pantograph`` and ``team``. No module imports
+itself through a cycle.
 """
 
 from __future__ import annotations
@@ -21,8 +24,10 @@ from haptic_codegen.modeling.codegen.driver import REPOSITORY
 PACKAGE = "haptic_codegen"
 LAYERS = ("modeling", "generated", "runtime")
 #: Runtime package -> the runtime packages it may import.
-RUNTIME_DIRECTIONS = {"core": set(), "pantograph": {"core"}, "team": {"core"},
-                      "study": {"core", "team"}, "embedded": set()}
+RUNTIME_DIRECTIONS = {"core": set(), "pantograph": {"core", "campaign"}, "team": {"core"},
+                      "study": {"core", "team", "campaign"}, "embedded": set(),
+                      "campaign": {"core"},
+                      "fault_campaign": {"core", "pantograph", "team"}}
 #: The one upward import: the CLI entry point dispatching to the code generator.
 CLI_EXCEPTION = ("haptic_codegen.runtime.cli", "haptic_codegen.modeling.codegen")
 

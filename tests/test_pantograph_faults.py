@@ -235,3 +235,19 @@ def test_idle_filter_states_never_go_subnormal() -> None:
 def test_every_fault_kind_is_reported() -> None:
     counts = simulate(_config(duration_s=0.01)).fault_counts
     assert set(counts) == set(FAULT_NAMES)
+
+
+def test_the_fault_campaign_command_holds_its_promises(tmp_path: object) -> None:
+    """``haptic-codegen faults --system pantograph``: every case detected or tolerated."""
+    import json
+    from pathlib import Path
+
+    from haptic_codegen.runtime.cli import main
+
+    out = Path(str(tmp_path)) / "faults"
+    assert main(["faults", "--out", str(out), "--system", "pantograph"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["promises"] == {"cases": 43, "all_detected_or_tolerated": True,
+                                   "current_within_limit": True, "no_reversed_force": True}
+    assert all(row["log_rows"] > 0 for row in summary["rows"])
+    assert b"\r\n" not in (out / "faults.csv").read_bytes()

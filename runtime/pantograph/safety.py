@@ -120,7 +120,9 @@ class Watchdog:
         counts_per_turn: Encoder counts per revolution (for the plausibility of a step).
         current_limit_a: Continuous motor current limit [A] (the current monitor's bound).
         counts: Fault name -> number of events (a latched fault counts once).
+        first_seen_s: Fault name -> time of its first event [s].
         latched: The latching fault, or None.
+        time_s: The current tick's time [s] (set by the loop each tick).
     """
 
     config: SafetyConfig
@@ -128,21 +130,27 @@ class Watchdog:
     counts_per_turn: int = 100_000
     current_limit_a: float = 1.5
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FAULT_NAMES, 0))
+    first_seen_s: dict[str, float] = field(default_factory=dict)
     latched: str | None = None
+    time_s: float = 0.0
     _outside: bool = False
     _accepted: list[float | None] = field(default_factory=lambda: [None, None])
     _rejected: list[bool] = field(default_factory=lambda: [False, False])
     _ongoing: set[str] = field(default_factory=set)
 
+    def _count(self, name: str) -> None:
+        self.counts[name] += 1
+        self.first_seen_s.setdefault(name, self.time_s)
+
     def _latch(self, name: str) -> None:
         if self.latched is None:
             self.latched = name
-            self.counts[name] += 1
+            self._count(name)
 
     def _event(self, name: str, active: bool) -> None:
         """Count a non-latching condition once per episode (when it starts)."""
         if active and name not in self._ongoing:
-            self.counts[name] += 1
+            self._count(name)
         if active:
             self._ongoing.add(name)
         else:
@@ -181,7 +189,7 @@ class Watchdog:
                 plausible = False
                 if self.latched is not None:
                     continue  # already safe; a latched fault is counted once
-                self.counts["encoder_glitch"] += 1  # each rejected sample
+                self._count("encoder_glitch")  # each rejected sample
                 if self._rejected[joint]:
                     self.latched = "encoder_glitch"  # the repeat latches
                 self._rejected[joint] = True
@@ -241,7 +249,7 @@ class Watchdog:
                   and x0 <= position[0] <= x1 and y0 <= position[1] <= y1
                   and float(np.rad2deg(transmission.min())) >= self.config.min_transmission_deg)
         if not inside and not self._outside:
-            self.counts["workspace"] += 1
+            self._count("workspace")
         self._outside = not inside
         return inside
 
@@ -265,11 +273,11 @@ class Watchdog:
     def note_saturation(self, scale: float) -> None:
         """Count a tick whose currents were scaled to the limit."""
         if scale < 1.0:
-            self.counts["current_saturation"] += 1
+            self._count("current_saturation")
 
     def note_unassemblable(self) -> None:
         """Record that the device reached a pose where the chain cannot be assembled."""
-        self.counts["chain_unassemblable"] += 1
+        self._count("chain_unassemblable")
 
     def reset(self) -> None:
         """Clear the latch and the glitch history (the caller re-initialises the observer)."""

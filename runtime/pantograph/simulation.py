@@ -190,12 +190,16 @@ class SimulationResult:
         fault_counts: Fault kind -> events (``safety.FAULT_NAMES``).
         stopped_early: Whether the run ended before its duration.
         stop_cause: Why it ended early (a fault kind or ``"outside_workspace"``), else None.
+        fault_times: Fault kind -> time of its first event [s].
+        latched: The fault the watchdog is latched on at the end, or None.
     """
 
     log: RunLog
     fault_counts: dict[str, int]
     stopped_early: bool
     stop_cause: str | None = None
+    fault_times: dict[str, float] = field(default_factory=dict)
+    latched: str | None = None
 
 
 def _new_log(rows: int) -> RunLog:
@@ -268,6 +272,7 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
     theta_previous = plant[PLANT_STATE.slice("theta")].copy()
     for k in range(ticks):
         time = k * period
+        watchdog.time_s = time
         samples = (encoders[0].read(plant[0], time), encoders[1].read(plant[1], time))
         theta = np.array([counts_to_angle(s.value, config.encoder) for s in samples])
         reset = config.watchdog_reset_s
@@ -341,4 +346,5 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
                          "plant_step_s": config.plant_step_s,
                          "observer_gain_radps": config.controller.observer_gain_radps,
                          "stop_cause": stop_cause})
-    return SimulationResult(log, dict(watchdog.counts), stop_cause is not None, stop_cause)
+    return SimulationResult(log, dict(watchdog.counts), stop_cause is not None, stop_cause,
+                            dict(watchdog.first_seen_s), watchdog.latched)
