@@ -65,4 +65,15 @@ def measure() -> dict[str, list[dict[str, object]]]:
     wall = time.perf_counter() - start
     loops.append({"path": "fast (closed_loop_tick_scan, one C call)", "rate_hz": 1000.0,
                   "plant_step_s": 2.5e-4, "real_time_factor": run.duration_s / wall})
+    # 10 simulated minutes with a still hand: the filter states would decay into subnormal
+    # numbers (~100x slower arithmetic) without the flush of the generated tick.
+    idle = SimulationConfig(
+        duration_s=600.0, start_position_m=home, plant_step_s=2.5e-4,
+        hand_trajectory=Sinusoid(np.array(home), np.zeros(2), 1.0),
+        force_reference=lambda _t, _e: np.zeros(2))
+    start = time.perf_counter()
+    simulate_fast(idle)
+    wall = time.perf_counter() - start
+    loops.append({"path": "fast, 10 min idle soak (still hand)", "rate_hz": 1000.0,
+                  "plant_step_s": 2.5e-4, "real_time_factor": idle.duration_s / wall})
     return {"ticks": ticks, "loops": loops}
