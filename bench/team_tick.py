@@ -41,8 +41,8 @@ def measure(ticks: int = 400) -> list[dict[str, object]]:
         controller.append(time.perf_counter() - start)
         simulation._plant = plant  # type: ignore[method-assign]
         start = time.perf_counter()
-        plant([arm.flange_pose(q) for arm, q in zip(simulation.arms, simulation.q, strict=True)],
-              [arm.jacobian(q) for arm, q in zip(simulation.arms, simulation.q, strict=True)],
+        arms = [(arm.plant, q) for arm, q in zip(simulation.arms, simulation.q, strict=True)]
+        plant([arm.flange_pose(q) for arm, q in arms], [arm.jacobian(q) for arm, q in arms],
               [np.zeros(6), np.zeros(6)])
         plant_times.append(time.perf_counter() - start)
     mapping = FeedbackMapping(FeedbackMappingConfig(feedback_type=FeedbackType.DF))

@@ -18,11 +18,9 @@ from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec, subject_
 from haptic_codegen.runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
 from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator import Operator, Phase
-from haptic_codegen.runtime.team.pick_and_place import (
-    REFERENCE_SUBJECT,
-    pick_and_place,
-    study_trial,
-)
+from haptic_codegen.runtime.team.pick_and_place import pick_and_place
+from haptic_codegen.runtime.team.study_trial import study_trial
+from haptic_codegen.runtime.team.teleoperation import REFERENCE_SUBJECT
 
 
 def _spec(group: str, subject: int = 0, trial: int = 0) -> TrialSpec:

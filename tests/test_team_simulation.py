@@ -18,17 +18,8 @@ from haptic_codegen.generated.exceptions import ConfigurationError, DomainError,
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.log import load
 from haptic_codegen.runtime.team import cli, experiments
-from haptic_codegen.runtime.team.arms import (
-    Arm,
-    ArmConfig,
-    IKConfig,
-    ServoConfig,
-    facing_pair,
-    pad_rotation,
-    rotation_from_vector,
-    rotation_vector,
-    spd_solve,
-)
+from haptic_codegen.runtime.team.arm_plant import spd_solve
+from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
 from haptic_codegen.runtime.team.grasped_object import (
     GRAVITY_MPS2,
     GRIP_FRICTION_COEFFICIENT,
@@ -46,6 +37,9 @@ from haptic_codegen.runtime.team.impedance import (
     quaternion_from_rotation_vector,
     second_order_step_response,
 )
+from haptic_codegen.runtime.team.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.resolved_rate_ik import IKConfig
+from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 
 NOISE_FREE = facing_pair(ServoConfig(torque_noise_std_nm=0.0))
@@ -75,8 +69,8 @@ def test_rotation_vector_round_trip() -> None:
 def test_inverse_kinematics_reaches_the_grasp_and_clips_at_limits() -> None:
     arm = Arm(facing_pair()[0])
     target, rotation = np.array([0.0, -0.05, 0.30]), pad_rotation(np.array([0.0, 1.0, 0.0]))
-    q = arm.inverse_kinematics(target, rotation)
-    p, R = arm.flange_pose(q)
+    q = arm.ik.solve(target, rotation)
+    p, R = arm.plant.flange_pose(q)
     np.testing.assert_allclose(p, target, atol=1e-7)  # the IK tolerance
     np.testing.assert_allclose(R, rotation, atol=1e-7)
     margin = np.min(lwr4.POSITION_LIMITS - np.abs(q))
@@ -84,13 +78,13 @@ def test_inverse_kinematics_reaches_the_grasp_and_clips_at_limits() -> None:
     # a reference beyond joint 4's limit is clipped back and reported
     q_beyond = q.copy()
     q_beyond[3] = lwr4.POSITION_LIMITS[3] + 0.05
-    p_beyond, R_beyond = arm.flange_pose(q_beyond)
-    q_next, _, clipped = arm.resolved_rate(q_beyond, p_beyond, R_beyond, np.zeros(6), 1e-3)
+    p_beyond, R_beyond = arm.plant.flange_pose(q_beyond)
+    q_next, _, clipped = arm.ik.step(q_beyond, p_beyond, R_beyond, np.zeros(6), 1e-3)
     assert clipped and np.all(np.abs(q_next) <= lwr4.POSITION_LIMITS)
-    _, _, clipped = arm.resolved_rate(q, p, R, np.zeros(6), 1e-3)
+    _, _, clipped = arm.ik.step(q, p, R, np.zeros(6), 1e-3)
     assert not clipped
     with pytest.raises(ConfigurationError, match="reaches within its joint limits"):
-        arm.inverse_kinematics(np.array([1.5, 0.0, 0.3]), rotation, iterations=200)
+        arm.ik.solve(np.array([1.5, 0.0, 0.3]), rotation, iterations=200)
 
 
 def test_free_arm_conserves_energy_to_first_order_in_the_step() -> None:
@@ -100,11 +94,11 @@ def test_free_arm_conserves_energy_to_first_order_in_the_step() -> None:
     drifts = []
     for dt in (1e-3, 5e-4):
         q, qdot = arm.home.copy(), qdot0.copy()
-        energy0 = arm.kinetic_energy(q, qdot)
+        energy0 = arm.plant.kinetic_energy(q, qdot)
         for _ in range(round(1.0 / dt)):
-            qdot = qdot + dt * arm.acceleration(q, qdot, lwr4.gravity_torques(q), None)
+            qdot = qdot + dt * arm.plant.acceleration(q, qdot, lwr4.gravity_torques(q), None)
             q = q + dt * qdot
-        drifts.append(abs(arm.kinetic_energy(q, qdot) - energy0) / energy0)
+        drifts.append(abs(arm.plant.kinetic_energy(q, qdot) - energy0) / energy0)
     assert drifts[1] < 2e-3, "0.1 % in 1 s at 0.5 ms, the default plant step"
     assert 1.8 < drifts[0] / drifts[1] < 2.2, "first order: halving the step halves the drift"
 
@@ -113,18 +107,18 @@ def test_wrench_estimate_recovers_a_static_wrench() -> None:
     arm = Arm(facing_pair()[1])
     q = arm.home
     h = np.array([3.0, -5.0, 10.0, 0.2, -0.1, 0.05])
-    tau = lwr4.gravity_torques(q) - arm.jacobian(q).T @ h  # static equilibrium under h
-    np.testing.assert_allclose(arm.acceleration(q, np.zeros(7), tau, h), 0.0, atol=1e-10)
-    np.testing.assert_allclose(arm.estimate_wrench(q, np.zeros(7), tau), h, atol=1e-10)
+    tau = lwr4.gravity_torques(q) - arm.plant.jacobian(q).T @ h  # static equilibrium under h
+    np.testing.assert_allclose(arm.plant.acceleration(q, np.zeros(7), tau, h), 0.0, atol=1e-10)
+    np.testing.assert_allclose(arm.estimator.estimate(q, np.zeros(7), tau), h, atol=1e-10)
 
 
 def test_servo_clips_to_the_torque_limits() -> None:
     arm = Arm(ArmConfig())
     q = arm.home
-    tau, clipped = arm.servo_torque(q, np.zeros(7), q + 0.5, np.zeros(7))
+    tau, clipped = arm.servo.torque(q, np.zeros(7), q + 0.5, np.zeros(7))
     assert clipped
     assert np.all(np.abs(tau) <= lwr4.TORQUE_LIMITS)
-    _, clipped = arm.servo_torque(q, np.zeros(7), q, np.zeros(7))
+    _, clipped = arm.servo.torque(q, np.zeros(7), q, np.zeros(7))
     assert not clipped
 
 

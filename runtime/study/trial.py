@@ -2,9 +2,8 @@
 
 :func:`run_trial` maps a :class:`~haptic_codegen.runtime.study.runner.TrialSpec` to a
 :class:`~haptic_codegen.runtime.study.runner.TrialRecord`: it runs
-:func:`haptic_codegen.runtime.team.pick_and_place.
-study_trial` for the group's feedback type with the subject's parameters and the trial's
-seed, computes the measures of paper T eqs. 25-28
+:func:`haptic_codegen.runtime.team.study_trial.study_trial` for the group's feedback type
+with the subject's parameters and the trial's seed, computes the measures of paper T eqs. 25-28
 (:func:`haptic_codegen.runtime.study.measures.trial_measures`,
 the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
 analysis"), in this order of precedence:
@@ -39,15 +38,19 @@ import math
 from haptic_codegen.runtime.study.measures import trial_measures
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
 from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
-from haptic_codegen.runtime.team.pick_and_place import TrialSeries, study_trial
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
+from haptic_codegen.runtime.team.study_trial import TrialSeries, study_trial
 
-__all__ = ["TRIAL_BASE", "exclusion", "record_from_series", "run_trial"]
+__all__ = ["TRIAL_BASE", "TRIAL_SETTINGS", "exclusion", "record_from_series", "run_trial"]
 
 #: The study's fast team configuration (module docstring: 2 ms period and plant step).
 TRIAL_BASE = TeamSimulationConfig(duration_s=1.0, control_period_s=2e-3, plant_step_s=2e-3)
 _DECIMATION = 5  # 2 ms ticks -> 100 Hz series
 _THIMBLE_EVERY = 2  # thimble device at 250 Hz
+#: What a trial's result depends on besides its key: part of the study's campaign spec.
+TRIAL_SETTINGS: dict[str, object] = {
+    "control_period_s": TRIAL_BASE.control_period_s, "plant_step_s": TRIAL_BASE.plant_step_s,
+    "decimation": _DECIMATION, "thimble_every": _THIMBLE_EVERY}
 
 
 def exclusion(series: TrialSeries) -> str:
@@ -66,7 +69,7 @@ def record_from_series(spec: TrialSpec, series: TrialSeries) -> TrialRecord:
 
     Args:
         spec: The trial's key and parameters.
-        series: Its series (:func:`haptic_codegen.runtime.team.pick_and_place.study_trial`).
+        series: Its series (:func:`haptic_codegen.runtime.team.study_trial.study_trial`).
 
     Returns:
         The record; NaN measures where a window was not reached.

@@ -36,7 +36,7 @@ fingertip wrenches that apply
   the external part is added to DF, CF and BF unless ``include_external`` is False (the
   paper's user study rendered the relative force only).
 * paper T eq. 24, thimble frame {t} of finger i (z into the pad, see
-  :mod:`haptic_codegen.runtime.team.thimble_device`; rotations world <- {t} given, or built by
+  :mod:`haptic_codegen.runtime.team.thimble_pose`; rotations world <- {t} given, or built by
   :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
     TiltMapping.TOTAL_FORCE (default, docs/models.md#operator): the platform's push direction along
     the
@@ -78,13 +78,13 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.team.command_mapping import minimum_enclosing_sphere
-from haptic_codegen.runtime.team.thimble_device import (
+from haptic_codegen.runtime.team.thimble_pose import (
     DISPLACEMENT_RANGE,
     TILT_MAX,
     pose_from_push_direction,
     saturate_pose,
 )
+from haptic_codegen.runtime.team.virtual_object import minimum_enclosing_sphere
 
 __all__ = [
     "SCALE_HAND",

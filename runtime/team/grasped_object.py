@@ -35,7 +35,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.core.validation import require_above
-from haptic_codegen.runtime.team.arms import rotation_from_vector
+from haptic_codegen.runtime.team.rotations import rotation_from_vector
 
 __all__ = [
     "GRAVITY_MPS2",

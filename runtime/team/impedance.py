@@ -42,7 +42,7 @@ import numpy as np
 import scipy.linalg
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
-from haptic_codegen.runtime.team.arms import skew
+from haptic_codegen.runtime.team.rotations import skew
 
 __all__ = [
     "COOPERATIVE_GAINS",

@@ -6,7 +6,7 @@ One 1 kHz control tick (paper T section V-A):
 
 1. measure: flange poses and twists v = [J_1 qdot_1; ...] (world), the Cartesian inertias
    stacked block-diagonally, M = blockdiag(Lambda_1, ..., Lambda_N), and the wrench estimates
-   h_hat_i from the joint-torque sensors (:meth:`Arm.estimate_wrench`, seeded noise, the
+   h_hat_i from the joint-torque sensors (:class:`WrenchEstimator`, seeded noise, the
    inertial term from the backward difference of the joint rates);
 2. project (generated team functions): [v_c; v_r] = P_s^-1 v (paper T eq. 11) and [h_c; h_r] =
    P_s^T h_hat (paper T eq. 14), with r_i = p_i - p_c, p_c the centroid of the flanges;
@@ -38,19 +38,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.team.arms import (
-    Arm,
-    ArmConfig,
-    facing_pair,
-    pad_rotation,
-    rotation_from_vector,
-)
+from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
 from haptic_codegen.runtime.team.grasped_object import (
     GRAVITY_MPS2,
     BoxConfig,
@@ -65,9 +60,12 @@ from haptic_codegen.runtime.team.impedance import (
     ImpedanceGains,
     SubtaskImpedance,
 )
+from haptic_codegen.runtime.team.rotations import rotation_from_vector
+from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
+from haptic_codegen.runtime.team.tick_result import TickResult, snapshot
 
 __all__ = ["CommandProfile", "SimulationResult", "TeamSimulation", "TeamSimulationConfig",
-           "hold_still", "new_team_log", "simulate"]
+           "hold_still", "simulate"]
 
 #: t [s] -> (v_c^d (6,) [m/s | rad/s], v_r^d (6(N-1),)), world components.
 CommandProfile = Callable[[float], tuple[np.ndarray, np.ndarray]]
@@ -164,37 +162,6 @@ class SimulationResult:
     stopped_early: bool
 
 
-def new_team_log(rows: int, robots: int) -> RunLog:
-    """The RunLog that :meth:`TeamSimulation.tick` writes into: ``rows`` ticks, N robots."""
-    log = RunLog(rows)
-    pairs = 3 * (robots - 1)
-    for name, unit, width in (
-        ("time", "s", 1),
-        ("coop_velocity_desired", "m/s", 3), ("coop_velocity", "m/s", 3),
-        ("coop_velocity_reference", "m/s", 3),
-        ("coop_angular_velocity_desired", "rad/s", 3), ("coop_angular_velocity", "rad/s", 3),
-        ("coop_angular_velocity_reference", "rad/s", 3),
-        ("relative_velocity_desired", "m/s", pairs), ("relative_velocity", "m/s", pairs),
-        ("relative_velocity_reference", "m/s", pairs),
-        ("relative_angular_velocity_desired", "rad/s", pairs),
-        ("relative_angular_velocity", "rad/s", pairs),
-        ("relative_angular_velocity_reference", "rad/s", pairs),
-        ("reference_relative_velocity", "m/s", pairs),
-        ("cooperative_reference_relative_velocity", "m/s", pairs),
-        ("cooperative_reference_relative_angular_velocity", "rad/s", pairs),
-        ("coop_force_estimate", "N", 3), ("coop_torque_estimate", "N m", 3),
-        ("relative_force_estimate", "N", pairs), ("relative_torque_estimate", "N m", pairs),
-        ("grip_force_estimate", "N", robots - 1), ("pad_normal_force", "N", robots),
-        ("pad_slipping", "1", robots), ("table_force", "N", 1),
-        ("box_position", "m", 3), ("box_velocity", "m/s", 3),
-        ("joint_positions", "rad", 7 * robots), ("joint_torques", "N m", 7 * robots),
-        ("torque_limit_count", "1", 1), ("joint_limit_count", "1", 1),
-        ("object_drop_count", "1", 1),
-    ):
-        log.add(name, unit, width)
-    return log
-
-
 class TeamSimulation:
     """The state of a run and its control tick (module docstring)."""
 
@@ -214,10 +181,10 @@ class TeamSimulation:
         for arm, axis in zip(self.arms, axes, strict=True):
             position = centre - (0.5 * size[1] + config.pad_gap_m) * axis
             rotation = pad_rotation(axis)
-            q = arm.inverse_kinematics(position, rotation)
+            q = arm.ik.solve(position, rotation)
             self.q.append(q)
             self.qdot.append(np.zeros(7))
-            self.tau.append(arm.servo_torque(q, np.zeros(7), q, np.zeros(7))[0])
+            self.tau.append(arm.servo.torque(q, np.zeros(7), q, np.zeros(7))[0])
             self.p_ref.append(position)
             self.R_ref.append(rotation)
         self.q_ref = [q.copy() for q in self.q]
@@ -235,42 +202,57 @@ class TeamSimulation:
         h = np.zeros(12)
         for i, axis in enumerate(axes):
             h[6 * i: 6 * i + 3] = -config.grip_force_n * axis - np.array([0, 0, 0.5 * weight])
-        M = self._team_inertia()
+        M = self.team_inertia()
         r1, r2 = self._offsets(self.p_ref)
         h_c, h_r = team.n2_subtask_wrenches(M, r1, r2, h)
         self.cooperative.set_equilibrium(h_c)
         R = self.R_ref[0]
         self.relative.set_equilibrium(np.concatenate([R.T @ h_r[:3], R.T @ h_r[3:]]))
 
-    def _team_inertia(self) -> np.ndarray:
+    def team_inertia(self) -> np.ndarray:
+        """M = blockdiag(Lambda_1, Lambda_2) at the current joint angles, (12, 12), world."""
         M = np.zeros((12, 12))
-        M[:6, :6] = self.arms[0].cartesian_inertia(self.q[0])
-        M[6:, 6:] = self.arms[1].cartesian_inertia(self.q[1])
+        M[:6, :6] = self.arms[0].plant.cartesian_inertia(self.q[0])
+        M[6:, 6:] = self.arms[1].plant.cartesian_inertia(self.q[1])
         return M
+
+    def flange_positions(self) -> np.ndarray:
+        """The flange positions p_i at the current joint angles, (2, 3) [m], world."""
+        return np.array([arm.plant.flange_pose(q)[0]
+                         for arm, q in zip(self.arms, self.q, strict=True)])
 
     @staticmethod
     def _offsets(positions: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         centre = 0.5 * (positions[0] + positions[1])
         return positions[0] - centre, positions[1] - centre
 
-    def tick(self, time: float, log: RunLog | None = None, row: int = 0) -> None:
-        """One control period at ``time`` [s] (module docstring), logged into ``row``."""
+    def tick(self, time: float) -> TickResult:
+        """One control period at ``time`` [s] (module docstring).
+
+        Returns:
+            What the tick computed (the estimated and subtask wrenches, the measured,
+            desired and reference subtask twists, the grip, the contacts, the joint state
+            after the period and the fault counts).
+
+        Raises:
+            NonFiniteInputError, DomainError, numpy.linalg.LinAlgError: the state diverged.
+        """
         config, dt, arms = self.config, self.period, self.arms
         poses, jacobians, twists = [], [], []
         v, h_hat = np.empty(12), np.zeros(12)
         noise = self.rng.normal(0.0, 1.0, (2, 7))
         for i, arm in enumerate(arms):
-            poses.append(arm.flange_pose(self.q[i]))
-            jacobians.append(arm.jacobian(self.q[i]))
+            poses.append(arm.plant.flange_pose(self.q[i]))
+            jacobians.append(arm.plant.jacobian(self.q[i]))
             twists.append(jacobians[i] @ self.qdot[i])
             v[6 * i: 6 * i + 6] = twists[i]
             measured = self.tau[i] + arm.config.servo.torque_noise_std_nm * noise[i]
             acceleration = ((self.qdot[i] - self.qdot_previous[i]) / dt
                             if config.acceleration_compensation else None)
-            h_hat[6 * i: 6 * i + 6] = arm.estimate_wrench(self.q[i], self.qdot[i], measured,
-                                                          acceleration)
+            h_hat[6 * i: 6 * i + 6] = arm.estimator.estimate(self.q[i], self.qdot[i], measured,
+                                                             acceleration)
             self.qdot_previous[i] = self.qdot[i]
-        M = self._team_inertia()
+        M = self.team_inertia()
         r1, r2 = self._offsets([poses[0][0], poses[1][0]])
         v_s = team.n2_subtask_projection_inverse(M, r1, r2) @ v
         h_c, h_r = team.n2_subtask_wrenches(M, r1, r2, h_hat)
@@ -282,27 +264,38 @@ class TeamSimulation:
         v_r_ref = v_r_d + np.concatenate([R @ deviation[:3], R @ deviation[3:]])
         ref1, ref2 = self._offsets(self.p_ref)
         P_s = team.n2_subtask_projection(M, ref1, ref2)
-        v_ref = P_s[:, :6] @ v_c_ref + P_s[:, 6:] @ v_r_ref
-        if log is not None:
-            J_sr = team.n2_relative_jacobian(ref1 - ref2)
-            cooperative_part = J_sr @ (P_s[:, :6] @ v_c_ref)
-            log["reference_relative_velocity"][row] = (J_sr @ v_ref)[:3]
-            log["cooperative_reference_relative_velocity"][row] = cooperative_part[:3]
-            log["cooperative_reference_relative_angular_velocity"][row] = cooperative_part[3:]
+        cooperative_flanges = P_s[:, :6] @ v_c_ref
+        v_ref = cooperative_flanges + P_s[:, 6:] @ v_r_ref
+        J_sr = team.n2_relative_jacobian(ref1 - ref2)
         for i, arm in enumerate(arms):
             twist = v_ref[6 * i: 6 * i + 6]
             self.p_ref[i] = self.p_ref[i] + dt * twist[:3]
             self.R_ref[i] = rotation_from_vector(dt * twist[3:]) @ self.R_ref[i]
-            self.q_ref[i], qdot_ref, clipped = arm.resolved_rate(
+            self.q_ref[i], qdot_ref, clipped = arm.ik.step(
                 self.q_ref[i], self.p_ref[i], self.R_ref[i], twist, dt)
             self.counts["joint_limit"] += clipped
-            self.tau[i], clipped = arm.servo_torque(self.q[i], self.qdot[i], self.q_ref[i],
+            self.tau[i], clipped = arm.servo.torque(self.q[i], self.qdot[i], self.q_ref[i],
                                                     qdot_ref)
             self.counts["torque_limit"] += clipped
         report = self._plant(poses, jacobians, twists)
-        if log is not None:
-            self._log(log, row, time, v_s, (v_c_d, v_r_d), (v_c_ref, v_r_ref), h_c, h_r,
-                      r1 - r2, report)
+        r12 = r1 - r2
+        box = self.box if report is not None else None
+        return TickResult(
+            time_s=time, subtask_twist=snapshot(v_s),
+            desired_cooperative=snapshot(v_c_d), desired_relative=snapshot(v_r_d),
+            reference_cooperative=snapshot(v_c_ref), reference_relative=snapshot(v_r_ref),
+            flange_wrenches=snapshot(h_hat), cooperative_wrench=snapshot(h_c),
+            relative_wrench=snapshot(h_r), flange_offset=snapshot(r12),
+            # the grip squeezes when the force on robot 1 points from robot 2 to robot 1
+            grip_force_n=float(h_r[:3] @ r12 / np.linalg.norm(r12)),
+            reference_relative_velocity=snapshot((J_sr @ v_ref)[:3]),
+            cooperative_reference_relative_twist=snapshot(J_sr @ cooperative_flanges),
+            contact=report,
+            box_position=snapshot(box.position) if box is not None else None,
+            box_velocity=snapshot(box.velocity) if box is not None else None,
+            joint_positions=snapshot(np.concatenate(self.q)),
+            joint_torques=snapshot(np.concatenate(self.tau)),
+            fault_counts=MappingProxyType(dict(self.counts)))
 
     def _plant(self, poses: list[tuple[np.ndarray, np.ndarray]], jacobians: list[np.ndarray],
                twists: list[np.ndarray]) -> ContactReport | None:
@@ -312,8 +305,8 @@ class TeamSimulation:
         slipped = False
         for substep in range(self.config.substeps):
             if substep > 0:
-                poses = [arm.flange_pose(q) for arm, q in zip(arms, self.q, strict=True)]
-                jacobians = [arm.jacobian(q) for arm, q in zip(arms, self.q, strict=True)]
+                poses = [arm.plant.flange_pose(q) for arm, q in zip(arms, self.q, strict=True)]
+                jacobians = [arm.plant.jacobian(q) for arm, q in zip(arms, self.q, strict=True)]
                 twists = [J @ qdot for J, qdot in zip(jacobians, self.qdot, strict=True)]
             wrenches: list[np.ndarray | None] = [None, None]
             if self.box is not None:
@@ -323,43 +316,14 @@ class TeamSimulation:
                 wrenches = [contact[0], contact[1]]
                 slipped |= bool(report.pad_slipping.any())
             for i, arm in enumerate(arms):
-                qddot = arm.acceleration(self.q[i], self.qdot[i], self.tau[i], wrenches[i],
-                                         jacobians[i])
+                qddot = arm.plant.acceleration(self.q[i], self.qdot[i], self.tau[i],
+                                               wrenches[i], jacobians[i])
                 self.qdot[i] = self.qdot[i] + step * qddot
                 self.q[i] = self.q[i] + step * self.qdot[i]
         if self.box is not None:
             self.counts["object_drop"] = self.box.drops
             self.counts["pad_slip_ticks"] += slipped
         return report
-
-    def _log(self, log: RunLog, row: int, time: float, v_s: np.ndarray,
-             desired: tuple[np.ndarray, np.ndarray], reference: tuple[np.ndarray, np.ndarray],
-             h_c: np.ndarray, h_r: np.ndarray, r12: np.ndarray,
-             report: ContactReport | None) -> None:
-        log["time"][row] = time
-        for prefix, (coop, rel) in (("_desired", desired), ("", (v_s[:6], v_s[6:])),
-                                    ("_reference", reference)):
-            log[f"coop_velocity{prefix}"][row] = coop[:3]
-            log[f"coop_angular_velocity{prefix}"][row] = coop[3:]
-            log[f"relative_velocity{prefix}"][row] = rel[:3]
-            log[f"relative_angular_velocity{prefix}"][row] = rel[3:]
-        log["coop_force_estimate"][row] = h_c[:3]
-        log["coop_torque_estimate"][row] = h_c[3:]
-        log["relative_force_estimate"][row] = h_r[:3]
-        log["relative_torque_estimate"][row] = h_r[3:]
-        # the grip squeezes when the force on robot 1 points from robot 2 to robot 1 (r_12)
-        log["grip_force_estimate"][row] = h_r[:3] @ r12 / np.linalg.norm(r12)
-        if report is not None and self.box is not None:
-            log["pad_normal_force"][row] = report.pad_normal_forces_n
-            log["pad_slipping"][row] = report.pad_slipping
-            log["table_force"][row] = report.table_normal_force_n
-            log["box_position"][row] = self.box.position
-            log["box_velocity"][row] = self.box.velocity
-        log["joint_positions"][row] = np.concatenate(self.q)
-        log["joint_torques"][row] = np.concatenate(self.tau)
-        log["torque_limit_count"][row] = self.counts["torque_limit"]
-        log["joint_limit_count"][row] = self.counts["joint_limit"]
-        log["object_drop_count"][row] = self.counts["object_drop"]
 
 
 def simulate(config: TeamSimulationConfig, progress: Callable[[int, int], None] | None = None
@@ -382,12 +346,14 @@ def simulate(config: TeamSimulationConfig, progress: Callable[[int, int], None] 
     for k in range(settle + ticks):
         row = k - settle
         try:
-            simulation.tick(row * period, log if row >= 0 else None, max(row, 0))
+            tick = simulation.tick(row * period)
         except (NonFiniteInputError, DomainError, np.linalg.LinAlgError):
             simulation.counts["diverged"] += 1
             stopped_early = True
             log.truncate(max(row, 0))
             break
+        if row >= 0:
+            record_tick(log, row, tick)
         if progress is not None and k % 1000 == 0:
             progress(k, settle + ticks)
     log.metadata.update({"control_period_s": period, "plant_step_s": config.plant_step_s,

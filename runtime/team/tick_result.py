@@ -1,0 +1,85 @@
+"""What one control tick of the team computed: the typed output of :meth:`TeamSimulation.tick`.
+
+See docs/models.md#team.
+
+The tick (:mod:`haptic_codegen.runtime.team.simulation`) returns a :class:`TickResult`; the
+team's log (:func:`haptic_codegen.runtime.team.team_log.record_tick`) records it and the
+teleoperation loop's feedback step reads its wrenches from it, never from the log. Every
+array is a read-only snapshot taken during the tick (world components, N = 2 robots).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from haptic_codegen.runtime.team.grasped_object import ContactReport
+
+__all__ = ["TickResult", "snapshot"]
+
+
+def snapshot(array: np.ndarray) -> np.ndarray:
+    """A read-only float64 copy of ``array`` (the tick's state moves on; the result must not)."""
+    copy = np.array(array, dtype=np.float64)
+    copy.flags.writeable = False
+    return copy
+
+
+@dataclass(frozen=True, eq=False)
+class TickResult:
+    """One control period of the team (see the simulation's module docstring for the steps).
+
+    Attributes:
+        time_s: Time of the tick [s] (negative while settling).
+        subtask_twist: Measured [v_c; v_r] = P_s^-1 v, (12,) [m/s | rad/s] (paper T eq. 11).
+        desired_cooperative: v_c^d, (6,) [m/s | rad/s], the command of this tick.
+        desired_relative: v_r^d, (6,) [m/s | rad/s].
+        reference_cooperative: v_c,ref = v_c^d + edot_c, (6,) [m/s | rad/s] (paper T eq. 15).
+        reference_relative: v_r,ref = v_r^d + R_1 edot_r, (6,) [m/s | rad/s] (paper T eq. 15).
+        flange_wrenches: Estimated flange wrenches [h_hat_1; h_hat_2] from the joint torques,
+            (12,) [N | N m], the wrench the environment applies on each flange.
+        cooperative_wrench: h_c of [h_c; h_r] = P_s^T h_hat, (6,) [N | N m] (paper T eq. 14).
+        relative_wrench: h_r, (6,) [N | N m] (paper T eq. 14).
+        flange_offset: r_12 = p_1 - p_2 at the start of the tick, (3,) [m].
+        grip_force_n: The squeeze f_r . r_12 / |r_12| [N] (positive when the force on robot 1
+            points from robot 2 to robot 1).
+        reference_relative_velocity: Translation part of J_sr v_ref, (3,) [m/s] (the
+            reference flanges' relative velocity, J_sr of paper T eq. 12).
+        cooperative_reference_relative_twist: J_sr P_s,c v_c,ref, (6,) [m/s | rad/s]: the
+            relative motion that the cooperative reference alone commands (zero for an exact
+            projection).
+        contact: The contacts' report of the last plant step, or None (no box).
+        box_position: Box centre after the tick, (3,) [m], or None (no box).
+        box_velocity: Its velocity, (3,) [m/s], or None.
+        joint_positions: [q_1; q_2] after the tick, (14,) [rad].
+        joint_torques: [tau_1; tau_2] held over the next period, (14,) [N m].
+        fault_counts: The run's fault counts after the tick (``torque_limit``,
+            ``joint_limit``, ``object_drop``, ``pad_slip_ticks``, ``diverged``), read-only.
+    """
+
+    time_s: float
+    subtask_twist: np.ndarray
+    desired_cooperative: np.ndarray
+    desired_relative: np.ndarray
+    reference_cooperative: np.ndarray
+    reference_relative: np.ndarray
+    flange_wrenches: np.ndarray
+    cooperative_wrench: np.ndarray
+    relative_wrench: np.ndarray
+    flange_offset: np.ndarray
+    grip_force_n: float
+    reference_relative_velocity: np.ndarray
+    cooperative_reference_relative_twist: np.ndarray
+    contact: ContactReport | None
+    box_position: np.ndarray | None
+    box_velocity: np.ndarray | None
+    joint_positions: np.ndarray
+    joint_torques: np.ndarray
+    fault_counts: Mapping[str, int]
+
+    @property
+    def subtask_wrench(self) -> np.ndarray:
+        """[h_c; h_r], (12,) [N | N m] (paper T eq. 14)."""
+        return np.concatenate([self.cooperative_wrench, self.relative_wrench])
