@@ -15,9 +15,17 @@ __all__ = ["FIGURE_DPI", "save_figure"]
 FIGURE_DPI = 120
 
 
-def save_figure(figure: plt.Figure, path: Path) -> Path:
-    """Lay out ``figure``, write it to ``path`` (PNG) and close it; return ``path``."""
-    figure.tight_layout()
+def save_figure(figure: plt.Figure, path: Path,
+                rect: tuple[float, float, float, float] | None = None) -> Path:
+    """Lay out ``figure``, write it to ``path`` (PNG) and close it; return ``path``.
+
+    Args:
+        figure: The figure.
+        path: Where to write the PNG.
+        rect: The part of the figure (fractions) the axes may fill, leaving room for a
+            figure-level legend outside them; None for the whole figure.
+    """
+    figure.tight_layout(rect=rect)
     figure.savefig(path, dpi=FIGURE_DPI)
     plt.close(figure)
     return path

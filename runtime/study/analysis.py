@@ -25,6 +25,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord
@@ -105,7 +106,8 @@ def save_figures(records: list[TrialRecord], out: Path, groups: tuple[str, ...] 
             [f"{r.group}-{r.subject}" for r in valid], [r.group for r in valid], groups)
         axis.boxplot([per_group[g] for g in groups], tick_labels=list(groups))
         axis.set_title(measure.replace("_", " "), fontsize=9)
-        axis.set_ylabel(column.rsplit("_", 1)[-1].replace("m", "m").replace("s", "s"))
+        unit = column.removeprefix(f"{measure}_").replace("_", " ")  # absement_m_s -> "m s"
+        axis.set_ylabel(f"{measure.replace('_', ' ')} [{unit}]", fontsize=8)
     figure.suptitle("Subject means per feedback group (cf. paper T Fig. 12)")
     paths = [save_figure(figure, out / "measures.png")]
     figure, axis = plt.subplots(figsize=(6, 3.6))
@@ -116,6 +118,7 @@ def save_figures(records: list[TrialRecord], out: Path, groups: tuple[str, ...] 
         axis.plot(np.array(trials) + 1, means, marker="o", label=group)
     axis.set(xlabel="trial", ylabel="mean relative force [N]",
              title="Learning across trials (cf. paper T Fig. 13)")
+    axis.xaxis.set_major_locator(MaxNLocator(integer=True))  # trials are counted
     axis.legend()
     paths.append(save_figure(figure, out / "learning.png"))
     return paths
