@@ -44,6 +44,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.faults import FaultSchedule, SampleStream
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
 from haptic_codegen.runtime.team.grasped_object import (
@@ -64,12 +65,25 @@ from haptic_codegen.runtime.team.rotations import rotation_from_vector
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
 from haptic_codegen.runtime.team.tick_result import TickResult, snapshot
 
-__all__ = ["CommandProfile", "SimulationResult", "TeamSimulation", "TeamSimulationConfig",
-           "hold_still", "simulate"]
+__all__ = ["CommandProfile", "SafeStopError", "SimulationResult", "TeamSimulation",
+           "TeamSimulationConfig", "hold_still", "simulate"]
 
 #: t [s] -> (v_c^d (6,) [m/s | rad/s], v_r^d (6(N-1),)), world components.
 CommandProfile = Callable[[float], tuple[np.ndarray, np.ndarray]]
-FAULTS = ("torque_limit", "joint_limit", "object_drop", "pad_slip_ticks", "diverged")
+FAULTS = ("torque_limit", "joint_limit", "object_drop", "pad_slip_ticks", "diverged",
+          "joint_encoder_nonfinite", "servo_divergence")
+
+
+class SafeStopError(Exception):
+    """A fault that ends the run in the safe state (the arms' brakes), with its kind.
+
+    Raised by :meth:`TeamSimulation.tick`; the loops catch it, count ``kind`` and keep
+    the log up to the tick before.
+    """
+
+    def __init__(self, kind: str) -> None:
+        super().__init__(kind)
+        self.kind = kind
 
 
 def hold_still(_: float) -> tuple[np.ndarray, np.ndarray]:
@@ -103,6 +117,11 @@ class TeamSimulationConfig:
             difference of the joint rates over the last period (False: neglect it; the
             arms' own inertia then reads as an external wrench, Lambda a, that the
             admittance yields to).
+        joint_encoder_faults: Faults injected into the joint angles arm 1's controller
+            measures (channel = joint index), or None.
+        max_joint_speed_radps: Joint rate beyond which the servo is diverging [rad/s]: the
+            LWR 4+ moves its joints at up to 1.9-3.6 rad/s, a violent 3 m/s command reaches
+            6 rad/s, a diverging 1 MHz servo over 1000 rad/s; the run then stops safely.
     """
 
     duration_s: float
@@ -123,6 +142,8 @@ class TeamSimulationConfig:
     seed: int = 0
     wrench_feedback: bool = True
     acceleration_compensation: bool = True
+    joint_encoder_faults: FaultSchedule | None = None
+    max_joint_speed_radps: float = 20.0
 
     def __post_init__(self) -> None:
         """Reject a duration, period or step that cannot run, naming the field."""
@@ -153,13 +174,16 @@ class SimulationResult:
 
     Fault counts: ``torque_limit`` and ``joint_limit`` (control ticks x arms whose torque or
     joint reference was clipped), ``object_drop`` (drops of the box), ``pad_slip_ticks``
-    (control ticks in which a pad point slipped), ``diverged`` (1 when a non-finite state
-    stopped the run).
+    (control ticks in which a pad point slipped), ``joint_encoder_nonfinite`` (a NaN or inf
+    joint angle measured: the run stops safely), ``servo_divergence`` (a joint rate beyond
+    ``max_joint_speed_radps``: the run stops safely), ``diverged`` (1 when a non-finite state
+    stopped the run). ``stop_cause`` names the fault that ended the run early, else None.
     """
 
     log: RunLog
     fault_counts: dict[str, int]
     stopped_early: bool
+    stop_cause: str | None = None
 
 
 class TeamSimulation:
@@ -191,6 +215,9 @@ class TeamSimulation:
         self.qdot_previous = [np.zeros(7), np.zeros(7)]
         self.box = (GraspedObject(config.box, config.pads, config.table, 2, centre)
                     if config.box else None)
+        self._encoders: SampleStream[np.ndarray] | None = (
+            SampleStream(config.joint_encoder_faults, channels=7)
+            if config.joint_encoder_faults is not None else None)
         self.cooperative = SubtaskImpedance(config.cooperative, self.period)
         self.relative = SubtaskImpedance(config.relative, self.period)
         self._initial_equilibrium(axes)
@@ -238,6 +265,7 @@ class TeamSimulation:
             NonFiniteInputError, DomainError, numpy.linalg.LinAlgError: the state diverged.
         """
         config, dt, arms = self.config, self.period, self.arms
+        self._check_joint_encoders(time)
         poses, jacobians, twists = [], [], []
         v, h_hat = np.empty(12), np.zeros(12)
         noise = self.rng.normal(0.0, 1.0, (2, 7))
@@ -278,6 +306,9 @@ class TeamSimulation:
                                                     qdot_ref)
             self.counts["torque_limit"] += clipped
         report = self._plant(poses, jacobians, twists)
+        speed = max(float(np.abs(qdot).max()) for qdot in self.qdot)
+        if not speed <= config.max_joint_speed_radps:  # NaN included
+            raise SafeStopError("servo_divergence")
         r12 = r1 - r2
         box = self.box if report is not None else None
         return TickResult(
@@ -296,6 +327,14 @@ class TeamSimulation:
             joint_positions=snapshot(np.concatenate(self.q)),
             joint_torques=snapshot(np.concatenate(self.tau)),
             fault_counts=MappingProxyType(dict(self.counts)))
+
+    def _check_joint_encoders(self, time: float) -> None:
+        """Stop safely on a non-finite joint angle measured on arm 1 (injected faults)."""
+        if self._encoders is None:
+            return
+        measured = self._encoders.publish(self.q[0].copy(), time).value
+        if not np.all(np.isfinite(measured)):
+            raise SafeStopError("joint_encoder_nonfinite")
 
     def _plant(self, poses: list[tuple[np.ndarray, np.ndarray]], jacobians: list[np.ndarray],
                twists: list[np.ndarray]) -> ContactReport | None:
@@ -342,14 +381,17 @@ def simulate(config: TeamSimulationConfig, progress: Callable[[int, int], None] 
     period = config.control_period_s
     settle, ticks = round(config.settle_s / period), round(config.duration_s / period)
     log = new_team_log(ticks, 2)
-    stopped_early = False
+    stop_cause: str | None = None
     for k in range(settle + ticks):
         row = k - settle
         try:
             tick = simulation.tick(row * period)
+        except SafeStopError as stop:
+            stop_cause = stop.kind
         except (NonFiniteInputError, DomainError, np.linalg.LinAlgError):
-            simulation.counts["diverged"] += 1
-            stopped_early = True
+            stop_cause = "diverged"
+        if stop_cause is not None:
+            simulation.counts[stop_cause] += 1
             log.truncate(max(row, 0))
             break
         if row >= 0:
@@ -359,5 +401,5 @@ def simulate(config: TeamSimulationConfig, progress: Callable[[int, int], None] 
     log.metadata.update({"control_period_s": period, "plant_step_s": config.plant_step_s,
                          "settle_s": config.settle_s, "seed": config.seed,
                          "box": config.box is not None,
-                         "wrench_feedback": config.wrench_feedback})
-    return SimulationResult(log, dict(simulation.counts), stopped_early)
+                         "wrench_feedback": config.wrench_feedback, "stop_cause": stop_cause})
+    return SimulationResult(log, dict(simulation.counts), stop_cause is not None, stop_cause)

@@ -53,7 +53,11 @@ from haptic_codegen.runtime.team.mocap import (
     MotionCapture,
 )
 from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase, SubjectParameters
-from haptic_codegen.runtime.team.simulation import TeamSimulation, TeamSimulationConfig
+from haptic_codegen.runtime.team.simulation import (
+    SafeStopError,
+    TeamSimulation,
+    TeamSimulationConfig,
+)
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
 from haptic_codegen.runtime.team.thimble_device import ThimbleDevice
 from haptic_codegen.runtime.team.thimble_feedback import ThimbleFeedback
@@ -94,6 +98,8 @@ class LoopConfig:
         tail_s: Logged time after DONE [s].
         mocap: Motion capture (its seed is replaced by one derived from ``seed``).
         mocap_faults: Scheduled marker dropouts (e.g. a dropout longer than the timeout).
+        link_faults: Scheduled outages of every thimble's wireless link (``DROPOUT``), or
+            None.
         hold: The hold-then-stop policy (100 ms timeout, docs/hardware.md#safety).
         mapping: The command mapping (s_r = 2: ASSUMED, see the operator's radius_scale).
         link: The wireless link to each thimble (its seed derived from ``seed``).
@@ -112,6 +118,7 @@ class LoopConfig:
     tail_s: float = 0.3
     mocap: MocapConfig = field(default_factory=MocapConfig)
     mocap_faults: FaultSchedule | None = None
+    link_faults: FaultSchedule | None = None
     hold: HoldConfig = field(default_factory=HoldConfig)
     mapping: CommandMappingConfig = field(
         default_factory=lambda: CommandMappingConfig(radius_scale=2.0))
@@ -244,7 +251,8 @@ class Teleoperation:
         self.mocap = MotionCapture(replace(config.mocap, seed=seeds[2]), config.mocap_faults)
         self.hold = HoldThenStop(self.mocap.markers, config.hold)
         self.mapping = CommandMapping(config.mapping)
-        self.devices = [ThimbleDevice(link=WirelessLink(replace(config.link, seed=seeds[3 + i])))
+        self.devices = [ThimbleDevice(link=WirelessLink(replace(config.link, seed=seeds[3 + i]),
+                                                        config.link_faults))
                         for i in range(2)]
         self.haptics = ThimbleFeedback(
             FeedbackMapping(FeedbackMappingConfig(feedback_type=config.feedback,
@@ -339,7 +347,8 @@ class Teleoperation:
             "thimble_saturations": sum(d.counts["command_saturated"] for d in self.devices),
             **{name: int(counts[name]) for name in ("object_drop", "torque_limit",
                                                     "joint_limit", "pad_slip_ticks",
-                                                    "diverged")}}
+                                                    "diverged", "joint_encoder_nonfinite",
+                                                    "servo_divergence")}}
 
 
 def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
@@ -367,6 +376,10 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
         command = loop.command(sample, command, haptic.normals)
         try:
             tick = loop.team.tick(time)
+        except SafeStopError as stop:
+            loop.team.counts[stop.kind] += 1
+            stopped_early, end_row = True, row
+            break
         except (NonFiniteInputError, DomainError, np.linalg.LinAlgError):
             loop.team.counts["diverged"] += 1
             stopped_early, end_row = True, row
