@@ -121,10 +121,11 @@ class ConfigurationError(HapticCodegenError, ValueError):
     Attributes:
         field: Name of the offending field.
         value: Its value.
+        expected: What the field accepts.
     """
 
     def __init__(self, field: str, value: object, expected: str) -> None:
-        self.field, self.value = field, value
+        self.field, self.value, self.expected = field, value, expected
         super().__init__(f"configuration field '{field}' = {value}: expected {expected}")
 
 
