@@ -9,6 +9,7 @@ See docs/conventions.md#pantograph (parameters) and docs/models.md#dobc (control
 from __future__ import annotations
 
 from haptic_codegen.generated._layout import Field, Layout
+from haptic_codegen.modeling.dobc_layouts import control_gains_layout, control_state_layout
 
 __all__ = ["CONTROL_GAINS", "CONTROL_STATE", "LOOP_HARDWARE", "LOOP_STATE", "PARAMETERS",
            "PLANT_ENVIRONMENT", "PLANT_STATE"]
@@ -34,27 +35,12 @@ PARAMETERS = Layout("pantograph.parameters", (
     Field("I_motor", 1, "kg m^2", "rotor inertia of each motor", minimum=0.0),
 ))
 
-#: State of the fused DOBC control tick (paper P eqs. 18-24 as in docs/models.md#dobc).
-CONTROL_STATE = Layout("pantograph.control_state", (
-    Field("theta_previous", 2, "rad", "last measured motor angles"),
-    Field("thetadot_estimate", 2, "rad/s", "filtered motor rates"),
-    Field("velocity_previous", 2, "m/s", "last task velocity estimate, base frame"),
-    Field("acceleration_estimate", 2, "m/s^2", "filtered task acceleration, base frame"),
-    Field("observer_state", 2, "N", "z of paper P eq. 22, or sigma [N s] of the momentum form"),
-    Field("applied_force_previous", 2, "N", "J^-T K_t I of the last tick, base frame"),
-    Field("inertia_force_previous", 2, "N", "F_inertia of the last tick (literal law)"),
-    Field("force_estimate_previous", 2, "N", "F_hat_h of the last tick"),
-))
+#: State of the fused DOBC control tick (paper P eqs. 18-24 as in docs/models.md#dobc): the
+#: generic DOBC layout (:mod:`haptic_codegen.modeling.dobc_layouts`) with n = m = 2.
+CONTROL_STATE = control_state_layout("pantograph", 2, 2)
 
-#: Gains of the control tick.
-CONTROL_GAINS = Layout("pantograph.control_gains", (
-    Field("control_period_s", 1, "s", "T, the control period"),
-    Field("observer_gain_radps", 1, "rad/s", "g, the observer bandwidth"),
-    Field("velocity_cutoff_hz", 1, "Hz", "f_v, low-pass of the velocity estimate"),
-    Field("acceleration_cutoff_hz", 1, "Hz", "f_a, low-pass of the acceleration estimate"),
-    Field("torque_constant_nm_per_a", 1, "N m/A", "K_t of the motors"),
-    Field("current_limit_a", 1, "A", "I_max, continuous current limit (by magnitude)"),
-))
+#: Gains of the control tick: one K_t and one I_max shared by the two motors.
+CONTROL_GAINS = control_gains_layout("pantograph", 2, per_joint_motors=False)
 
 #: State of the plant step: the device and the operator's hand.
 PLANT_STATE = Layout("pantograph.plant_state", (

@@ -1,0 +1,103 @@
+"""The named layouts of a DOBC control tick's state and gains, for any n-joint device.
+
+One definition for every device, built-in or user (docs/models.md#dobc): the fused tick of
+:mod:`haptic_codegen.modeling.dobc` reads its state and gains through these layouts, and
+``make codegen`` (or ``haptic-codegen codegen --dobc``) writes them out with the device's
+other layouts. The sizes follow the device: n joint coordinates, m task coordinates (m = n).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from haptic_codegen.generated._layout import Field, Layout
+from haptic_codegen.generated.exceptions import ConfigurationError
+
+__all__ = ["JointWords", "control_gains_layout", "control_state_layout"]
+
+
+@dataclass(frozen=True)
+class JointWords:
+    """How the layouts describe the joint coordinates (revolute motors, or mixed joints).
+
+    Attributes:
+        coordinates: What theta is, e.g. ``"motor angles"``.
+        rates: What thetadot is, e.g. ``"motor rates"``.
+        coordinate_unit: Unit of theta, e.g. ``"rad"`` (``"rad or m"`` with prismatic joints).
+        rate_unit: Unit of thetadot, e.g. ``"rad/s"``.
+        torque_constant_unit: Unit of K_t, e.g. ``"N m/A"`` (``"N m/A or N/A"``).
+        frame: The frame of the task coordinates, e.g. ``"base frame"``.
+    """
+
+    coordinates: str = "motor angles"
+    rates: str = "motor rates"
+    coordinate_unit: str = "rad"
+    rate_unit: str = "rad/s"
+    torque_constant_unit: str = "N m/A"
+    frame: str = "base frame"
+
+
+def _sizes(n: int, m: int) -> None:
+    if not (isinstance(n, int) and isinstance(m, int) and n >= 1 and m >= 1):
+        raise ConfigurationError("n, m", (n, m), "joint and task dimensions >= 1")
+
+
+def control_state_layout(system: str, n: int, m: int,
+                         words: JointWords | None = None) -> Layout:
+    """Layout ``<system>.control_state`` of the fused DOBC tick, size 2 n + 6 m.
+
+    Args:
+        system: System name, the layout's prefix (``"pantograph"``).
+        n: Number of joint coordinates theta.
+        m: Number of task coordinates x.
+        words: Descriptions and units of the joint entries (motor angles in rad by default).
+
+    Returns:
+        theta_previous (n), thetadot_estimate (n), then velocity_previous,
+        acceleration_estimate, observer_state, applied_force_previous,
+        inertia_force_previous and force_estimate_previous (m each).
+    """
+    _sizes(n, m)
+    w = words or JointWords()
+    return Layout(f"{system}.control_state", (
+        Field("theta_previous", n, w.coordinate_unit, f"last measured {w.coordinates}"),
+        Field("thetadot_estimate", n, w.rate_unit, f"filtered {w.rates}"),
+        Field("velocity_previous", m, "m/s", f"last task velocity estimate, {w.frame}"),
+        Field("acceleration_estimate", m, "m/s^2", f"filtered task acceleration, {w.frame}"),
+        Field("observer_state", m, "N",
+              "z of paper P eq. 22, or sigma [N s] of the momentum form"),
+        Field("applied_force_previous", m, "N", f"J^-T K_t I of the last tick, {w.frame}"),
+        Field("inertia_force_previous", m, "N", "F_inertia of the last tick (literal law)"),
+        Field("force_estimate_previous", m, "N", "F_hat_h of the last tick"),
+    ))
+
+
+def control_gains_layout(system: str, n: int, per_joint_motors: bool,
+                         words: JointWords | None = None) -> Layout:
+    """Layout ``<system>.control_gains`` of the fused DOBC tick.
+
+    Args:
+        system: System name, the layout's prefix.
+        n: Number of joints (motors).
+        per_joint_motors: True for one K_t and one I_max per motor (n entries each), False
+            for one K_t and one I_max shared by all motors (the Pantograph's two RE 25).
+        words: Unit of K_t.
+
+    Returns:
+        control_period_s, observer_gain_radps, velocity_cutoff_hz, acceleration_cutoff_hz,
+        torque_constant_nm_per_a (1 or n) and current_limit_a (1 or n).
+    """
+    _sizes(n, 1)
+    w = words or JointWords()
+    motors = n if per_joint_motors else 1
+    each = " of each motor" if per_joint_motors else ""
+    return Layout(f"{system}.control_gains", (
+        Field("control_period_s", 1, "s", "T, the control period"),
+        Field("observer_gain_radps", 1, "rad/s", "g, the observer bandwidth"),
+        Field("velocity_cutoff_hz", 1, "Hz", "f_v, low-pass of the velocity estimate"),
+        Field("acceleration_cutoff_hz", 1, "Hz", "f_a, low-pass of the acceleration estimate"),
+        Field("torque_constant_nm_per_a", motors, w.torque_constant_unit,
+              f"K_t of the motors{each}"),
+        Field("current_limit_a", motors, "A",
+              f"I_max, continuous current limit{each} (by magnitude)"),
+    ))
