@@ -11,6 +11,12 @@ Subcommands:
     codegen --urdf PATH --tip LINK --name NAME --out DIR (or --model module:function): a
         self-contained package DIR/NAME for your own device.
     check NAME|DIR: the consistency suite of a device package or built-in device.
+    faults --out DIR: the fault campaign of both systems, as a table.
+
+Every option is validated when it is parsed: a bad value exits with status 2 and
+``--flag: message (expected ...)``; options that do not apply to the chosen experiment are
+refused; ``--out`` must be a new or empty folder (or the same command's earlier output with
+``--overwrite``). Every command ends with a results table and the output path.
 """
 
 from __future__ import annotations
@@ -21,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from haptic_codegen.runtime.core import options
+
 __all__ = ["main"]
 
 
@@ -28,7 +36,11 @@ def _demo(arguments: argparse.Namespace) -> int:
     from haptic_codegen.runtime.pantograph import model_summary
     from haptic_codegen.runtime.pantograph.demo import run_demo
 
-    print(model_summary.format_table(model_summary.pantograph_summary()))
+    arguments.out = options.prepare_output(arguments.parser, Path(arguments.out), "demo",
+                                           arguments.overwrite)
+    table = model_summary.format_table(model_summary.pantograph_summary())
+    (arguments.out / "model_summary.txt").write_text(table + "\n")
+    print(table)
     print()
     print(run_demo(arguments.out))
     print()
@@ -64,37 +76,49 @@ def _pantograph(arguments: argparse.Namespace) -> int:
     return pantograph_main(arguments)
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Help with the defaults shown and the descriptions as written."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``haptic-codegen`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = argparse.ArgumentParser(prog="haptic-codegen", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+                                     formatter_class=_HelpFormatter, allow_abbrev=False)
     commands = parser.add_subparsers(dest="command", required=True)
-    demo = commands.add_parser("demo", help="model figures and both papers' experiments")
-    demo.add_argument("--out", type=Path, default=Path("out/demo"))
-    demo.set_defaults(run=_demo)
-    pantograph = commands.add_parser("pantograph", help="paper P's experiments")
+    demo = commands.add_parser("demo", help="model figures and both papers' experiments",
+                               formatter_class=_HelpFormatter, allow_abbrev=False)
+    demo.add_argument("--out", type=options.text, default="out/demo", help="output folder")
+    demo.add_argument("--overwrite", action="store_true",
+                      help="replace the demo's earlier output in --out")
+    demo.set_defaults(run=_demo, parser=demo)
+    pantograph = commands.add_parser("pantograph", help="paper P's experiments",
+                                     formatter_class=_HelpFormatter, allow_abbrev=False)
     from haptic_codegen.runtime.pantograph.cli import add_arguments
 
     pantograph.add_argument("experiment", choices=("force-generation", "observer",
                                                    "force-feeling", "positioning", "sweep"))
     add_arguments(pantograph)
     pantograph.add_argument("--quick", action="store_true", help="sweep: a reduced grid")
-    pantograph.set_defaults(run=_pantograph)
+    pantograph.set_defaults(run=_pantograph, parser=pantograph)
     from haptic_codegen.runtime.team import cli as team_cli
 
-    team = commands.add_parser("team", help="paper T's experiments (i)-(iii)")
+    team = commands.add_parser("team", help="paper T's experiments (i)-(iv)",
+                               formatter_class=_HelpFormatter, allow_abbrev=False)
     team_cli.add_arguments(team)
-    team.set_defaults(run=team_cli.main)
+    team.set_defaults(run=team_cli.main, parser=team)
     from haptic_codegen.runtime.study import cli as study_cli
 
-    study = commands.add_parser("study", help="paper T's simulated user study")
+    study = commands.add_parser("study", help="paper T's simulated user study",
+                                formatter_class=_HelpFormatter, allow_abbrev=False)
     study_cli.add_arguments(study)
-    study.set_defaults(run=study_cli.main)
+    study.set_defaults(run=study_cli.main, parser=study)
     from haptic_codegen.runtime.fault_campaign import cli as faults_cli
 
-    faults = commands.add_parser("faults", help="fault campaign of both systems, as a table")
+    faults = commands.add_parser("faults", help="fault campaign of both systems, as a table",
+                                 formatter_class=_HelpFormatter, allow_abbrev=False)
     faults_cli.add_arguments(faults)
-    faults.set_defaults(run=faults_cli.main)
+    faults.set_defaults(run=faults_cli.main, parser=faults)
     from haptic_codegen.modeling.codegen import device_cli
 
     codegen = commands.add_parser("codegen", help="generate a package for your own device")
@@ -104,6 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     device_cli.add_check_arguments(check)
     check.set_defaults(run=device_cli.check_main)
     arguments = parser.parse_args(argv)
+    arguments.argv = argv
     status: int = arguments.run(arguments)
     return status
 

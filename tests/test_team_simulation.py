@@ -5,7 +5,6 @@ See docs/conventions.md#team, docs/experiments.md#paper-t, docs/hardware.md#safe
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from dataclasses import replace
@@ -17,7 +16,7 @@ import pytest
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, InputShapeError
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.log import load
-from haptic_codegen.runtime.team import cli, experiments
+from haptic_codegen.runtime.team import experiments
 from haptic_codegen.runtime.team.arm_plant import spd_solve
 from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
 from haptic_codegen.runtime.team.grasped_object import (
@@ -343,11 +342,10 @@ def test_bad_home_shape_and_too_large_equilibrium_torque() -> None:
 
 # --- experiments and CLI -----------------------------------------------------------------
 def test_cli_writes_summary_logs_and_figures(tmp_path: Path) -> None:
-    parser = argparse.ArgumentParser()
-    cli.add_arguments(parser)
-    arguments = parser.parse_args(["coop-rotation", "--out", str(tmp_path), "--duration", "0.3",
-                                   "--no-progress"])
-    assert cli.main(arguments) == 0
+    from haptic_codegen.runtime.cli import main
+
+    assert main(["team", "coop-rotation", "--out", str(tmp_path), "--duration", "0.3",
+                 "--no-progress"]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     metrics = summary["metrics"]
     assert summary["experiment"] == "coop-rotation"

@@ -1,33 +1,49 @@
-"""A dependency-free progress bar on stderr for long runs (disabled when not a terminal)."""
+"""Progress of long runs on stderr, one named bar per run, through tqdm.
+
+An experiment runs several simulations with one ``progress(done, total)`` callback; each
+simulation reports from ``done = 0``. :class:`ProgressBar` opens a new bar, named
+``<label>, run <n>``, whenever a run starts, and completes the previous one to 100 %, so a
+bar never restarts silently and every bar ends full. Bars are drawn only on a terminal
+(tqdm's ``disable=None``), so logs and CI output stay clean.
+"""
 
 from __future__ import annotations
 
-import sys
-import time
+from tqdm import tqdm
 
 __all__ = ["ProgressBar"]
 
 
 class ProgressBar:
-    """``bar(done, total)`` redraws ``label [#####.....] 50 % 1.2 s``; call ``close`` at the end."""
+    """``bar(done, total)`` per simulation step report; ``close()`` at the end.
 
-    def __init__(self, label: str, width: int = 30, enabled: bool | None = None) -> None:
-        """Create a bar; ``enabled`` defaults to whether stderr is a terminal."""
-        self.label, self.width = label, width
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
-        self._start = time.perf_counter()
+    Args:
+        label: Name of what runs (the experiment).
+        enabled: Draw bars: None (default) only on a terminal, True always, False never.
+    """
+
+    def __init__(self, label: str, enabled: bool | None = None) -> None:
+        self.label = label
+        self._disable = None if enabled is None else not enabled
+        self._bar: tqdm | None = None  # type: ignore[type-arg]
+        self._runs = 0
 
     def __call__(self, done: int, total: int) -> None:
-        """Redraw at ``done`` of ``total`` steps."""
-        if not self.enabled or total <= 0:
-            return
-        filled = round(self.width * done / total)
-        elapsed = time.perf_counter() - self._start
-        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] "
-                         f"{100 * done / total:3.0f} % {elapsed:.1f} s")
-        sys.stderr.flush()
+        """Report ``done`` of ``total`` steps of the current run (``done = 0``: a new run)."""
+        if self._bar is None or done == 0 or total != self._bar.total:
+            self._finish()
+            self._runs += 1
+            self._bar = tqdm(total=total, desc=f"{self.label}, run {self._runs}",
+                             unit="tick", unit_scale=True, leave=True, disable=self._disable,
+                             dynamic_ncols=True)
+        self._bar.update(max(0, done - self._bar.n))
+
+    def _finish(self) -> None:
+        if self._bar is not None:
+            self._bar.update(self._bar.total - self._bar.n)  # the run ran to its end
+            self._bar.close()
+            self._bar = None
 
     def close(self) -> None:
-        """Finish the line."""
-        if self.enabled:
-            sys.stderr.write("\n")
+        """Complete and close the current bar."""
+        self._finish()

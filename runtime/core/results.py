@@ -18,7 +18,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.log import RunLog
 
-__all__ = ["ExperimentResult", "RecordedRun", "json_default", "write_result"]
+__all__ = ["ExperimentResult", "RecordedRun", "format_summary", "json_default", "write_result"]
 
 
 class RecordedRun(Protocol):
@@ -84,3 +84,43 @@ def write_result(result: ExperimentResult, out: Path,
     path = out / "summary.json"
     path.write_text(json.dumps(summary, indent=2, sort_keys=True, default=json_default) + "\n")
     return path
+
+
+def _shown(value: object) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, int | float | np.floating | np.integer):
+        return f"{float(value):.4g}"
+    if isinstance(value, list | tuple | np.ndarray):
+        return "[" + ", ".join(_shown(item) for item in value) + "]"
+    return str(value)
+
+
+def format_summary(summary: dict[str, object], path: Path | None = None) -> str:
+    """The metrics as a terminal table: name (SI unit in it), ours, the paper's beside.
+
+    A metric ``x`` and a ``paper_x`` at the same level share a row; nested results (one per
+    run) are flattened as ``run.metric``.
+    """
+    rows: list[tuple[str, str, str]] = []
+
+    def walk(prefix: str, node: dict[str, object]) -> None:
+        papers = {key.removeprefix("paper_"): value for key, value in node.items()
+                  if key.startswith("paper_")}
+        for key, value in node.items():
+            if key.startswith("paper_") and key.removeprefix("paper_") in node:
+                continue
+            name = f"{prefix}{key}"
+            if isinstance(value, dict):
+                walk(f"{name}.", value)
+            else:
+                paper = papers.get(key)
+                rows.append((name, _shown(value), "" if paper is None else _shown(paper)))
+
+    walk("", summary)
+    width = max([len(name) for name, _, _ in rows] + [6])
+    lines = [f"{'metric':<{width}}  {'ours':>14}  paper", "-" * (width + 24)]
+    lines += [f"{name:<{width}}  {ours:>14}  {paper}" for name, ours, paper in rows]
+    if path is not None:
+        lines.append(f"\nwritten to {path}")
+    return "\n".join(lines)

@@ -22,7 +22,8 @@ from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
-from haptic_codegen.runtime.core import results
+from haptic_codegen.runtime.core import options, results
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team import experiments, pick_and_place
@@ -44,28 +45,53 @@ DEFAULT_DURATIONS_S = {"coop-translation": 16.0, "coop-rotation": 6.0, "relative
                        "pick-and-place": 0.0}  # (iv): the operator's task sets its duration
 
 
+#: Longest --duration [s]: the team runs near real time from Python, so an hour of it
+#: takes about an hour; longer runs are refused rather than left to exhaust the memory.
+MAX_DURATION_S = 3600.0
+#: Flags by destination, for messages; and the options each experiment uses.
+FLAGS = {"duration": "--duration", "seed": "--seed", "plant_step": "--plant-step",
+         "servo_bandwidth": "--servo-bandwidth", "torque_noise": "--torque-noise",
+         "no_acceleration_compensation": "--no-acceleration-compensation",
+         "feedback": "--feedback", "plant_step_s": "--plant-step",
+         "bandwidth_hz": "--servo-bandwidth", "torque_noise_std_nm": "--torque-noise",
+         "duration_s": "--duration"}
+_COMMON = {"out", "overwrite", "no_progress", "seed", "plant_step", "servo_bandwidth",
+           "torque_noise", "no_acceleration_compensation"}
+APPLICABLE = {"coop-translation": _COMMON | {"duration"}, "coop-rotation": _COMMON | {"duration"},
+              "relative-approach": _COMMON | {"duration"}, "pick-and-place": _COMMON | {"feedback"}}
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``experiment`` positional and the options of the team experiments."""
     servo, defaults = ServoConfig(), TeamSimulationConfig(duration_s=1.0)
     parser.add_argument("experiment", choices=tuple(EXPERIMENTS))
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="logged duration [s]: the motion of coop-translation (default 16) "
-                             "and coop-rotation (6), the manipulation phase of "
-                             "relative-approach (4)")
-    parser.add_argument("--seed", type=int, default=defaults.seed,
-                        help="seed of the joint-torque noise")
-    parser.add_argument("--plant-step", type=float, default=defaults.plant_step_s,
-                        help="integration step [s], a divisor of 1 ms")
-    parser.add_argument("--servo-bandwidth", type=float, default=servo.bandwidth_hz,
-                        help="joint servo bandwidth [Hz]")
-    parser.add_argument("--torque-noise", type=float, default=servo.torque_noise_std_nm,
+    parser.add_argument("--out", type=options.text, required=True,
+                        help="output folder (new or empty)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this experiment's earlier output in --out")
+    parser.add_argument("--duration", type=options.number("s", 0.0, MAX_DURATION_S),
+                        default=None,
+                        help="logged duration [s] (not pick-and-place: the operator's task "
+                             "sets it): the motion of coop-translation (default 16) and "
+                             "coop-rotation (6), the manipulation phase of relative-approach (4)")
+    parser.add_argument("--seed", type=options.number("", 0, 2**63 - 1, strict=False,
+                                                      integer=True),
+                        default=defaults.seed, help="seed of the joint-torque noise")
+    parser.add_argument("--plant-step", type=options.number("s", 1e-5, 1e-3, strict=False),
+                        default=defaults.plant_step_s,
+                        help="integration step [s], a divisor of the 1 ms control period")
+    parser.add_argument("--servo-bandwidth", type=options.number("Hz", 0.0, 100.0),
+                        default=servo.bandwidth_hz,
+                        help="joint servo bandwidth [Hz] (a joint position servo of the LWR "
+                             "4+ is far below 100 Hz)")
+    parser.add_argument("--torque-noise", type=options.number("N m", 0.0, 10.0, strict=False),
+                        default=servo.torque_noise_std_nm,
                         help="joint-torque sensor noise, standard deviation [N m]")
     parser.add_argument("--no-acceleration-compensation", action="store_true",
                         help="neglect M qddot in the wrench estimate")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--feedback", choices=("NF", "DF", "CF", "BF"), default="DF",
-                        help="feedback type of pick-and-place (experiment (iv))")
+                        help="feedback type of pick-and-place (experiment (iv)) only")
 
 
 def base_config(arguments: argparse.Namespace) -> TeamSimulationConfig:
@@ -119,9 +145,18 @@ def write_result(result: ExperimentResult, out: Path,
 
 def main(arguments: argparse.Namespace) -> int:
     """Entry of ``haptic-codegen team <experiment>``."""
+    parser = arguments.parser
+    options.reject_inapplicable(parser, options.explicit_flags(parser, arguments.argv),
+                                APPLICABLE[arguments.experiment], arguments.experiment, FLAGS)
     duration = (DEFAULT_DURATIONS_S[arguments.experiment] if arguments.duration is None
                 else arguments.duration)
-    base = base_config(arguments)
+    try:
+        base = base_config(arguments)
+    except ConfigurationError as error:
+        options.report_configuration_error(parser, error, FLAGS)
+        raise
+    out = options.prepare_output(parser, Path(arguments.out), f"team {arguments.experiment}",
+                                 arguments.overwrite)
     result = run_experiment(arguments.experiment, base, duration,
                             show_progress=not arguments.no_progress,
                             feedback=arguments.feedback)
@@ -132,5 +167,6 @@ def main(arguments: argparse.Namespace) -> int:
         "cooperative_gains": asdict(base.cooperative), "relative_gains": asdict(base.relative),
         "pads": asdict(base.pads), "box": asdict(base.box) if base.box else None,
         "acceleration_compensation": base.acceleration_compensation}
-    print(write_result(result, arguments.out, configuration))
+    path = write_result(result, out, configuration)
+    print(results.format_summary(result.summary, path))
     return 0
