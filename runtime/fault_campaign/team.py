@@ -74,7 +74,8 @@ def _operator_case(case: TeamCase) -> dict[str, object]:
                    else "held the last valid marker")
     else:
         outcome = "thimbles at rest during the outage" if counted["link_losses"] else "no effect"
-    return _row(case, start if any(counted.values()) else None, counted, outcome,
+    # the hold (and the rest pose) act from the first frame (packet) missed: at the onset
+    return _row(case, 0.0 if any(counted.values()) else None, counted, outcome,
                 result.log.rows)
 
 
