@@ -60,6 +60,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
+from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.mocap import HeldFrame
 from haptic_codegen.runtime.team.virtual_object import (
@@ -297,11 +298,6 @@ class CommandMapping:
 
     def _output(self, time_s: float, centre: np.ndarray, radius: float, commanding: bool,
                 limited: bool) -> TeamCommand:
-        def frozen(array: np.ndarray) -> np.ndarray:
-            copy = np.array(array, dtype=np.float64)
-            copy.flags.writeable = False
-            return copy
-
-        return TeamCommand(time_s, frozen(self._cooperative), frozen(self._relative),
-                           frozen(centre), radius, frozen(self._rates[:3]),
-                           frozen(self._rates[3:6]), float(self._rates[6]), commanding, limited)
+        return TeamCommand(time_s, snapshot(self._cooperative), snapshot(self._relative),
+                           snapshot(centre), radius, snapshot(self._rates[:3]),
+                           snapshot(self._rates[3:6]), float(self._rates[6]), commanding, limited)

@@ -77,6 +77,7 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.thimble_pose import (
     DISPLACEMENT_RANGE,
@@ -391,10 +392,10 @@ class FeedbackMapping:
                     np.array([roll, pitch, config.compliance_m_per_n * in_frame[finger, 2]]),
                     config.tilt_max_rad, config.displacement_range_m)
         return FeedbackCommand(
-            _frozen(cooperative), _frozen(relative), _frozen(relative_force), grip,
-            magnitude > 0.0, _frozen(external + internal), _frozen(in_frame),
-            _frozen(external_t), _frozen(internal_t), _frozen(poses), _frozen(limited),
-            _frozen(angles))
+            snapshot(cooperative), snapshot(relative), snapshot(relative_force), grip,
+            magnitude > 0.0, snapshot(external + internal), snapshot(in_frame),
+            snapshot(external_t), snapshot(internal_t), snapshot(poses), snapshot(limited),
+            snapshot(angles))
 
     def _distribute(self, wrench: np.ndarray, arms: np.ndarray) -> np.ndarray:
         """Forces (M_f, 3) applying ``wrench`` (6,) to the virtual object (paper T eq. 22)."""
@@ -427,7 +428,3 @@ class FeedbackMapping:
         return frames
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    copy = np.array(array)
-    copy.flags.writeable = False
-    return copy

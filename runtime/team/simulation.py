@@ -44,6 +44,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.faults import FaultSchedule, SampleStream
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
@@ -63,7 +64,7 @@ from haptic_codegen.runtime.team.impedance import (
 )
 from haptic_codegen.runtime.team.rotations import rotation_from_vector
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
-from haptic_codegen.runtime.team.tick_result import TickResult, snapshot
+from haptic_codegen.runtime.team.tick_result import TickResult
 
 __all__ = ["CommandProfile", "SafeStopError", "SimulationResult", "TeamSimulation",
            "TeamSimulationConfig", "hold_still", "simulate"]

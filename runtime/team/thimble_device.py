@@ -50,6 +50,7 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.generated.native import thimble
+from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.fsr import ForceSensingResistor, FsrReading
 from haptic_codegen.runtime.team.thimble_pose import (
@@ -244,16 +245,12 @@ class ThimbleDevice:
             config.pad_compliance_m_per_n)
         direction = platform_push_direction(float(self._pose[0]), float(self._pose[1]))
         rendered = force * direction / float(direction[2])
-        return ThimbleState(time_s, _frozen(self._target_pose), _frozen(self._target_lengths),
-                            _frozen(self._lengths), _frozen(self._pose), force,
-                            _frozen(rendered), self.fsr.read(force), self._lost)
+        return ThimbleState(time_s, snapshot(self._target_pose), snapshot(self._target_lengths),
+                            snapshot(self._lengths), snapshot(self._pose), force,
+                            snapshot(rendered), self.fsr.read(force), self._lost)
 
     def _set_target(self, pose: np.ndarray) -> None:
         self._target_pose = np.array(pose, dtype=np.float64)
         self._target_lengths = thimble.cable_lengths(self._target_pose, self._geometry)
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    copy = np.array(array, dtype=np.float64)
-    copy.flags.writeable = False
-    return copy

@@ -15,16 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.team.grasped_object import ContactReport
 
-__all__ = ["TickResult", "snapshot"]
+__all__ = ["TickResult"]
 
 
-def snapshot(array: np.ndarray) -> np.ndarray:
-    """A read-only float64 copy of ``array`` (the tick's state moves on; the result must not)."""
-    copy = np.array(array, dtype=np.float64)
-    copy.flags.writeable = False
-    return copy
 
 
 @dataclass(frozen=True, eq=False)
