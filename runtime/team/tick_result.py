@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.team.grasped_object import ContactReport
 
 __all__ = ["TickResult"]
