@@ -1,5 +1,6 @@
 """The study runner (issue 6 item 3): deterministic per key, parallel, resumable after a kill,
-exclusions counted; the analysis gives F(3, 44) for 4 x 12 subjects."""
+exclusions counted; the analysis gives F(3, 44) for 4 x 12 subjects. The store's refusals are
+in tests/test_campaign_store.py, the executors in tests/test_campaign_executors.py."""
 
 from __future__ import annotations
 
@@ -55,14 +56,15 @@ def test_a_killed_study_resumes_without_losing_or_repeating_trials(tmp_path: Pat
     run_trials(partial, config, synthetic_trial, show_progress=False)
     lines = (partial / "trials.csv").read_text().splitlines(keepends=True)
     # kill after 9 trials, in the middle of writing the tenth
-    (partial / "trials.csv").write_text("".join(lines[:10]) + lines[10][:17])
+    (partial / "trials.csv").write_text("".join(lines[:10]) + lines[10][:40])
     calls: list[tuple[str, int, int]] = []
 
     def counting(spec: TrialSpec) -> TrialRecord:
         calls.append((spec.group, spec.subject, spec.trial))
         return synthetic_trial(spec)
 
-    resumed = run_trials(partial, config, counting, show_progress=False)
+    resumed = run_trials(partial, config, counting, show_progress=False,
+                         trial_name=f"{__name__}.synthetic_trial")
     assert resumed == complete
     assert len(calls) == len(complete) - 9 and len(set(calls)) == len(calls)
     with (partial / "trials.csv").open() as handle:

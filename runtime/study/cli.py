@@ -2,17 +2,24 @@
 
 See docs/experiments.md#paper-t.
 
-Writes ``DIR/trials.csv`` (one row per trial, appended as trials finish, so an interrupted
-study resumes), ``DIR/summary.json`` (F, p and d per measure, pairwise Tukey results,
-exclusions, the hypotheses H1-H3, and paper T's printed F/p beside ours) and the figures
-``DIR/measures.png`` and ``DIR/learning.png`` (paper T Figs. 12-13 style).
+Writes ``DIR/campaign.json`` (the study's spec: sizes, seed, trial settings, code version),
+``DIR/trials.csv`` (one row per trial with a CRC-32, stored as trials finish, so an
+interrupted study resumes; another spec is refused unless ``--new``), ``DIR/summary.json``
+(F, p and d per measure, pairwise Tukey results, exclusions, the hypotheses H1-H3, and paper
+T's printed F/p beside ours) and the figures ``DIR/measures.png`` and ``DIR/learning.png``
+(paper T Figs. 12-13 style). ``--jobs N`` local processes (default), ``--workers N`` a Dask
+LocalCluster, ``--scheduler tcp://HOST:PORT`` a running Dask cluster; Ctrl-C keeps every
+finished trial (exit 130) and the same command resumes.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from haptic_codegen.runtime.campaign import cli as campaign_cli
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.analysis import analyse, save_figures, write_summary
 from haptic_codegen.runtime.study.runner import StudyConfig, run_trials
 from haptic_codegen.runtime.study.statistics import check_paper_t
@@ -30,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--subjects", type=int, default=12, help="per group")
     parser.add_argument("--trials", type=int, default=10, help="per subject")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--jobs", type=int, default=2, help="processes")
+    campaign_cli.add_arguments(parser, jobs=2)
 
 
 def paper_comparison(summary: dict[str, object]) -> list[dict[str, object]]:
@@ -48,16 +55,29 @@ def paper_comparison(summary: dict[str, object]) -> list[dict[str, object]]:
 
 
 def main(arguments: argparse.Namespace) -> int:
-    """Entry of ``haptic-codegen study run``."""
-    from haptic_codegen.runtime.study.trial import run_trial
+    """Entry of ``haptic-codegen study run``: 0, 2 for a refusal (``--flag: ...``), 130."""
+    return campaign_cli.run_command(lambda: _run(arguments))
 
-    config = StudyConfig(subjects=arguments.subjects, trials=arguments.trials,
-                         seed=arguments.seed, jobs=arguments.jobs)
-    records = run_trials(arguments.out, config, run_trial)
+
+def _run(arguments: argparse.Namespace) -> int:
+    from haptic_codegen.runtime.study.trial import TRIAL_SETTINGS, run_trial
+
+    campaign_cli.check_arguments(arguments)
+    try:
+        config = StudyConfig(subjects=arguments.subjects, trials=arguments.trials,
+                             seed=arguments.seed, jobs=max(1, arguments.jobs))
+    except ConfigurationError as error:
+        print(f"--{error.field}: {error}", file=sys.stderr)
+        return campaign_cli.USAGE
+    records = run_trials(arguments.out, config, run_trial,
+                         show_progress=not arguments.no_progress,
+                         executor=lambda: campaign_cli.executor_from(arguments),
+                         fresh=arguments.new, settings=TRIAL_SETTINGS)
     summary = analyse(records)
     summary["paper_comparison"] = paper_comparison(summary)
     summary["configuration"] = {"subjects": config.subjects, "trials": config.trials,
-                                "seed": config.seed}
+                                "seed": config.seed, "groups": list(config.groups),
+                                "campaign": "campaign.json"}
     save_figures(records, arguments.out)
     print(write_summary(summary, arguments.out))
     return 0

@@ -1,33 +1,38 @@
-"""The simulated user study of paper T (issue 6 item 3): resumable and parallel.
+"""The simulated user study of paper T (issue 6 item 3, issue 13): a campaign.
 
 See docs/experiments.md#paper-t.
 
 4 feedback groups (NF, DF, CF, BF) x subjects x trials. Every subject's parameters are drawn
 from a seeded distribution (:class:`SubjectParameters`), every trial gets its own seed from
 ``numpy.random.SeedSequence([seed, group, subject, trial])``, so a result depends only on
-its key, never on the order, the number of processes or an interruption. Each finished trial
-is appended (and flushed) to ``trials.csv``; a rerun reads the file and runs only the
-missing keys, so a killed study resumes without losing or repeating trials.
+its key and the spec, never on the order, the executor or an interruption.
+
+The study is a campaign (:mod:`haptic_codegen.runtime.campaign`): its spec is the groups,
+subjects, trials, seed, the trial function's name and settings, and the code version; its
+jobs are keyed (group, subject, trial); its store is the study folder (``campaign.json``,
+``trials.csv`` with a CRC-32 per row, a lock). A rerun runs only the missing keys; another
+spec, a second process or a foreign ``trials.csv`` is refused (``fresh`` starts over).
 
 The trial itself is a callable ``TrialSpec -> TrialRecord`` (the pick-and-place of
-``haptic_codegen.runtime.team``), so the runner, the exclusions and the statistics do not depend on
-how a
-trial is simulated.
+``haptic_codegen.runtime.team``), so the runner, the exclusions and the statistics do not
+depend on how a trial is simulated.
 """
 
 from __future__ import annotations
 
-import csv
+import functools
 import math
-from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.core.progress import ProgressBar
+from haptic_codegen.runtime.campaign.executors import Executor, InlineExecutor, ProcessExecutor
+from haptic_codegen.runtime.campaign.runner import run_campaign
+from haptic_codegen.runtime.campaign.spec import CampaignSpec, Job
+from haptic_codegen.runtime.campaign.store import ResultStore, Schema, read_results
 from haptic_codegen.runtime.study.measures import MEASURE_NAMES
 from haptic_codegen.runtime.team.operator import SubjectParameters
 
@@ -40,11 +45,14 @@ __all__ = [
     "completed_keys",
     "load_trials",
     "run_trials",
+    "study_spec",
     "subject_parameters",
 ]
 
 GROUPS: tuple[str, ...] = ("NF", "DF", "CF", "BF")
-_FIELDS_FILE = "trials.csv"
+TRIALS_FILE = "trials.csv"
+#: The files the study derives from trials.csv (refused when foreign, removed by ``fresh``).
+STUDY_OUTPUTS = ("summary.json", "measures.png", "learning.png")
 
 
 def subject_parameters(seed: int, group: str, subject: int) -> SubjectParameters:
@@ -134,110 +142,82 @@ class StudyConfig:
         return specs
 
 
-def _complete(row: dict[str, str | None]) -> bool:
-    """A row written whole: every field present and the numeric ones parseable."""
-    try:
-        for item in fields(TrialRecord):
-            value = row.get(item.name)
-            if value is None:
-                return False
-            if item.name not in ("group", "excluded"):
-                float(value)
-    except ValueError:
-        return False
-    return row["group"] in GROUPS
+SCHEMA = Schema(
+    columns=tuple((item.name, str if item.name in ("group", "excluded") else
+                   int if item.name in ("subject", "trial") else float)
+                  for item in fields(TrialRecord)),
+    key=("group", "subject", "trial"))
 
 
-def _read_rows(path: Path) -> list[dict[str, str]]:
-    if not path.exists():
-        return []
-    with path.open(newline="") as handle:
-        return [row for row in csv.DictReader(handle) if _complete(row)]  # type: ignore[arg-type]
+def study_spec(config: StudyConfig, trial_name: str,
+               settings: Mapping[str, object] | None = None) -> CampaignSpec:
+    """The campaign spec of a study: what its results depend on (not ``jobs``).
+
+    Args:
+        config: Groups, subjects, trials and seed.
+        trial_name: The trial function, ``module.name``.
+        settings: The trial function's own settings (control period, plant step, ...).
+    """
+    return CampaignSpec("study", {
+        "groups": list(config.groups), "subjects": config.subjects, "trials": config.trials,
+        "seed": config.seed, "trial_function": trial_name,
+        "trial_settings": dict(settings or {})})
 
 
-def _repair(path: Path) -> None:
-    """Rewrite ``trials.csv`` with its complete rows only (a run killed mid-line)."""
-    if not path.exists():
-        return
-    text = path.read_text()
-    if not text or (text.endswith("\n") and len(_read_rows(path)) == text.count("\n") - 1):
-        return
-    rows = _read_rows(path)
-    names = [item.name for item in fields(TrialRecord)]
-    temporary = path.with_suffix(".csv.tmp")
-    with temporary.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=names)
-        writer.writeheader()
-        writer.writerows(rows)
-    temporary.replace(path)
+def _record(row: Mapping[str, object]) -> TrialRecord:
+    return TrialRecord(**row)  # type: ignore[arg-type]
+
+
+def _trial_row(trial: Callable[[TrialSpec], TrialRecord], spec: TrialSpec) -> dict[str, object]:
+    """One job: the trial's record as a row (module-level: it pickles for the workers)."""
+    return asdict(trial(spec))
 
 
 def completed_keys(out: Path) -> set[tuple[str, int, int]]:
-    """Keys (group, subject, trial) already in ``out/trials.csv``."""
-    return {(row["group"], int(row["subject"]), int(row["trial"]))
-            for row in _read_rows(out / _FIELDS_FILE)}
+    """Keys (group, subject, trial) with a valid row in ``out/trials.csv``."""
+    return {SCHEMA.key_of(row) for row in read_results(out / TRIALS_FILE, SCHEMA)}  # type: ignore[misc]
 
 
 def load_trials(out: Path) -> list[TrialRecord]:
-    """The records of ``out/trials.csv`` (sorted by key)."""
-    records = []
-    for row in _read_rows(out / _FIELDS_FILE):
-        values: dict[str, object] = {}
-        for item in fields(TrialRecord):
-            raw = row[item.name]
-            values[item.name] = (raw if item.name in ("group", "excluded") else
-                                 int(raw) if item.name in ("subject", "trial") else float(raw))
-        records.append(TrialRecord(**values))  # type: ignore[arg-type]
+    """The valid records of ``out/trials.csv`` (sorted by key, groups in paper order)."""
+    records = [_record(row) for row in read_results(out / TRIALS_FILE, SCHEMA)]
     return sorted(records, key=lambda r: (GROUPS.index(r.group), r.subject, r.trial))
 
 
 def run_trials(out: Path, config: StudyConfig, trial: Callable[[TrialSpec], TrialRecord],
-               show_progress: bool = True) -> list[TrialRecord]:
-    """Run every trial not yet in ``out/trials.csv``, appending each as it finishes.
+               show_progress: bool = True,
+               executor: Executor | Callable[[], Executor] | None = None,
+               fresh: bool = False, settings: Mapping[str, object] | None = None,
+               trial_name: str | None = None) -> list[TrialRecord]:
+    """Run every trial not yet stored in ``out``, storing each as it finishes.
 
     Args:
-        out: Study folder.
-        config: Study size, seed and processes.
-        trial: The trial function (picklable, for the processes).
-        show_progress: Draw a progress bar on a terminal.
+        out: Study folder (the campaign store).
+        config: Study size and seed; ``config.jobs`` local processes unless ``executor``.
+        trial: The trial function (picklable, for processes and Dask workers).
+        show_progress: Draw the progress bar on a terminal.
+        executor: Where the trials run (an executor or a function making one).
+        fresh: Delete the stored study in ``out`` and start over (``--new``).
+        settings: The trial function's settings, part of the spec.
+        trial_name: The trial function's name in the spec (default ``module.qualname``).
 
     Returns:
-        All records of the study (old and new).
+        All records of the study, in key order (groups as in ``config.groups``).
+
+    Raises:
+        SpecMismatchError, StoreLockedError, ForeignFileError: from the store.
+        CampaignInterruptedError: Ctrl-C (finished trials are kept).
     """
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / _FIELDS_FILE
-    _repair(path)
-    done = completed_keys(out)
-    pending = [spec for spec in config.specs()
-               if (spec.group, spec.subject, spec.trial) not in done]
-    bar = ProgressBar("study", enabled=None if show_progress else False)
-    names = [item.name for item in fields(TrialRecord)]
-    new_file = not path.exists() or path.stat().st_size == 0
-    with path.open("a", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=names)
-        if new_file:
-            writer.writeheader()
-            handle.flush()
-        for index, record in enumerate(_map(trial, pending, config.jobs), start=1):
-            writer.writerow(_csv_row(record))
-            handle.flush()
-            bar(index, len(pending))
-    bar.close()
-    return load_trials(out)
-
-
-def _csv_row(record: TrialRecord) -> dict[str, object]:
-    row = asdict(record)
-    return {key: (repr(value) if isinstance(value, float) else value) for key, value in row.items()}
-
-
-def _map(trial: Callable[[TrialSpec], TrialRecord], specs: list[TrialSpec], jobs: int
-         ) -> Iterable[TrialRecord]:
-    if jobs == 1 or len(specs) <= 1:
-        yield from (trial(spec) for spec in specs)
-        return
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        yield from pool.map(trial, specs, chunksize=max(1, len(specs) // (8 * jobs)))
+    name = trial_name or f"{trial.__module__}.{trial.__qualname__}"
+    jobs = [Job((spec.group, spec.subject, spec.trial), spec) for spec in config.specs()]
+    if executor is None:
+        executor = (InlineExecutor() if config.jobs == 1 else
+                    functools.partial(ProcessExecutor, config.jobs))
+    with ResultStore.open(out, study_spec(config, name, settings), SCHEMA, TRIALS_FILE,
+                          STUDY_OUTPUTS, fresh=fresh) as store:
+        run = run_campaign(store, jobs, functools.partial(_trial_row, trial), executor,
+                           label="study", show_progress=None if show_progress else False)
+    return [_record(row) for row in run.rows]
 
 
 def finite_or_nan(value: float) -> float:
