@@ -2,6 +2,7 @@
 
     haptic-codegen codegen --urdf PATH --tip LINK --name NAME --out DIR [--mimic independent]
     haptic-codegen codegen --model module:function --out DIR   (function() -> DeviceModel)
+    ... [--dobc]   (also the fused DOBC control ticks, docs/models.md#dobc)
     haptic-codegen check NAME|DIR [--no-sympy]
 
 ``codegen`` writes and compiles the package ``DIR/NAME/`` (see
@@ -17,7 +18,7 @@ import importlib
 import sys
 from pathlib import Path
 
-from haptic_codegen.generated.exceptions import HapticCodegenError
+from haptic_codegen.generated.exceptions import ConfigurationError, HapticCodegenError
 
 __all__ = ["add_check_arguments", "add_codegen_arguments", "check_main", "codegen_main"]
 
@@ -43,6 +44,9 @@ def add_codegen_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task-axes", help="translational task axes, e.g. xy (default: the "
                         "axes the tip moves along)")
     parser.add_argument("--no-build", action="store_true", help="write the sources only")
+    parser.add_argument("--dobc", action="store_true", help="also generate the fused DOBC "
+                        "control ticks control_tick[_<law>_<observer>] and their layouts "
+                        "(needs as many task axes as joints)")
 
 
 def add_check_arguments(parser: argparse.ArgumentParser) -> None:
@@ -100,7 +104,13 @@ def codegen_main(arguments: argparse.Namespace) -> int:
 
     try:
         model = _model(arguments)
-        root = write_package(model, arguments.out, build=not arguments.no_build)  # type: ignore[arg-type]
+        try:
+            root = write_package(model, arguments.out,  # type: ignore[arg-type]
+                                 build=not arguments.no_build, dobc=arguments.dobc)
+        except ConfigurationError as error:
+            if error.field != "task_axes":
+                raise
+            raise UsageError("--dobc", str(error)) from error
     except UsageError as error:
         print(error, file=sys.stderr)
         return 2

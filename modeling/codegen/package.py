@@ -8,6 +8,11 @@
     <name>/c/<name>{,_api}.{c,h} the CasADi kernels and the C call API ``hc_<name>_<quantity>``
     <name>/MANIFEST.json        graph hashes, per-file SHA-256 digests, stamp, the description
     <name>/exceptions.py, _arguments.py, native/_support.py   support code, see below
+    <name>/layouts.py, _layout.py   with ``dobc=True``: the DOBC ticks' state and gains layouts
+
+With ``dobc=True`` (CLI ``--dobc``) the package also has the fused DOBC control ticks
+``control_tick`` and ``control_tick_<law>_<observer>`` of
+:mod:`haptic_codegen.modeling.dobc_device` (docs/models.md#dobc).
 
 Support code: the package carries copies of ``haptic_codegen.generated.exceptions``,
 ``._arguments`` and ``.native._support``, with their imports pointed at ``<name>``, instead
@@ -33,12 +38,14 @@ from pathlib import Path
 from haptic_codegen.generated.exceptions import CodegenError
 from haptic_codegen.modeling.codegen.c_emitter import emit_c_sources
 from haptic_codegen.modeling.codegen.driver import CASADI_VERSION, _system_manifest
+from haptic_codegen.modeling.codegen.layout_emitter import emit_layouts_module
 from haptic_codegen.modeling.codegen.native_emitter import (
     emit_extension_source,
     emit_native_module,
 )
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
 from haptic_codegen.modeling.devices import DeviceModel, device_export
+from haptic_codegen.modeling.dobc_device import with_dobc
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
 
 __all__ = ["build_extension", "package_files", "write_package"]
@@ -46,6 +53,7 @@ __all__ = ["build_extension", "package_files", "write_package"]
 _TOOLKIT = "haptic_codegen.generated"
 _SUPPORT = {"exceptions.py": "exceptions.py", "_arguments.py": "_arguments.py",
             "native/_support.py": "native/_support.py"}
+_LAYOUT_SUPPORT = "_layout.py"
 # Appended to the copied loader: its advice is about a device package, not the toolkit.
 _LOADER_ADVICE = '''
 # A device package is rebuilt by the command that wrote it (the copied advice is the toolkit's).
@@ -65,10 +73,29 @@ def _support_copy(relative: str, name: str) -> str:
     return header + text
 
 
-def package_files(model: DeviceModel, out: Path) -> dict[Path, str]:
-    """Every file of the package ``out/<name>/`` and its text (the extension not built)."""
+def _layouts_module(system_layouts: str, name: str) -> str:
+    """``generated/layouts.py``'s text for one device package, imports pointed at it."""
+    return (system_layouts.replace(f"{_TOOLKIT}.", f"{name}.")
+            .replace("``make codegen``", "``haptic-codegen codegen``")
+            .replace("``PANTOGRAPH_", f"``{name.upper()}_"))
+
+
+def package_files(model: DeviceModel, out: Path, dobc: bool = False) -> dict[Path, str]:
+    """Every file of the package ``out/<name>/`` and its text (the extension not built).
+
+    Args:
+        model: The device.
+        out: Folder that receives ``<name>/``.
+        dobc: Add the DOBC control ticks and their layouts (needs m = n task axes).
+
+    Raises:
+        ConfigurationError: ``dobc`` with a device whose task axes are not as many as its
+            joints.
+    """
     name = model.name
     system = device_export(model)
+    if dobc:
+        system = with_dobc(system, model)
     stamp, entry = _system_manifest(system)
     compiled = {f"c/{file}": text for file, text in emit_c_sources(system, stamp).items()}
     compiled[f"native/_{name}.c"] = emit_extension_source(system, package=name)
@@ -80,7 +107,7 @@ def package_files(model: DeviceModel, out: Path) -> dict[Path, str]:
         "codegen_options": CODEGEN_OPTIONS,
         "systems": {name: entry},
         "device": {"joint_names": list(model.joint_names), "task_axes": list(model.task_axes),
-                   "source": model.source},
+                   "source": model.source, "dobc": dobc},
     }
     root = out / name
     files = {root / file: text for file, text in compiled.items()}
@@ -90,6 +117,9 @@ def package_files(model: DeviceModel, out: Path) -> dict[Path, str]:
         system, stamp, package=name, python_module=name, c_folder=f"{name}/c")
     for relative in _SUPPORT:
         files[root / relative] = _support_copy(relative, name)
+    if system.layouts:
+        files[root / _LAYOUT_SUPPORT] = _support_copy(_LAYOUT_SUPPORT, name)
+        files[root / "layouts.py"] = _layouts_module(emit_layouts_module([system]), name)
     files[root / "py.typed"] = ""
     files[root / "MANIFEST.json"] = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
     return files
@@ -109,13 +139,14 @@ def build_extension(root: Path) -> None:
                            f"{done.stderr}")
 
 
-def write_package(model: DeviceModel, out: Path, build: bool = True) -> Path:
+def write_package(model: DeviceModel, out: Path, build: bool = True,
+                  dobc: bool = False) -> Path:
     """Write (and by default compile) the package ``out/<name>/``; return its folder.
 
     Files whose text is unchanged are not rewritten, so a rerun recompiles nothing when the
-    model did not change.
+    model did not change. ``dobc`` adds the DOBC control ticks (see :func:`package_files`).
     """
-    files = package_files(model, out)
+    files = package_files(model, out, dobc)
     for path, text in files.items():
         path.parent.mkdir(parents=True, exist_ok=True)
         if not path.exists() or path.read_text() != text:

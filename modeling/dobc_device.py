@@ -1,0 +1,177 @@
+"""The DOBC control ticks of a user device (``haptic-codegen codegen --dobc``).
+
+See docs/models.md#dobc.
+
+A :class:`~haptic_codegen.modeling.devices.DeviceModel` with as many translational task axes
+as joints (m = n, e.g. a 2-DoF paddle on x, y) gets the same fused ticks as the Pantograph
+(:mod:`haptic_codegen.modeling.dobc`), for every law and observer: :func:`device_dobc_model`
+turns it into the task-space model of the tick, :func:`dobc_functions` into the exported
+functions ``control_tick`` (law ``inertia``, observer ``corrected``) and
+``control_tick_<law>_<observer>``, with the layouts ``<name>.control_state`` and
+``<name>.control_gains`` (one K_t and I_max per motor). The device's parameters are numbers
+in its description, so the ticks take no parameter vector.
+
+Task-space model (docs/models.md#dynamics): J = J_v on the task axes, (m, n); with the
+Christoffel C(q, qdot) of M(q) (Siciliano et al., "Robotics: Modelling, Planning and
+Control", eqs. 7.44-7.45), M_n = J^-T M J^-1 and C_n = J^-T (C - M J^-1 Jdot) J^-1 (Siciliano
+et al., eq. 7.161), dM_n/dt along qdot, and the task gravity force G_n = J^-T g(q),
+compensated by every law (omitted when g is structurally zero, as for a horizontal device).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import casadi as ca
+
+from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.modeling.devices import DeviceModel
+from haptic_codegen.modeling.dobc import (
+    LAWS,
+    OBSERVERS,
+    DobcModel,
+    LawName,
+    ObserverName,
+    build_dobc_tick,
+)
+from haptic_codegen.modeling.dobc_layouts import JointWords
+from haptic_codegen.modeling.lagrange import (
+    JointSpaceModel,
+    christoffel_coriolis,
+    project_to_task_space,
+    time_derivative,
+)
+from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, exported
+
+__all__ = ["DEFAULT_TICK", "TickCombination", "device_dobc_model", "dobc_functions",
+           "with_dobc"]
+
+_AXIS_NAMES = ("x", "y", "z")
+TickCombination = tuple[str, LawName, ObserverName]
+#: The default tick: well-posed inertia compensation and the unbiased observer.
+DEFAULT_TICK: TickCombination = ("control_tick", "inertia", "corrected")
+_WORDS = JointWords(coordinates="joint coordinates", rates="joint rates",
+                    coordinate_unit="rad or m", rate_unit="rad/s or m/s",
+                    torque_constant_unit="N m/A or N/A", frame="root frame")
+_SINGULAR = ("the task Jacobian J_v on the task axes or M(q) is singular: keep the device "
+             "away from its kinematic singularities (e.g. a stretched elbow) and check the "
+             "inertial parameters")
+
+
+def device_dobc_model(model: DeviceModel) -> DobcModel:
+    """The task-space model of the DOBC tick of a device (module docstring).
+
+    Args:
+        model: A device with n joints and n task axes (``task_axes=...``, CLI
+            ``--task-axes``).
+
+    Returns:
+        The model, system ``model.name``, one K_t and I_max per motor.
+
+    Raises:
+        ConfigurationError: the device has fewer task axes than joints (redundant) or
+            more (under-actuated); the message names ``task_axes``.
+    """
+    n, m = model.dof, len(model.task_axes)
+    if m != n:
+        raise ConfigurationError(
+            "task_axes", model.task_axes,
+            f"{n} translational task axes for the {n} joints: the DOBC tick needs a square, "
+            f"invertible task Jacobian (m = n); a redundant or under-actuated device is not "
+            f"supported (pass task_axes= or --task-axes with {n} axes)")
+    rows = [_AXIS_NAMES.index(axis) for axis in model.task_axes]
+    jacobian = model.jacobian[rows, :]
+    coriolis = christoffel_coriolis(model.mass_matrix, model.q, model.qdot)
+    joint = JointSpaceModel(q=model.q, qdot=model.qdot, inertia=model.mass_matrix,
+                            coriolis=coriolis, gravity=model.gravity_torques)
+    task = project_to_task_space(joint, jacobian)
+    gravity = ca.simplify(ca.SX(model.gravity_torques))
+    task_gravity = None if gravity.is_zero() else ca.solve(jacobian.T, gravity)
+    return DobcModel(
+        system=model.name, theta=model.q, thetadot=model.qdot, parameters=ca.SX(0, 1),
+        jacobian=jacobian, task_inertia=task.inertia, task_coriolis=task.coriolis,
+        task_inertia_rate=time_derivative(task.inertia, model.q, model.qdot),
+        task_gravity=task_gravity, per_joint_motors=True, words=_WORDS,
+    )
+
+
+def _combinations(laws: Sequence[str], observers: Sequence[str]) -> list[TickCombination]:
+    for law in laws:
+        if law not in LAWS:
+            raise ConfigurationError("laws", law, f"names among {LAWS}")
+    for observer in observers:
+        if observer not in OBSERVERS:
+            raise ConfigurationError("observers", observer, f"names among {OBSERVERS}")
+    return [DEFAULT_TICK] + [(f"control_tick_{law}_{observer}", law, observer)  # type: ignore[misc]
+                             for law in laws for observer in observers]
+
+
+def dobc_functions(model: DeviceModel, laws: Sequence[str] = LAWS,
+                   observers: Sequence[str] = OBSERVERS) -> tuple[ExportedFunction, ...]:
+    """The fused DOBC ticks of a device: ``control_tick`` and one per law and observer.
+
+    Each takes theta (n,) [rad or m], the state (layout ``<name>.control_state``), F_ref (m,)
+    [N] on the task axes of the root frame and the gains (layout ``<name>.control_gains``),
+    and returns the currents (n,) [A], the next state, F_hat_h (m,), F_inertia (m,), F_m
+    before saturation (m,) and the saturation scale.
+
+    Args:
+        model: The device (n task axes for n joints).
+        laws: Laws to generate, among :data:`~haptic_codegen.modeling.dobc.LAWS`.
+        observers: Observers to generate, among :data:`~haptic_codegen.modeling.dobc.OBSERVERS`.
+
+    Raises:
+        ConfigurationError: m != n, or an unknown law or observer.
+    """
+    dobc = device_dobc_model(model)
+    n, m = dobc.dof, dobc.task_dimension
+    state_size, gains_size = dobc.state_layout.size, dobc.gains_layout.size
+    axes = "".join(model.task_axes)
+    ticks = []
+    for quantity, law, observer in _combinations(laws, observers):
+        tick = build_dobc_tick(dobc, law, observer)
+        ticks.append(exported(
+            model.name, quantity,
+            f"One fused DOBC control tick: law '{law}', observer '{observer}'.",
+            "docs/models.md#dobc; paper P eqs. 18-24 corrected; "
+            "haptic_codegen.modeling.dobc",
+            ((Port("theta", (n,), "rad or m", "measured joint coordinates, JOINT_NAMES"),
+              tick.theta),
+             (Port("state", (state_size,), "SI", "controller state, CONTROL_STATE_NAMES"),
+              tick.state),
+             (Port("force_reference", (m,), "N", f"F_ref on the root axes {axes}"),
+              tick.force_reference),
+             (Port("gains", (gains_size,), "SI", "order CONTROL_GAIN_NAMES"), tick.gains)),
+            ((Port("currents", (n,), "A", "motor currents after saturation"), tick.currents),
+             (Port("next_state", (state_size,), "SI", "controller state"), tick.next_state),
+             (Port("force_estimate", (m,), "N", "F_hat_h"), tick.force_estimate),
+             (Port("inertia_force", (m,), "N", "F_inertia"), tick.inertia_force),
+             (Port("motor_force", (m,), "N", "F_m before saturation"), tick.motor_force),
+             (Port("saturation_scale", (), "1", "largest s <= 1 with s |I| <= I_max"),
+              tick.saturation_scale)),
+            _SINGULAR,
+        ))
+    return tuple(ticks)
+
+
+def with_dobc(system: SystemExport, model: DeviceModel, laws: Sequence[str] = LAWS,
+              observers: Sequence[str] = OBSERVERS) -> SystemExport:
+    """``system`` (:func:`~haptic_codegen.modeling.devices.device_export`) with its DOBC ticks.
+
+    Adds :func:`dobc_functions`, the constants ``CONTROL_LAWS``, ``CONTROL_OBSERVERS``,
+    ``CONTROL_STATE_NAMES`` and ``CONTROL_GAIN_NAMES``, and the two layouts.
+    """
+    dobc = device_dobc_model(model)
+    combinations = _combinations(laws, observers)
+    constants = dict(system.constants)
+    constants.update({
+        "CONTROL_LAWS": tuple(dict.fromkeys(law for _, law, _ in combinations[1:])),
+        "CONTROL_OBSERVERS": tuple(dict.fromkeys(obs for _, _, obs in combinations[1:])),
+        "CONTROL_STATE_NAMES": dobc.state_layout.names,
+        "CONTROL_GAIN_NAMES": dobc.gains_layout.names,
+    })
+    return replace(system, functions=system.functions + dobc_functions(model, laws, observers),
+                   constants=constants,
+                   layouts=(*system.layouts, dobc.state_layout, dobc.gains_layout),
+                   summary=system.summary.rstrip(".") + ", DOBC control ticks.")
