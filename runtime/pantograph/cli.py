@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
 
+from haptic_codegen.runtime.campaign import cli as campaign_cli
 from haptic_codegen.runtime.core import results
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
@@ -50,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--x4", action="store_true", help="x4 quadrature encoders")
     parser.add_argument("--sensor-noise", type=float, default=0.0, help="Nano17 noise [N]")
     parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    campaign_cli.add_arguments(parser, jobs=2, scope="sweep: ")
 
 
 def base_config(arguments: argparse.Namespace) -> SimulationConfig:
@@ -87,10 +89,9 @@ def main(arguments: argparse.Namespace) -> int:
     """Entry of ``haptic-codegen pantograph <experiment>``."""
     base = base_config(arguments)
     if arguments.experiment == "sweep":
-        from haptic_codegen.runtime.pantograph.sweep import run_sweep
+        from haptic_codegen.runtime.pantograph.sweep import sweep_main
 
-        run_sweep(arguments.out, quick=arguments.quick)
-        return 0
+        return sweep_main(arguments)
     result = run_experiment(arguments.experiment, replace(base), arguments.hand_frequency)
     print(write_result(result, base, arguments.out))
     return 0
