@@ -248,7 +248,6 @@ def test_the_fault_campaign_command_holds_its_promises(tmp_path: object) -> None
     assert main(["faults", "--out", str(out), "--system", "pantograph"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["promises"] == {"cases": 43, "all_detected_or_tolerated": True,
-                                   "current_within_limit": True, "no_reversed_force": True,
-                                   "every_log_kept": True}
+                                   "current_within_limit": True, "no_reversed_force": True}
     assert all(row["log_rows"] > 0 for row in summary["rows"])
     assert b"\r\n" not in (out / "faults.csv").read_bytes()

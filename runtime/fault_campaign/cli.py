@@ -76,8 +76,7 @@ def main(arguments: argparse.Namespace) -> int:
     promises = {"cases": len(rows),
                 "all_detected_or_tolerated": all(row["outcome"] != "no effect" for row in rows),
                 "current_within_limit": holds("current_within_limit"),
-                "no_reversed_force": holds("no_reversed_force"),
-                "every_log_kept": all(int(row["log_rows"]) >= 0 for row in rows)}
+                "no_reversed_force": holds("no_reversed_force")}
     (out / "summary.json").write_text(json.dumps({"promises": promises, "rows": rows},
                                                  indent=2, sort_keys=True) + "\n")
     print(_format(rows))
