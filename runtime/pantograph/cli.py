@@ -13,7 +13,8 @@ from dataclasses import asdict, replace
 from pathlib import Path
 
 from haptic_codegen.runtime.campaign import cli as campaign_cli
-from haptic_codegen.runtime.core import results
+from haptic_codegen.runtime.core import options, results
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph import experiments
@@ -33,25 +34,62 @@ EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options shared by every Pantograph experiment."""
+    """The options shared by every Pantograph experiment (each validated with its unit)."""
     defaults = ControllerConfig()
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--rate", type=float, default=defaults.rate_hz, help="control rate [Hz]")
-    parser.add_argument("--gain", type=float, default=defaults.observer_gain_radps,
-                        help="observer gain g [rad/s]")
-    parser.add_argument("--law", choices=LAWS, default=defaults.law)
-    parser.add_argument("--observer", choices=OBSERVERS, default=defaults.observer)
-    parser.add_argument("--velocity-cutoff", type=float, default=defaults.velocity_cutoff_hz,
-                        help="[Hz]")
-    parser.add_argument("--acceleration-cutoff", type=float,
-                        default=defaults.acceleration_cutoff_hz, help="[Hz]")
-    parser.add_argument("--hand-frequency", type=float, default=2.0,
-                        help="fast hand motion of force-feeling [Hz]")
-    parser.add_argument("--plant-step", type=float, default=50e-6, help="RK4 step [s]")
+    parser.add_argument("--out", type=options.text, required=True,
+                        help="output folder (new or empty; the sweep's results store)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace this experiment's earlier output in --out (not sweep)")
+    parser.add_argument("--rate", type=options.number("Hz", 100.0, 20000.0, strict=False),
+                        default=defaults.rate_hz, help="control rate [Hz] (a haptic loop)")
+    parser.add_argument("--gain", type=options.number("rad/s", 0.0, 5000.0),
+                        default=defaults.observer_gain_radps,
+                        help="observer gain g [rad/s], below the Nyquist rate pi * --rate")
+    parser.add_argument("--law", choices=LAWS, default=defaults.law,
+                        help="compensation law (force-generation also runs 'none', "
+                             "force-feeling also 'none' and 'literal', as paper P does)")
+    parser.add_argument("--observer", choices=OBSERVERS, default=defaults.observer,
+                        help="disturbance observer ('printed' = paper P eq. 22 as printed)")
+    parser.add_argument("--velocity-cutoff", type=options.number("Hz", 0.0, 10000.0),
+                        default=defaults.velocity_cutoff_hz,
+                        help="low-pass of the velocity estimate [Hz], below --rate / 2")
+    parser.add_argument("--acceleration-cutoff", type=options.number("Hz", 0.0, 10000.0),
+                        default=defaults.acceleration_cutoff_hz,
+                        help="low-pass of the acceleration estimate [Hz], below --rate / 2")
+    parser.add_argument("--hand-frequency", type=options.number("Hz", 0.0, 20.0),
+                        default=2.0, help="fast hand motion of force-feeling [Hz]")
+    parser.add_argument("--plant-step", type=options.number("s", 1e-6, 1e-3, strict=False),
+                        default=50e-6, help="RK4 step of the plant [s], a divisor of 1/--rate")
     parser.add_argument("--x4", action="store_true", help="x4 quadrature encoders")
-    parser.add_argument("--sensor-noise", type=float, default=0.0, help="Nano17 noise [N]")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument("--sensor-noise", type=options.number("N", 0.0, 1.0, strict=False),
+                        default=0.0, help="force-generation: Nano17 noise, std [N]")
+    parser.add_argument("--seed", type=options.number("", 0, 2**63 - 1, strict=False,
+                                                      integer=True),
+                        default=0, help="force-generation: seed of the sensor noise")
     campaign_cli.add_arguments(parser, jobs=2, scope="sweep: ")
+
+
+#: Flags by destination and by configuration field, for messages.
+FLAGS = {"out": "--out", "overwrite": "--overwrite", "rate": "--rate", "gain": "--gain",
+         "law": "--law", "observer": "--observer", "velocity_cutoff": "--velocity-cutoff",
+         "acceleration_cutoff": "--acceleration-cutoff", "hand_frequency": "--hand-frequency",
+         "plant_step": "--plant-step", "x4": "--x4", "sensor_noise": "--sensor-noise",
+         "seed": "--seed", "quick": "--quick", "jobs": "--jobs", "workers": "--workers",
+         "scheduler": "--scheduler", "new": "--new", "no_progress": "--no-progress",
+         "rate_hz": "--rate", "observer_gain_radps": "--gain",
+         "velocity_cutoff_hz": "--velocity-cutoff",
+         "acceleration_cutoff_hz": "--acceleration-cutoff", "plant_step_s": "--plant-step",
+         "noise_std_n": "--sensor-noise", "noise_seed": "--seed"}
+_CONTROLLER = {"out", "overwrite", "rate", "gain", "law", "observer", "velocity_cutoff",
+               "acceleration_cutoff", "plant_step", "x4"}
+#: The options each experiment uses; anything else given is refused.
+APPLICABLE = {
+    "force-generation": _CONTROLLER | {"sensor_noise", "seed"},
+    "observer": _CONTROLLER,
+    "force-feeling": _CONTROLLER | {"hand_frequency"},
+    "positioning": _CONTROLLER,
+    "sweep": {"out", "quick", "jobs", "workers", "scheduler", "new", "no_progress"},
+}
 
 
 def base_config(arguments: argparse.Namespace) -> SimulationConfig:
@@ -87,11 +125,22 @@ def write_result(result: ExperimentResult, base: SimulationConfig, out: Path
 
 def main(arguments: argparse.Namespace) -> int:
     """Entry of ``haptic-codegen pantograph <experiment>``."""
-    base = base_config(arguments)
-    if arguments.experiment == "sweep":
+    parser, experiment = arguments.parser, arguments.experiment
+    options.reject_inapplicable(parser, options.explicit_flags(parser, arguments.argv),
+                                APPLICABLE[experiment], experiment, FLAGS)
+    arguments.out = Path(arguments.out)
+    if experiment == "sweep":
         from haptic_codegen.runtime.pantograph.sweep import sweep_main
 
         return sweep_main(arguments)
-    result = run_experiment(arguments.experiment, replace(base), arguments.hand_frequency)
-    print(write_result(result, base, arguments.out))
+    try:
+        base = base_config(arguments)
+    except ConfigurationError as error:
+        options.report_configuration_error(parser, error, FLAGS)
+        raise
+    out = options.prepare_output(parser, arguments.out, f"pantograph {experiment}",
+                                 arguments.overwrite)
+    result = run_experiment(experiment, replace(base), arguments.hand_frequency,
+                            show_progress=not arguments.no_progress)
+    print(results.format_summary(result.summary, write_result(result, base, out)))
     return 0

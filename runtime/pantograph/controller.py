@@ -79,9 +79,14 @@ class ControllerConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigurationError(name, value, "a finite number > 0")
-        if self.velocity_cutoff_hz >= 0.5 * self.rate_hz:
-            raise ConfigurationError("velocity_cutoff_hz", self.velocity_cutoff_hz,
-                                     f"below the Nyquist rate {0.5 * self.rate_hz} Hz")
+        for name in ("velocity_cutoff_hz", "acceleration_cutoff_hz"):
+            if getattr(self, name) >= 0.5 * self.rate_hz:
+                raise ConfigurationError(name, getattr(self, name),
+                                         f"below the Nyquist rate {0.5 * self.rate_hz} Hz")
+        if self.observer_gain_radps >= math.pi * self.rate_hz:
+            raise ConfigurationError(
+                "observer_gain_radps", self.observer_gain_radps,
+                f"a bandwidth below the Nyquist rate pi / T = {math.pi * self.rate_hz:.0f} rad/s")
 
     @property
     def period_s(self) -> float:

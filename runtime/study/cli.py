@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from haptic_codegen.runtime.campaign import cli as campaign_cli
+from haptic_codegen.runtime.core import options
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.analysis import analyse, save_figures, write_summary
 from haptic_codegen.runtime.study.runner import StudyConfig, run_trials
@@ -33,10 +34,17 @@ _PAPER_ORDER = ("mean_relative_force", "max_relative_force", "power_effort", "wo
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``study run``."""
     parser.add_argument("action", choices=("run",))
-    parser.add_argument("--out", type=Path, required=True, help="study folder")
-    parser.add_argument("--subjects", type=int, default=12, help="per group")
-    parser.add_argument("--trials", type=int, default=10, help="per subject")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=options.text, required=True,
+                        help="study folder (its results store)")
+    parser.add_argument("--subjects", type=options.number("", 1, 10000, strict=False,
+                                                          integer=True),
+                        default=12, help="subjects per group (paper T: 12)")
+    parser.add_argument("--trials", type=options.number("", 1, 1000, strict=False,
+                                                        integer=True),
+                        default=10, help="trials per subject (paper T: 10)")
+    parser.add_argument("--seed", type=options.number("", 0, 2**63 - 1, strict=False,
+                                                      integer=True),
+                        default=0, help="seed of the simulated subjects and trials")
     campaign_cli.add_arguments(parser, jobs=2)
 
 
@@ -69,7 +77,7 @@ def _run(arguments: argparse.Namespace) -> int:
     except ConfigurationError as error:
         print(f"--{error.field}: {error}", file=sys.stderr)
         return campaign_cli.USAGE
-    records = run_trials(arguments.out, config, run_trial,
+    records = run_trials(Path(arguments.out), config, run_trial,
                          show_progress=not arguments.no_progress,
                          executor=lambda: campaign_cli.executor_from(arguments),
                          fresh=arguments.new, settings=TRIAL_SETTINGS)
@@ -78,6 +86,6 @@ def _run(arguments: argparse.Namespace) -> int:
     summary["configuration"] = {"subjects": config.subjects, "trials": config.trials,
                                 "seed": config.seed, "groups": list(config.groups),
                                 "campaign": "campaign.json"}
-    save_figures(records, arguments.out)
-    print(write_summary(summary, arguments.out))
+    save_figures(records, Path(arguments.out))
+    print(write_summary(summary, Path(arguments.out)))
     return 0
