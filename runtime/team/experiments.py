@@ -250,6 +250,7 @@ def relative_approach(base: TeamSimulationConfig | None = None, manipulation_s: 
                                                    "grip_force_plateau_N")}})
     slip = slip_test(pads=base.pads, box=base.box or BoxConfig(), step_s=base.plant_step_s)
     result.summary["slip_onset_grip_N"] = slip.summary["slip_onset_grip_N"]
+    result.summary["slip_onset_time_s"] = slip.summary["slip_onset_time_s"]
     result.logs["slip_test"] = slip.logs["slip_test"]
     result.fault_counts["slip_test"] = slip.fault_counts["slip_test"]
     return result
@@ -337,7 +338,8 @@ def slip_test(grip_n: float = 20.0, release_rate_n_per_s: float = 2.0, lift_m: f
     result = ExperimentResult("slip-test")
     result.logs["slip_test"] = log
     result.fault_counts["slip_test"] = {"object_drop": obj.drops}
-    result.summary.update({"slip_onset_grip_N": onset, "expected_slip_onset_grip_N":
+    result.summary.update({"slip_onset_grip_N": onset, "slip_onset_time_s": onset_s,
+                           "expected_slip_onset_grip_N":
                            SLIP_ONSET_GRIP_N, "lift_slip_m": lift_slip,
                            "lift_pads_slipped": lift_slipping, "object_drops": obj.drops,
                            "grip_n": grip_n, "release_rate_n_per_s": release_rate_n_per_s})
@@ -407,13 +409,23 @@ def _approach_figures(result: ExperimentResult, folder: Path) -> list[Path]:
     if "slip_test" in result.logs:
         slip = result.logs["slip_test"]
         figure, axes = plt.subplots(1, 2, figsize=(9, 3.2))
-        axes[0].plot(slip["time"], slip["grip_command"], "k--", label="grip command")
-        axes[0].plot(slip["time"], np.mean(slip["pad_normal_force"], axis=1), label="pad force")
+        # the command drawn wide under the pad force: where they coincide both stay visible
+        axes[0].plot(slip["time"], slip["grip_command"], color="0.6", lw=3.0,
+                     label="grip command")
+        axes[0].plot(slip["time"], np.mean(slip["pad_normal_force"], axis=1), "C0", lw=1.0,
+                     label="pad force")
         axes[0].axhline(SLIP_ONSET_GRIP_N, color="C3", lw=0.8, label="9 N")
         axes[0].set(xlabel="t [s]", ylabel="grip [N]")
         axes[0].legend(fontsize=7)
         axes[1].plot(slip["time"], slip["slip_velocity"] * 1e3)
         axes[1].set(xlabel="t [s]", ylabel="box slip velocity [mm/s]")
+        onset_s = summary.get("slip_onset_time_s", math.nan)
+        if math.isfinite(float(onset_s)):  # type: ignore[arg-type]
+            for axis in axes[:2]:
+                axis.axvline(float(onset_s), color="C3", ls=":", lw=1.2)  # type: ignore[arg-type]
+            axes[0].plot([onset_s], [summary["slip_onset_grip_N"]], "o", color="C3",
+                         label=f"slip onset ({summary['slip_onset_grip_N']:.2f} N)")
+            axes[0].legend(fontsize=7)
         figure.suptitle(f"Slip test: onset at {summary['slip_onset_grip_N']:.2f} N")
         paths.append(save_figure(figure, folder / "slip_test.png"))
     return paths
