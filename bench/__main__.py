@@ -9,6 +9,7 @@ from pathlib import Path
 from bench import (
     allocator_calls,
     arm_calls,
+    campaign_throughput,
     model_calls,
     pantograph_loop,
     team_tick,
@@ -63,6 +64,8 @@ def main() -> None:
     for row in results["urdf_calls"]:
         print(f"| {row['robot']} | {row['operation']} | {row['implementation']} | "
               f"{float(row['ns_per_call']) / 1000:.2f} us |")  # type: ignore[arg-type]
+    print()
+    results["campaign_throughput"] = campaign_throughput.main()
     Path(__file__).with_name("results.json").write_text(json.dumps(results, indent=2) + "\n")
 
 
