@@ -14,6 +14,7 @@ from haptic_codegen.runtime.core.faults import (
     Sample,
     SampleStream,
 )
+from haptic_codegen.runtime.pantograph.force_sensor import ForceSensor, ForceSensorConfig
 from haptic_codegen.runtime.pantograph.hand import (
     HandConfig,
     HandState,
@@ -30,8 +31,6 @@ from haptic_codegen.runtime.pantograph.hardware import (
     DacConfig,
     Encoder,
     EncoderConfig,
-    ForceSensor,
-    ForceSensorConfig,
     Motor,
     MotorConfig,
     counts_to_angle,

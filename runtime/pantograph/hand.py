@@ -19,7 +19,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.pantograph.hardware import _vector2
+from haptic_codegen.runtime.pantograph.checks import vector2
 
 __all__ = [
     "HandConfig",
@@ -225,7 +225,7 @@ class HandState:
     def __post_init__(self) -> None:
         """Validate and freeze the vectors."""
         for name in ("position", "velocity"):
-            value = _vector2("HandState", name, getattr(self, name)).copy()
+            value = vector2("HandState", name, getattr(self, name)).copy()
             value.flags.writeable = False
             object.__setattr__(self, name, value)
 
@@ -275,8 +275,8 @@ class HumanHand:
             (2,) force the handle exerts on the hand (minus the force on the handle) [N].
         """
         name = "HumanHand.interaction_force_on_hand"
-        p = _vector2(name, "handle_position", handle_position)
-        v = _vector2(name, "handle_velocity", handle_velocity)
+        p = vector2(name, "handle_position", handle_position)
+        v = vector2(name, "handle_velocity", handle_velocity)
         c = self.config
         return (c.grasp_stiffness_n_per_m * (p - state.position)
                 + c.grasp_damping_n_s_per_m * (v - state.velocity))

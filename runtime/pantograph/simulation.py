@@ -27,6 +27,7 @@ from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state
+from haptic_codegen.runtime.pantograph.force_sensor import ForceSensor, ForceSensorConfig
 from haptic_codegen.runtime.pantograph.hand import HandConfig, HandTrajectory, Stationary
 from haptic_codegen.runtime.pantograph.hardware import (
     CurrentAmplifier,
@@ -35,8 +36,6 @@ from haptic_codegen.runtime.pantograph.hardware import (
     DacConfig,
     Encoder,
     EncoderConfig,
-    ForceSensor,
-    ForceSensorConfig,
     Motor,
     MotorConfig,
     counts_to_angle,

@@ -1,0 +1,29 @@
+"""Argument checks of the simulated Pantograph devices: finite scalars and (2,) vectors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from haptic_codegen.generated.exceptions import InputShapeError, NonFiniteInputError
+
+__all__ = ["finite", "vector2"]
+
+
+def finite(function: str, argument: str, value: float) -> float:
+    """``value`` as a float; raise NonFiniteInputError if it is NaN or infinite."""
+    number = float(value)
+    if not math.isfinite(number):
+        raise NonFiniteInputError(function, argument, value)
+    return number
+
+
+def vector2(function: str, argument: str, value: object) -> np.ndarray:
+    """``value`` as a finite (2,) float64 array, or InputShapeError / NonFiniteInputError."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != (2,):
+        raise InputShapeError(function, argument, array.shape, (2,))
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteInputError(function, argument, array)
+    return array
