@@ -22,12 +22,12 @@ from haptic_codegen.modeling.registry import (
     exported,
     register_system,
 )
-from haptic_codegen.modeling.team import TeamSymbols, build_team
+from haptic_codegen.modeling.team_symbols import TeamSymbols, build_team
 
 __all__ = ["ROBOT_COUNTS", "team_export"]
 
 #: Team sizes N exported (docs/architecture.md#interface); other sizes are built with
-#: :func:`haptic_codegen.modeling.team.build_team`.
+#: :func:`haptic_codegen.modeling.team_symbols.build_team`.
 ROBOT_COUNTS: tuple[int, ...] = (2, 3)
 
 _INERTIA_UNIT = "kg | kg m | kg m^2"

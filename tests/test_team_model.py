@@ -23,7 +23,8 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.generated.native import team as native
 from haptic_codegen.modeling.registry import system
-from haptic_codegen.modeling.team import build_team, cooperative_projection, relative_jacobian
+from haptic_codegen.modeling.team import cooperative_projection, relative_jacobian
+from haptic_codegen.modeling.team_symbols import build_team
 
 TEAM = system("team")
 SAMPLES = 20
