@@ -63,7 +63,7 @@ def test_an_unreachable_or_malformed_scheduler_names_the_flag() -> None:
 
 
 def test_ctrl_c_stops_a_local_cluster_and_the_next_run_resumes(tmp_path: Path) -> None:
-    interrupt_and_resume(tmp_path, "dask", limit_s=1.5)
+    interrupt_and_resume(tmp_path, "dask", limit_s=1.0)
 
 
 def test_local_cluster_workers_die_with_their_parent_after_sigkill(tmp_path: Path) -> None:

@@ -251,8 +251,11 @@ class DaskExecutor(Executor):
         self._futures = []
         if self._cluster is not None:  # kill the workers at once (their jobs re-run later)
             self._aborted = True
+            from distributed.core import Status
+
             for nanny in list(getattr(self._cluster, "workers", {}).values()):
-                nanny.auto_restart = False  # a killed worker is not replaced
+                with contextlib.suppress(Exception):  # a nanny closing does not restart it
+                    nanny.status = Status.closing_gracefully
                 process = getattr(getattr(nanny, "process", None), "process", None)
                 pid = getattr(process, "pid", None)
                 if pid:
