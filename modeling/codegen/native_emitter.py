@@ -17,7 +17,7 @@ For a system ``s`` this writes
 
 from __future__ import annotations
 
-from haptic_codegen.modeling.codegen import extension_templates as templates
+import haptic_codegen.modeling.codegen.extension_templates as templates
 from haptic_codegen.modeling.codegen.python_emitter import (
     _constant,
     docstring,
