@@ -30,11 +30,11 @@ def measure() -> list[dict[str, object]]:
     def add(operation: str, implementation: str, ns: float) -> None:
         rows.append({"operation": operation, "implementation": implementation, "ns_per_call": ns})
 
-    add("mass matrix", "CasADi Function", per_call_ns(functions["mass_matrix"], (q), 5000))
-    add("mass matrix", "native generated C", per_call_ns(lwr4.mass_matrix, (q), 50000))
+    add("mass matrix", "CasADi Function", per_call_ns(functions["mass_matrix"], (q,), 5000))
+    add("mass matrix", "native generated C", per_call_ns(lwr4.mass_matrix, (q,), 50000))
     add("bias forces", "CasADi Function", per_call_ns(functions["bias_forces"], (q, qdot), 5000))
     add("bias forces", "native generated C", per_call_ns(lwr4.bias_forces, (q, qdot), 50000))
-    add("Cartesian inertia", "native generated C", per_call_ns(lwr4.cartesian_inertia, (q), 50000))
+    add("Cartesian inertia", "native generated C", per_call_ns(lwr4.cartesian_inertia, (q,), 50000))
     from haptic_codegen.generated.native import team
 
     rng = np.random.default_rng(0)
