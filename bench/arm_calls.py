@@ -44,7 +44,7 @@ def measure() -> list[dict[str, object]]:
         inertia[6 * index:6 * index + 6, 6 * index:6 * index + 6] = block @ block.T + 6 * np.eye(6)
     r1, r2 = np.array([0.0, 0.2, 0.0]), np.array([0.0, -0.2, 0.0])
     add("team N=2 relative Jacobian J_sr", "native generated C",
-        per_call_ns(team.n2_relative_jacobian, (r1 - r2), 50000))
+        per_call_ns(team.n2_relative_jacobian, (r1 - r2,), 50000))
     add("team N=2 cooperative projection P_sc", "native generated C",
         per_call_ns(team.n2_cooperative_projection, (r1, r2), 50000))
     add("team N=2 relative projection P_sr (paper T eq. 12)", "native generated C",

@@ -14,7 +14,14 @@ __all__ = ["per_call_ns"]
 
 def per_call_ns(function: Callable[..., object], arguments: Sequence[object],
                 number: int, repeat: int = 5) -> float:
-    """Best-of-``repeat`` time of ``function(*arguments)`` in ns per call."""
+    """Best-of-``repeat`` time of ``function(*arguments)`` in ns per call.
+
+    ``arguments`` must be a tuple or list of the call's arguments (a one-element tuple for
+    one argument): an array passed alone would be unpacked into its rows.
+    """
+    if not isinstance(arguments, tuple | list):
+        raise TypeError(f"arguments must be a tuple of the call's arguments, got "
+                        f"{type(arguments).__name__}")
     names = [f"a{index}" for index in range(len(arguments))]
     namespace = {"function": function, **dict(zip(names, arguments, strict=True))}
     timer = timeit.Timer(f"function({', '.join(names)})", globals=namespace)
