@@ -53,7 +53,7 @@ __all__ = ["CHECKSUM", "FORMAT", "ResultStore", "Schema", "read_results"]
 FORMAT = "haptic-codegen campaign store 1"
 #: The results' last column: CRC-32 (8 hex digits) of the other fields joined by U+001F.
 CHECKSUM = "crc32"
-SPEC_FILE = "campaign.json"
+CAMPAIGN_FILE = "campaign.json"
 LOCK_FILE = ".campaign.lock"
 _COLUMN_TYPES: dict[str, type] = {"str": str, "int": int, "float": float, "bool": bool}
 
@@ -230,7 +230,7 @@ class ResultStore:
         return store
 
     def _prepare(self, outputs: Sequence[str], fresh: bool) -> None:
-        spec_path = self.folder / SPEC_FILE
+        spec_path = self.folder / CAMPAIGN_FILE
         stored = _read_spec_file(spec_path) if spec_path.exists() else None
         if stored is not None:
             differences = self.spec.differences(stored["spec"])
@@ -251,7 +251,7 @@ class ResultStore:
                 return
         for path in (self.path, *(self.folder / name for name in outputs)):
             if path.exists():
-                raise ForeignFileError(path, f"exists without a {SPEC_FILE} beside it (it "
+                raise ForeignFileError(path, f"exists without a {CAMPAIGN_FILE} beside it (it "
                                              f"was not written by a campaign)")
         description = {"format": FORMAT, "spec": self.spec.as_dict(),
                        "spec_sha256": self.spec.digest, "results": self.path.name,
