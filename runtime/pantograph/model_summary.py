@@ -1,6 +1,6 @@
 """Figures of the Pantograph model over its workspace, computed with the native binding.
 
-Used by ``make demo`` to print the spec's reference magnitudes (docs/models.md#pantograph) beside
+Used by ``make demo`` to print the expected reference magnitudes (docs/models.md#pantograph) beside
 the
 values the generated C computes.
 """
@@ -22,10 +22,10 @@ HOME_THETA = np.deg2rad([37.59, 142.41])  # [rad], docs/conventions.md#pantograp
 
 @dataclass(frozen=True)
 class SummaryRow:
-    """One line of the demo table: the quantity, the spec's figure, the computed one."""
+    """One line of the demo table: the quantity, the expected figure, the computed one."""
 
     quantity: str
-    spec: str
+    expected: str
     computed: str
 
 
@@ -54,7 +54,7 @@ def worst_direction_underestimate(theta: np.ndarray, p: np.ndarray) -> float:
 
 
 def pantograph_summary() -> list[SummaryRow]:
-    """The spec's reference magnitudes beside the computed values."""
+    """The expected reference magnitudes (docs/models.md) beside the computed values."""
     p, printed = pantograph.DEFAULT_PARAMETERS, pantograph.AS_PRINTED_PARAMETERS
     grid = workspace_grid()
     home_position = pantograph.forward_kinematics(HOME_THETA, p) * 1e3
@@ -87,6 +87,6 @@ def pantograph_summary() -> list[SummaryRow]:
 def format_table(rows: list[SummaryRow]) -> str:
     """A plain-text table of the rows."""
     width = max(len(row.quantity) for row in rows)
-    lines = [f"{'quantity'.ljust(width)}  {'spec':>16}  computed", "-" * (width + 40)]
-    lines += [f"{row.quantity.ljust(width)}  {row.spec:>16}  {row.computed}" for row in rows]
+    lines = [f"{'quantity'.ljust(width)}  {'expected':>16}  computed", "-" * (width + 40)]
+    lines += [f"{row.quantity.ljust(width)}  {row.expected:>16}  {row.computed}" for row in rows]
     return "\n".join(lines)
