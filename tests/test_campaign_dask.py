@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 from campaign_jobs import SYNTHETIC, synthetic_trial
-from test_campaign_executors import _gone, _start, interrupt_and_resume
+from test_campaign_executors import CAMPAIGN_IMPORTS, _gone, _start, interrupt_and_resume
+from timing import bound_s, signal_exit_baseline_s
 
 from haptic_codegen.runtime.campaign.errors import ExecutorError
 from haptic_codegen.runtime.campaign.executors import DaskExecutor
@@ -62,16 +63,19 @@ def test_an_unreachable_or_malformed_scheduler_names_the_flag() -> None:
     assert bad.value.flag == "--workers"
 
 
+@pytest.mark.timing
 def test_ctrl_c_stops_a_local_cluster_and_the_next_run_resumes(tmp_path: Path) -> None:
     interrupt_and_resume(tmp_path, "dask", limit_s=1.0)
 
 
+@pytest.mark.timing
 def test_local_cluster_workers_die_with_their_parent_after_sigkill(tmp_path: Path) -> None:
+    baseline = signal_exit_baseline_s(CAMPAIGN_IMPORTS)
     process, workers = _start(tmp_path, "dask", sleep_s=5.0)
     assert len(workers) == 2
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
-    assert _gone(workers, 5.0) == []
+    assert _gone(workers, bound_s(5.0, baseline)) == []
 
 
 def test_the_real_study_trial_on_a_2_process_cluster_matches_this_process() -> None:

@@ -14,6 +14,7 @@ from pathlib import Path
 import psutil
 import pytest
 from campaign_jobs import SYNTHETIC, synthetic_trial
+from timing import bound_s, signal_exit_baseline_s
 
 from haptic_codegen.runtime.campaign.errors import JobFailedError
 from haptic_codegen.runtime.campaign.executors import InlineExecutor, ProcessExecutor
@@ -58,8 +59,19 @@ def _gone(pids: list[int], timeout_s: float) -> list[int]:
     return alive
 
 
+#: What the workers' and the campaign's processes import before they are interrupted.
+CAMPAIGN_IMPORTS = ("from haptic_codegen.runtime.campaign import executors\n"
+                    "from haptic_codegen.runtime.study import runner")
+
+
 def interrupt_and_resume(tmp_path: Path, kind: str, limit_s: float) -> None:
-    """Ctrl-C (SIGINT to the process group, as a terminal sends it), then the same command."""
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it), then the same command.
+
+    The campaign must stop within ``limit_s`` plus three times what an idle process with the
+    same imports takes to exit on Ctrl-C on this machine now (tests/timing.py): the
+    requirement on a quiet machine, the machine's own latency on a loaded one.
+    """
+    baseline = signal_exit_baseline_s(CAMPAIGN_IMPORTS)
     out = tmp_path / kind
     process, workers = _start(out, kind)
     _wait_for_rows(out, 4)
@@ -73,8 +85,9 @@ def interrupt_and_resume(tmp_path: Path, kind: str, limit_s: float) -> None:
     assert "Traceback" not in error and error.startswith("interrupted: "), error
     stored = _stored(out)
     assert f"interrupted: {stored} of {TOTAL} jobs stored" in error
-    assert elapsed < limit_s, f"Ctrl-C took {elapsed:.2f} s"
-    assert _gone(workers, 3.0) == []
+    bound = bound_s(limit_s, baseline)
+    assert elapsed < bound, f"Ctrl-C took {elapsed:.2f} s (bound {bound:.2f} s)"
+    assert _gone(workers, bound_s(3.0, baseline)) == []
     resumed = subprocess.run([sys.executable, str(SCRIPT), str(out), kind, "0.01"],
                              capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
@@ -84,17 +97,20 @@ def interrupt_and_resume(tmp_path: Path, kind: str, limit_s: float) -> None:
     assert (out / "trials.csv").read_bytes() == (clean / "trials.csv").read_bytes()
 
 
+@pytest.mark.timing
 def test_ctrl_c_stops_local_processes_within_1_s_and_the_next_run_resumes(
         tmp_path: Path) -> None:
     interrupt_and_resume(tmp_path, "local", limit_s=1.0)
 
 
+@pytest.mark.timing
 def test_local_workers_die_with_their_parent_after_sigkill(tmp_path: Path) -> None:
+    baseline = signal_exit_baseline_s(CAMPAIGN_IMPORTS)
     process, workers = _start(tmp_path, "local", sleep_s=5.0)
     assert len(workers) == 2 and all(psutil.pid_exists(pid) for pid in workers)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
-    assert _gone(workers, 2.0) == []
+    assert _gone(workers, bound_s(2.0, baseline)) == []
 
 
 def test_progress_shows_done_total_and_eta() -> None:

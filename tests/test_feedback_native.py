@@ -30,6 +30,9 @@ from haptic_codegen.runtime.team.feedback_mapping import (
 )
 
 AXES = list(itertools.product(FeedbackType, TiltMapping, InternalShare, ("wrench", "force")))
+#: One fixed seed per setting (its index in AXES): the same scenes in every process and on
+#: every machine (``hash()`` of a string is randomised per process).
+SEEDS = {axes: 1000 + index for index, axes in enumerate(AXES)}
 
 
 def _compare(generated: FeedbackCommand, reference: FeedbackCommand) -> None:
@@ -54,7 +57,7 @@ def _scene(rng: np.random.Generator, robots: int) -> tuple[np.ndarray, ...]:
                          ids=[f"{a.name}-{b.name}-{c.name}-{d}" for a, b, c, d in AXES])
 def test_equals_the_numpy_reference_for_every_setting(kind: FeedbackType, tilt: TiltMapping,
                                                       share: InternalShare, grasp: str) -> None:
-    rng = np.random.default_rng(abs(hash((kind.name, tilt.name, share.name, grasp))) % 2**32)
+    rng = np.random.default_rng(SEEDS[kind, tilt, share, grasp])
     for robots in (2, 3):
         for acts_on, external in (("object", True), ("robot", False)):
             config = FeedbackMappingConfig(

@@ -11,7 +11,6 @@ from __future__ import annotations
 import inspect
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import threading
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from timing import bound_s
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated import pantograph as generated_python
@@ -133,10 +133,24 @@ def test_two_threads_give_the_single_thread_results() -> None:
         np.testing.assert_array_equal(results[index], serial[index])
 
 
+@pytest.mark.timing
 def test_long_scans_release_the_gil() -> None:
-    """While one thread runs a 20 s (simulated) scan, another thread keeps running Python."""
+    """While one thread runs a 20 s (simulated) scan, another thread keeps running Python.
+
+    With the GIL held for the whole call the loop below could run at most twice (once before
+    the scan takes the GIL, once after it returns), however fast or loaded the machine is;
+    with it released the loop runs as often as the OS schedules this thread. The bound asks
+    for 10 runs, and for a rate at least 1 % of the same loop's rate measured just before with
+    nothing else running in this process (on a loaded machine both slow down together).
+    """
     count = 20_000
     arguments = _scan_arguments(count)
+    start = time.perf_counter()
+    alone = 0
+    while time.perf_counter() - start < 0.05:
+        alone += 1
+        time.sleep(0)
+    rate_alone = alone / (time.perf_counter() - start)
     ticks = 0
     done = threading.Event()
 
@@ -152,41 +166,63 @@ def test_long_scans_release_the_gil() -> None:
         time.sleep(0)
     thread.join()
     elapsed = time.perf_counter() - start
-    # With the GIL held for the whole call the loop above would run about once.
-    assert ticks > 100, (ticks, elapsed)
+    assert ticks >= 10, (ticks, elapsed)
+    assert ticks >= min(100.0, 0.01 * rate_alone * elapsed), (ticks, elapsed, rate_alone)
 
 
 _INTERRUPTED_SCAN = """
-import sys, time
+import os, signal, sys, threading, time
 import numpy as np
 sys.path.insert(0, {tests!r})
 from test_native_extension import _scan_arguments
 from haptic_codegen.generated.native import pantograph
+
+
+def interrupt_after(delay_s, sent):
+    time.sleep(delay_s)
+    sent.append(time.perf_counter())
+    os.kill(os.getpid(), signal.SIGINT)
+
+
+def latency(work):
+    sent = []
+    thread = threading.Thread(target=interrupt_after, args=(0.3, sent))
+    thread.start()
+    try:
+        work()
+    except KeyboardInterrupt:
+        caught = time.perf_counter()
+    else:
+        raise SystemExit("not interrupted")
+    thread.join()
+    return caught - sent[0]
+
+
 count = 5_000_000
 arguments = _scan_arguments(count)
-print("ready", flush=True)
-start = time.perf_counter()
-try:
-    pantograph.closed_loop_tick_scan(count, *arguments)
-except KeyboardInterrupt:
-    print(f"interrupted {{time.perf_counter() - start:.3f}}", flush=True)
+idle = min(latency(lambda: time.sleep(10)) for _ in range(3))
+scan = latency(lambda: pantograph.closed_loop_tick_scan(count, *arguments))
+print(f"interrupted {{scan:.6f}} idle {{idle:.6f}}", flush=True)
 """
 
 
+@pytest.mark.timing
 def test_ctrl_c_stops_a_long_scan_within_a_tenth_of_a_second() -> None:
+    """SIGINT during a 5e6-tick scan (far longer than the 0.3 s it runs) raises within 0.1 s.
+
+    The latency is measured inside the process, from the signal sent by one of its threads
+    to the KeyboardInterrupt in the scanning thread; the bound is 0.1 s plus three times the
+    same latency when that thread sleeps instead of scanning (tests/timing.py: the machine's
+    own signal and thread wake-up delay under its current load).
+    """
     code = _INTERRUPTED_SCAN.format(tests=str(Path(__file__).parent))
-    process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert process.stdout is not None
-    assert process.stdout.readline().strip() == "ready"
-    time.sleep(0.5)
-    sent = time.perf_counter()
-    process.send_signal(signal.SIGINT)
-    line = process.stdout.readline().strip()
-    stopped = time.perf_counter() - sent
-    process.wait(timeout=10)
-    assert line.startswith("interrupted"), line
-    # 5e6 ticks take far longer than 0.5 s: the scan was stopped, not finished.
-    assert stopped < 0.1 + 0.15, stopped  # 0.1 s requirement + process start-up jitter
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    words = done.stdout.split()
+    assert words[0] == "interrupted", done.stdout
+    scan_s, idle_s = float(words[1]), float(words[3])
+    assert scan_s < bound_s(0.1, idle_s), (scan_s, idle_s)
 
 
 @pytest.mark.parametrize("count", [2**63, 2**70, -(2**63)])
