@@ -15,6 +15,8 @@ itself through a cycle.
 from __future__ import annotations
 
 import ast
+import re
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -39,6 +41,35 @@ def _module_name(path: Path) -> str:
     return ".".join([PACKAGE, *parts])
 
 
+#: Files larger than this are generated straight-line code (megabytes of arithmetic): only
+#: their import statements are parsed (a full parse of the 12 MB of them takes ~25 s).
+LARGE_FILE_BYTES = 200_000
+_IMPORT_START = re.compile(r"^\s*(import|from)\s+[A-Za-z_.]")
+
+
+def _import_statements(text: str) -> str:
+    """The import statements of a module as source (with their parenthesised continuations).
+
+    Each statement is kept only if it parses on its own (a docstring line that happens to
+    start with "from " is dropped).
+    """
+    statements = []
+    lines = iter(text.splitlines())
+    for line in lines:
+        if not _IMPORT_START.match(line):
+            continue
+        statement = line
+        while statement.count("(") > statement.count(")"):
+            statement += "\n" + next(lines, ")")
+        statement = textwrap.dedent(statement)
+        try:
+            ast.parse(statement)
+        except SyntaxError:
+            continue
+        statements.append(statement)
+    return "\n".join(statements)
+
+
 def _import_graph() -> dict[str, set[str]]:
     """Module -> the haptic_codegen modules it imports (anywhere in its body)."""
     graph: dict[str, set[str]] = {}
@@ -46,7 +77,10 @@ def _import_graph() -> dict[str, set[str]]:
         for path in sorted((REPOSITORY / layer).rglob("*.py")):
             name = _module_name(path)
             imported: set[str] = set()
-            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            text = path.read_text()
+            if len(text) > LARGE_FILE_BYTES:
+                text = _import_statements(text)
+            for node in ast.walk(ast.parse(text, str(path))):
                 if isinstance(node, ast.Import):
                     imported |= {alias.name for alias in node.names}
                 elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
