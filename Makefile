@@ -19,7 +19,7 @@ HEADERS := $(sort $(wildcard generated/c/*.h))
 OBJECTS := $(patsubst generated/c/%.c,$(C_BUILD)/obj/%.o,$(KERNELS))
 LIBRARY := $(C_BUILD)/libhaptic_codegen.a
 
-.PHONY: install codegen check-generated test lint bench demo lib embedded lock clean
+.PHONY: install codegen check-generated test test-fast test-kernels lint bench demo lib embedded lock clean
 
 $(VENV)/.installed: pyproject.toml setup.py $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,21 @@ check-generated: $(VENV)/.installed  ## fail if the committed generated sources 
 
 test: install  ## the test suite, on every core (pytest-xdist; each test file on one worker)
 	$(PY) -m pytest -q -n auto --dist loadfile
+
+test-fast: install  ## the fast tier: consistency checks, error paths, the CLI surface (no `slow`, `timing`)
+	$(PY) -m pytest -q -n auto --dist loadfile -m "not slow and not timing"
+
+# The tests against data stored on one machine, again under two OpenBLAS kernels other than
+# this CPU's own (the variable is read when OpenBLAS loads: set per command, never globally).
+OWN_KERNELS = import numpy; from threadpoolctl import threadpool_info; \
+	print(*{i["architecture"] for i in threadpool_info() if i["user_api"] == "blas"})
+test-kernels: install  ## the stored-reference tests under two OpenBLAS kernels besides this CPU's
+	@own=$$($(PY) -c '$(OWN_KERNELS)') && test -n "$$own" && \
+	others=$$(for k in Haswell SkylakeX Prescott; do case " $$own " in *" $$k "*) ;; *) echo $$k;; esac; done | head -n 2) && \
+	echo "this CPU's OpenBLAS kernel: $$own; again under: $$others" && \
+	for kernel in $$others; do \
+	  OPENBLAS_CORETYPE=$$kernel $(PY) -m pytest -q -p no:xdist tests/test_team_regression.py || exit 1; \
+	done
 
 lint: $(VENV)/.installed  ## ruff and mypy
 	$(VENV)/bin/ruff check setup.py modeling generated runtime tests bench
