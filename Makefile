@@ -19,7 +19,7 @@ HEADERS := $(sort $(wildcard generated/c/*.h))
 OBJECTS := $(patsubst generated/c/%.c,$(C_BUILD)/obj/%.o,$(KERNELS))
 LIBRARY := $(C_BUILD)/libhaptic_codegen.a
 
-.PHONY: install codegen check-generated test lint bench demo lib embedded lock clean
+.PHONY: install codegen check-generated test lint typecheck-tree bench demo lib embedded lock clean
 
 $(VENV)/.installed: pyproject.toml setup.py $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
@@ -39,9 +39,19 @@ check-generated: $(VENV)/.installed  ## fail if the committed generated sources 
 test: install  ## the test suite, on every core (pytest-xdist; each test file on one worker)
 	$(PY) -m pytest -q -n auto --dist loadfile
 
-lint: $(VENV)/.installed  ## ruff and mypy
+# mypy sees the folders under their import names through a link tree (docs/architecture.md):
+# build/typecheck/haptic_codegen/{modeling,generated,runtime} and build/typecheck/bench.
+TYPECHECK := build/typecheck
+
+typecheck-tree:  ## the link tree mypy checks through (pyproject.toml [tool.mypy])
+	@mkdir -p $(TYPECHECK)/haptic_codegen
+	@for folder in modeling generated runtime; do \
+	    ln -sfn ../../../$$folder $(TYPECHECK)/haptic_codegen/$$folder; done
+	@ln -sfn ../../bench $(TYPECHECK)/bench
+
+lint: $(VENV)/.installed typecheck-tree  ## ruff and mypy
 	$(VENV)/bin/ruff check setup.py modeling generated runtime tests bench
-	$(VENV)/bin/mypy modeling generated runtime
+	$(VENV)/bin/mypy
 
 bench: install $(C_BUILD)/c_loop  ## benchmarks (not tests): timings and ratios measured in one run
 	$(PY) -m bench
