@@ -7,6 +7,7 @@ are passed to the generated code in column-major (CasADi) order.
 from __future__ import annotations
 
 import math
+from typing import overload
 
 import numpy as np
 
@@ -113,9 +114,19 @@ def domain_error(function: str, arguments: dict[str, object], hint: str) -> Doma
     return DomainError(function, shown, hint)
 
 
+@overload
+def shape_output(flat: list[float], shape: tuple[()], function: str,
+                 arguments: dict[str, object], hint: str) -> float: ...
+@overload
+def shape_output(flat: list[float], shape: tuple[int, *tuple[int, ...]], function: str,
+                 arguments: dict[str, object], hint: str) -> np.ndarray: ...
 def shape_output(flat: list[float], shape: tuple[int, ...], function: str,
                  arguments: dict[str, object], hint: str) -> np.ndarray | float:
-    """Turn a column-major list into the output array, refusing a non-finite result."""
+    """Turn a column-major list into the output array, refusing a non-finite result.
+
+    A scalar port (shape ``()``) gives a Python float, every other shape an array: the
+    overloads tell the type checker which, from the shape literal the generated code passes.
+    """
     if not all(math.isfinite(entry) for entry in flat):
         raise domain_error(function, arguments, hint)
     if shape == ():
