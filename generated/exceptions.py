@@ -23,6 +23,11 @@ __all__ = [
 ]
 
 
+#: A shape as an error message shows it: dimensions, a dimension given by name or rule (e.g.
+#: ``"n"``, ``"ticks >= 1"``), or the shapes of the arrays of a composite argument.
+_Shape = tuple[int | str | tuple[int, ...], ...]
+
+
 class HapticCodegenError(Exception):
     """Base class of every error raised by haptic-codegen."""
 
@@ -37,7 +42,7 @@ class InputShapeError(HapticCodegenError, ValueError):
     """
 
     def __init__(
-        self, function: str, argument: str, shape: tuple[int, ...], expected: tuple[int, ...]
+        self, function: str, argument: str, shape: _Shape, expected: _Shape
     ) -> None:
         self.argument, self.shape, self.expected = argument, shape, expected
         super().__init__(
