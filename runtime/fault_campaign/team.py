@@ -110,7 +110,10 @@ def _allocator_case(case: TeamCase) -> dict[str, object]:
     if case.fault == "SOLVER_ERROR":
         allocator = Allocator(AllocatorConfig(backend="osqp"))
         failures = int(case.magnitude)
-        allocator.backend = _FailingBackend(allocator.backend, failures)
+        inner = allocator.backend
+        if not isinstance(inner, QPBackend):  # backend="osqp": OSQP's Python backend
+            raise AssertionError(f"expected a Python QP backend, got {type(inner).__name__}")
+        allocator.backend = _FailingBackend(inner, failures)
         solves = failures + 50
     else:
         allocator = Allocator(AllocatorConfig(max_iter=int(case.magnitude), polishing=False))

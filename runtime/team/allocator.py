@@ -345,14 +345,26 @@ class Allocator:
         self._last_forces = forces
         return Allocation(forces, status, iterations, fallback, error)
 
+    def _qp_backend(self) -> QPBackend:
+        """The Python QP backend (OSQP or qpsolvers, or one put in its place by a caller).
+
+        The native backend never gets here: it solves the whole allocation in C
+        (:meth:`_solve_native`) and keeps its own Hessian.
+        """
+        backend = self.backend
+        if isinstance(backend, NativeQPBackend):
+            raise AllocatorError("the native backend solves in C; no Python QP to call")
+        return backend
+
     def _solve_qp(self, desired: np.ndarray) -> tuple[np.ndarray, str, int, bool]:
         """Solve the QP; check status, finiteness and limits; fall back on failure."""
         if self._stale_matrices:
             self._update_matrices()
+        backend = self._qp_backend()
         if self._restart:
-            self.backend.warm_start(self._last_forces.reshape(-1))
+            backend.warm_start(self._last_forces.reshape(-1))
         f_max, tan = self.config.f_max_n, self._tan
-        result = self.backend.solve(-self._hessian @ desired.reshape(-1))
+        result = backend.solve(-self._hessian @ desired.reshape(-1))
         self._restart = False
         status = result.status
         if status == SOLVED:
@@ -409,7 +421,7 @@ class Allocator:
         g = wrench_matrix(self._rotations, self._contact_points)
         config = self.config
         hessian = 2.0 * config.wrench_weight * (g.T @ g) + self._distance_hessian
-        self.backend.set_hessian(hessian)
+        self._qp_backend().set_hessian(hessian)
         self._g, self._hessian = g, hessian
         self._stale_matrices = False
 
