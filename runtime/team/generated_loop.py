@@ -45,17 +45,23 @@ JOINTS = 7
 
 
 class _Switches(Protocol):
-    wrench_feedback: bool
-    acceleration_compensation: bool
-    box: BoxConfig | None
-    pads: ContactConfig
-    table: TableConfig | None
+    """The settings read here of a (frozen, so read-only) ``TeamSimulationConfig``."""
+
+    @property
+    def wrench_feedback(self) -> bool: ...
+    @property
+    def acceleration_compensation(self) -> bool: ...
+    @property
+    def box(self) -> BoxConfig | None: ...
+    @property
+    def pads(self) -> ContactConfig: ...
+    @property
+    def table(self) -> TableConfig | None: ...
 
 
 class TeamState(Protocol):
     """What this module reads and writes of a team simulation (``TeamSimulation``)."""
 
-    config: _Switches
     arms: list[Arm]
     period: float
     q: list[np.ndarray]
@@ -70,6 +76,10 @@ class TeamState(Protocol):
     relatives: list[SubtaskImpedance]
     counts: dict[str, int]
     box: GraspedObject | None
+
+    @property
+    def config(self) -> _Switches:
+        """The simulation's configuration (read only)."""
 
 
 def layouts_of(robots: int) -> tuple[Layout, Layout]:
@@ -154,7 +164,9 @@ def load_controller_state(simulation: TeamState, vector: np.ndarray) -> None:
     """Write a controller state vector back into the simulation's objects (the inverse)."""
     robots = len(simulation.arms)
     layout, _ = layouts_of(robots)
-    parts = layout.unpack(np.asarray(vector, dtype=float))
+    # Every field has several entries here (unpack() gives floats only for size-1 fields).
+    parts = {name: np.atleast_1d(value)
+             for name, value in layout.unpack(np.asarray(vector, dtype=float)).items()}
     for i in range(robots):
         simulation.qdot_previous[i] = parts["qdot_previous"][JOINTS * i: JOINTS * (i + 1)]
         simulation.p_ref[i] = parts["p_ref"][3 * i: 3 * i + 3]
