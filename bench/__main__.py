@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import platform
 from pathlib import Path
+from typing import SupportsFloat
 
 from bench import (
     allocator_calls,
@@ -20,67 +21,75 @@ from bench import (
 )
 
 
+def _number(value: object) -> float:
+    """A measured number of a row (the rows are JSON-ready dicts of objects)."""
+    if isinstance(value, SupportsFloat | str):
+        return float(value)
+    raise TypeError(f"a benchmark row holds {value!r} where a number was expected")
+
+
 def main() -> None:
     """Run the benchmarks, print markdown tables, write bench/results.json."""
-    results = {"machine": platform.processor() or platform.machine(),
-               "model_calls": model_calls.measure()}
+    # Each benchmark's rows (JSON-ready dicts) under its name, the machine line first.
+    results: dict[str, object] = {"machine": platform.processor() or platform.machine()}
+    results["model_calls"] = rows = model_calls.measure()
     print("| function | form | time per call | speed-up vs CasADi call |")
     print("|---|---|---:|---:|")
-    for row in results["model_calls"]:
-        ns = float(row["ns_per_call"])  # type: ignore[arg-type]
+    for row in rows:
+        ns = _number(row["ns_per_call"])
         shown = f"{ns / 1000:.2f} us" if ns >= 1000 else f"{ns:.0f} ns"
         print(f"| {row['function']} | {row['form']} | {shown} | "
-              f"{float(row['speedup_vs_casadi']):.1f}x |")  # type: ignore[arg-type]
-    results["arm_calls"] = arm_calls.measure()
+              f"{_number(row['speedup_vs_casadi']):.1f}x |")
+    results["arm_calls"] = rows = arm_calls.measure()
     print("\n| operation | implementation | time per call |")
     print("|---|---|---:|")
-    for row in results["arm_calls"]:
+    for row in rows:
         print(f"| {row['operation']} | {row['implementation']} | "
-              f"{float(row['ns_per_call']) / 1000:.2f} us |")  # type: ignore[arg-type]
-    results["pantograph_loop"] = pantograph_loop.measure()
+              f"{_number(row['ns_per_call']) / 1000:.2f} us |")
+    results["pantograph_loop"] = tables = pantograph_loop.measure()
     print("\n| fused DOBC tick | time per tick |")
     print("|---|---:|")
-    for row in results["pantograph_loop"]["ticks"]:
-        print(f"| {row['form']} | {float(row['us_per_tick']):.2f} us |")
+    for row in tables["ticks"]:
+        print(f"| {row['form']} | {_number(row['us_per_tick']):.2f} us |")
     print("\n| closed loop (devices, tick, plant, safety, log) | simulated s per wall s |")
     print("|---|---:|")
-    for row in results["pantograph_loop"]["loops"]:
-        step_us = float(row["plant_step_s"]) * 1e6  # type: ignore[arg-type]
+    for row in tables["loops"]:
+        step_us = _number(row["plant_step_s"]) * 1e6
         print(f"| {row['path']}: {row['rate_hz']:.0f} Hz control, RK4 step {step_us:.0f} us | "
-              f"{float(row['real_time_factor']):.1f}x |")  # type: ignore[arg-type]
-    results["team_tick"] = team_tick.measure()
+              f"{_number(row['real_time_factor']):.1f}x |")
+    results["team_tick"] = rows = team_tick.measure()
     print("\n| robot-team tick part | time per tick | note |")
     print("|---|---:|---|")
-    for row in results["team_tick"]:
-        note = (f"{float(row['numpy_over_this']):.1f}x faster than the numpy tick"  # type: ignore[arg-type]
+    for row in rows:
+        note = (f"{_number(row['numpy_over_this']):.1f}x faster than the numpy tick"
                 if "numpy_over_this" in row else
-                f"{float(row['real_time_factor']):.0f}x real time"  # type: ignore[arg-type]
+                f"{_number(row['real_time_factor']):.0f}x real time"
                 if "real_time_factor" in row else "")
-        print(f"| {row['part']} | {float(row['us_per_tick']):.1f} us | {note} |")  # type: ignore[arg-type]
+        print(f"| {row['part']} | {_number(row['us_per_tick']):.1f} us | {note} |")
     print()
     results["team_plant"] = team_plant.main()
-    results["allocator_calls"] = allocator_calls.measure()
+    results["allocator_calls"] = rows = allocator_calls.measure()
     print("\n| thimble-force allocator | setting | time per solve | max error vs DAQP |")
     print("|---|---|---:|---:|")
-    for row in results["allocator_calls"]:
+    for row in rows:
         error = row.get("max_error_vs_reference_N")
-        shown = "-" if error is None else f"{float(error):.1e} N"  # type: ignore[arg-type]
+        shown = "-" if error is None else f"{_number(error):.1e} N"
         print(f"| {row['solver']} | {row['setting']} | "
-              f"{float(row['us_per_solve']):.1f} us | {shown} |")  # type: ignore[arg-type]
-    results["feedback_calls"] = feedback_calls.measure()
+              f"{_number(row['us_per_solve']):.1f} us | {shown} |")
+    results["feedback_calls"] = rows = feedback_calls.measure()
     print("\n| feedback mapping (paper T eqs. 21-24) | generated | numpy reference | speed-up "
           "| raw native call |")
     print("|---|---:|---:|---:|---:|")
-    for row in results["feedback_calls"]:
-        print(f"| {row['case']} | {float(row['generated_us']):.1f} us | "  # type: ignore[arg-type]
-              f"{float(row['reference_us']):.1f} us | {float(row['speedup']):.1f}x | "  # type: ignore[arg-type]
-              f"{float(row['raw_native_us']):.1f} us |")  # type: ignore[arg-type]
-    results["urdf_calls"] = urdf_calls.measure()
+    for row in rows:
+        print(f"| {row['case']} | {_number(row['generated_us']):.1f} us | "
+              f"{_number(row['reference_us']):.1f} us | {_number(row['speedup']):.1f}x | "
+              f"{_number(row['raw_native_us']):.1f} us |")
+    results["urdf_calls"] = rows = urdf_calls.measure()
     print("\n| robot (URDF) | operation | implementation | time per call |")
     print("|---|---|---|---:|")
-    for row in results["urdf_calls"]:
+    for row in rows:
         print(f"| {row['robot']} | {row['operation']} | {row['implementation']} | "
-              f"{float(row['ns_per_call']) / 1000:.2f} us |")  # type: ignore[arg-type]
+              f"{_number(row['ns_per_call']) / 1000:.2f} us |")
     print()
     results["estimator_tick"] = estimator_tick.main()
     print()

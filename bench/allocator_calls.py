@@ -37,6 +37,7 @@ import qpsolvers
 from scipy.spatial.transform import Rotation
 
 from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig, limit_violation
+from haptic_codegen.runtime.team.allocator_backends import OSQPBackend
 
 __all__ = ["measure"]
 
@@ -110,7 +111,10 @@ def _update_solve_only(cases: list[Case]) -> float:
     """OSQP's update(q) + solve() alone, geometry fixed, tight tolerances [us, median]."""
     allocator = Allocator(TIGHT)
     allocator.solve(*cases[0])
-    solver = allocator.backend._solver  # type: ignore[attr-defined]
+    backend = allocator.backend
+    if not isinstance(backend, OSQPBackend):  # TIGHT names backend="osqp"
+        raise TypeError(f"expected OSQP's Python backend, got {type(backend).__name__}")
+    solver = backend._solver
     linears = [-allocator._hessian @ case[0].reshape(-1) for case in cases]
     times = []
     for _ in range(3):

@@ -41,7 +41,8 @@ def _timed(simulation: TeamSimulation, samples: list[float]) -> None:
         samples.append(time.perf_counter() - start)
         return result
 
-    simulation._plant = timed  # type: ignore[method-assign]
+    # The timing wrapper stands in for the method (same arguments and result, untyped).
+    simulation._plant = timed  # type: ignore[method-assign, assignment]
 
 
 def measure(ticks: int = 400) -> list[dict[str, object]]:
