@@ -50,7 +50,7 @@ def _median_us(samples: list[float]) -> float:
 def _generated(ticks: int) -> dict[str, float]:
     """The generated tick, its kernel, the fused period, its scan, its simulation tick [us]."""
     simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0, generated_tick=True))
-    simulation._plant = lambda *args: None  # type: ignore[method-assign,assignment]
+    simulation._plant = lambda *args: None  # type: ignore[method-assign]
     times = []
     for k in range(ticks):
         start = time.perf_counter()
@@ -90,7 +90,7 @@ def measure(ticks: int = 400) -> list[dict[str, object]]:
     controller, plant_times = [], []
     generated = _generated(ticks)
     for k in range(ticks):
-        simulation._plant = lambda *args: None  # type: ignore[method-assign,assignment]
+        simulation._plant = lambda *args: None  # type: ignore[method-assign]
         start = time.perf_counter()
         simulation.tick(k * 1e-3)
         controller.append(time.perf_counter() - start)

@@ -74,9 +74,9 @@ def device_from_manifest(manifest: dict[str, object], name: str) -> DeviceModel:
                                  "a tree description (Lagrangian devices are checked from "
                                  "Python: consistency.check_device(model, ...))")
     tree = source["tree"]
-    bodies = tuple(Body(**body) for body in tree["bodies"])  # type: ignore[index]
-    tip = TipFrame(**source["tip"])  # type: ignore[arg-type]
-    return device_from_tree(name, RigidBodyTree(bodies, tuple(tree["gravity"])), tip,  # type: ignore[index]
+    bodies = tuple(Body(**body) for body in tree["bodies"])
+    tip = TipFrame(**source["tip"])
+    return device_from_tree(name, RigidBodyTree(bodies, tuple(tree["gravity"])), tip,
                             device["task_axes"])  # type: ignore[index]
 
 

@@ -87,7 +87,7 @@ def force_model_order(force_model: str) -> int:
     """
     if force_model not in FORCE_MODELS:
         raise ConfigurationError("force_model", force_model, f"one of {FORCE_MODELS}")
-    return FORCE_MODELS.index(force_model) + 1  # type: ignore[arg-type]
+    return FORCE_MODELS.index(force_model) + 1
 
 
 def estimator_state_layout(system: str, n: int, m: int, force_model: str,

@@ -75,7 +75,7 @@ def build_estimator_loop(model: PantographSymbols, force_model: ForceModelName,
 
     indices = tuple(gains_layout.slice(name).start for name in
                     ("control_period_s", "torque_constant_nm_per_a", "current_limit_a"))
-    return closed_loop(model, loop_layout.size, tick.gains, indices, controller,  # type: ignore[arg-type]
+    return closed_loop(model, loop_layout.size, tick.gains, indices, controller,
                        rest, slice(0, 2))
 
 

@@ -428,12 +428,12 @@ def tree_from_dh(a: Sequence[float], d: Sequence[float], alpha: Sequence[float],
         bodies.append(Body(
             name=f"link{i + 1}", joint=joint_names[i], parent=i - 1, kind="revolute",
             axis=(0.0, 0.0, 1.0),
-            origin_rotation=tuple(map(tuple, previous[0])),  # type: ignore[arg-type]
+            origin_rotation=tuple(map(tuple, previous[0])),
             origin_translation=tuple(previous[1]),  # type: ignore[arg-type]
-            mass=float(k[0]), com=tuple(com),  # type: ignore[arg-type]
-            inertia=tuple(map(tuple, dh_rotation @ tensor @ dh_rotation.T)),  # type: ignore[arg-type]
+            mass=float(k[0]), com=tuple(com),
+            inertia=tuple(map(tuple, dh_rotation @ tensor @ dh_rotation.T)),
         ))
         previous = (dh_rotation, dh_translation)
-    tip = TipFrame("flange", n - 1, tuple(map(tuple, previous[0])),  # type: ignore[arg-type]
+    tip = TipFrame("flange", n - 1, tuple(map(tuple, previous[0])),
                    tuple(previous[1]))  # type: ignore[arg-type]
     return RigidBodyTree(tuple(bodies), tuple(gravity)), tip  # type: ignore[arg-type]

@@ -139,18 +139,18 @@ def read_urdf(path: str | Path, tip: str, mimic: MimicPolicy = "refuse") -> Urdf
         bodies.append(Body(
             name=child[0] if child else name, joint=name, parent=model.parents[joint_id] - 1,
             kind="prismatic" if kind == "prismatic" else "revolute", axis=axis,  # type: ignore[arg-type]
-            origin_rotation=tuple(map(tuple, np.asarray(placement.rotation))),  # type: ignore[arg-type]
-            origin_translation=tuple(np.asarray(placement.translation)),  # type: ignore[arg-type]
-            mass=float(inertia.mass), com=tuple(np.asarray(inertia.lever)),  # type: ignore[arg-type]
-            inertia=tuple(map(tuple, np.asarray(inertia.inertia))),  # type: ignore[arg-type]
+            origin_rotation=tuple(map(tuple, np.asarray(placement.rotation))),
+            origin_translation=tuple(np.asarray(placement.translation)),
+            mass=float(inertia.mass), com=tuple(np.asarray(inertia.lever)),
+            inertia=tuple(map(tuple, np.asarray(inertia.inertia))),
         ))
     links = [frame.name for frame in model.frames if frame.type == pin.FrameType.BODY]
     if tip not in links:
         raise ConfigurationError("--tip", tip, f"a link of {urdf.name}: one of {links}")
     frame = model.frames[model.getFrameId(tip, pin.FrameType.BODY)]
     tip_frame = TipFrame(tip, frame.parentJoint - 1,
-                         tuple(map(tuple, np.asarray(frame.placement.rotation))),  # type: ignore[arg-type]
-                         tuple(np.asarray(frame.placement.translation)))  # type: ignore[arg-type]
+                         tuple(map(tuple, np.asarray(frame.placement.rotation))),
+                         tuple(np.asarray(frame.placement.translation)))
     gravity = tuple(float(v) for v in np.asarray(model.gravity.linear))
     return UrdfModel(RigidBodyTree(tuple(bodies), gravity), tip_frame, urdf,  # type: ignore[arg-type]
                      tuple(continuous), mimic)

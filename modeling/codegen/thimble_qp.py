@@ -77,7 +77,7 @@ def _problem() -> dict[str, object]:
 def _osqp_sources() -> dict[str, str]:
     """OSQP's generated folder: relative path -> text (timestamps removed)."""
     solver = osqp.OSQP()
-    solver.setup(**_problem(), **SETTINGS)  # type: ignore[arg-type]
+    solver.setup(**_problem(), **SETTINGS)
     files: dict[str, str] = {}
     with tempfile.TemporaryDirectory() as folder:
         solver.codegen(folder, parameters="matrices", extension_name=None, prefix=PREFIX,

@@ -25,7 +25,7 @@ class ProgressBar:
     def __init__(self, label: str, enabled: bool | None = None) -> None:
         self.label = label
         self._disable = None if enabled is None else not enabled
-        self._bar: tqdm | None = None  # type: ignore[type-arg]
+        self._bar: tqdm | None = None
         self._runs = 0
 
     def __call__(self, done: int, total: int) -> None:

@@ -44,7 +44,7 @@ from haptic_codegen.runtime.study.runner import (
     TrialRecord,
     load_trials,
 )
-from haptic_codegen.runtime.study.synthetic import build_pool, simulate_study
+from haptic_codegen.runtime.study.synthetic import SubjectPool, build_pool, simulate_study
 
 __all__ = ["ArgumentError", "calibrate_main", "calibrated_population", "power_main",
            "size_range"]
@@ -153,7 +153,7 @@ def _calibration_table(result: Mapping[str, object]) -> str:
 
 
 @functools.lru_cache(maxsize=4)
-def _pool(calibration: str, digest: str, subjects: int, seed: int):  # type: ignore[no-untyped-def]
+def _pool(calibration: str, digest: str, subjects: int, seed: int) -> SubjectPool:
     """The calibrated subject pool (once per worker process; ``digest`` keys the file)."""
     data = json.loads(Path(calibration).read_text())
     model = MeasureModel.from_dict(data["model"])

@@ -47,7 +47,7 @@ def spd_solve(A: np.ndarray, B: np.ndarray, name: str = "A") -> np.ndarray:
         raise DomainError("spd_solve", {name: A.round(6).tolist()},
                           f"{name} is not positive definite (Cholesky pivot {info}); check the "
                           "inertial parameters or move away from the singularity")
-    return X  # type: ignore[no-any-return]
+    return X
 
 
 class ArmPlant:
