@@ -66,6 +66,7 @@ def test_agrees_with_the_active_set_reference_on_random_cases(shortcut: bool) ->
     assert native.closed_form == (1500 - qp if shortcut else 0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("geometry", ["moving", "fixed"])
 def test_agrees_along_the_warm_started_sequence(geometry: str) -> None:
     native, exact = Allocator(), reference()

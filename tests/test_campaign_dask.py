@@ -21,6 +21,7 @@ from haptic_codegen.runtime.study.runner import StudyConfig, run_trials
 distributed = pytest.importorskip("distributed")
 
 
+@pytest.mark.slow
 def test_a_study_on_a_local_cluster_gives_the_local_rows_byte_for_byte(tmp_path: Path) -> None:
     config = StudyConfig(subjects=3, trials=3, seed=4, jobs=1)
     local = run_trials(tmp_path / "local", config, synthetic_trial, show_progress=False,
@@ -33,6 +34,7 @@ def test_a_study_on_a_local_cluster_gives_the_local_rows_byte_for_byte(tmp_path:
             == (tmp_path / "local" / "trials.csv").read_bytes())
 
 
+@pytest.mark.slow
 def test_a_running_scheduler_is_used_by_its_address(tmp_path: Path) -> None:
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                        host="127.0.0.1", protocol="tcp://",
@@ -78,6 +80,7 @@ def test_local_cluster_workers_die_with_their_parent_after_sigkill(tmp_path: Pat
     assert _gone(workers, bound_s(5.0, baseline)) == []
 
 
+@pytest.mark.slow
 def test_the_real_study_trial_on_a_2_process_cluster_matches_this_process() -> None:
     """One small end-to-end check with the pick-and-place trial (2 trials, NF and DF)."""
     import functools

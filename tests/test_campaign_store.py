@@ -98,6 +98,7 @@ time.sleep(60)
 """
 
 
+@pytest.mark.slow
 def test_a_second_process_is_refused_and_a_killed_holder_leaves_no_stale_lock(
         tmp_path: Path) -> None:
     holder = subprocess.Popen([sys.executable, "-c", _HOLDER, str(tmp_path)],
@@ -237,6 +238,7 @@ def test_cli_refuses_a_foreign_trials_csv(tmp_path: Path, capsys: pytest.Capture
     assert (tmp_path / "trials.csv").read_text() == "a,b\n1,2\n"
 
 
+@pytest.mark.slow
 def test_two_study_processes_on_one_folder_never_duplicate_a_key(tmp_path: Path) -> None:
     """The issue's scenario: two studies started into one folder at once."""
     script = Path(__file__).with_name("campaign_jobs.py")

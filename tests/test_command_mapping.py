@@ -175,6 +175,7 @@ def test_hand_motion_matches_eq_17_with_the_corrected_sign() -> None:
     assert not np.allclose(hand_velocity + np.cross(offset, omega), expected[:3], rtol=1e-3)
 
 
+@pytest.mark.slow
 def test_still_hand_under_marker_noise_commands_nothing_through_the_dead_band() -> None:
     mocap = MotionCapture(MocapConfig(noise_std_m=0.0002, seed=13))
     mapping = CommandMapping()

@@ -237,6 +237,7 @@ def _pushed_paddle(observer: str) -> tuple[float, float]:
         np.max(np.abs(rate)))
 
 
+@pytest.mark.slow
 def test_paddle_observers_estimate_a_constant_external_force() -> None:
     """Corrected and momentum observers: F_hat_h within 1 % of F_h; printed is biased."""
     corrected, moving = _pushed_paddle("corrected")
@@ -249,6 +250,7 @@ def test_paddle_observers_estimate_a_constant_external_force() -> None:
 
 # --- the package option and bad input ---------------------------------------------------------
 
+@pytest.mark.slow
 def test_package_with_dobc_has_the_ticks_and_layouts(tmp_path: Path) -> None:
     """``--dobc``: the generated Python form (no compilation) has every tick and the layouts."""
     model = _paddle()

@@ -316,6 +316,7 @@ def _paddle() -> object:
                           joint_names=["shoulder", "elbow"])
 
 
+@pytest.mark.slow
 def test_user_device_package_has_the_estimator(tmp_path: Path) -> None:
     """``--estimator``: the package's generated Python tick equals the CasADi graph."""
     model = _paddle()
@@ -351,6 +352,7 @@ def test_user_device_package_has_the_estimator(tmp_path: Path) -> None:
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_compensation_filter_is_lag_free_to_third_order() -> None:
     """H(0) = 1 and |1 - H e^{-j w T_d}| ~ w^3 for w << 2 pi f_c (steady sinusoids).
 

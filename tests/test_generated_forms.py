@@ -162,6 +162,7 @@ def test_constants_are_shared_by_both_forms() -> None:
         native.DEFAULT_PARAMETERS[0] = 1.0
 
 
+@pytest.mark.slow
 def test_codegen_is_deterministic_and_committed_sources_are_fresh(tmp_path: Path) -> None:
     first = {path.relative_to(tmp_path): text for path, text in generated_files(tmp_path).items()}
     second = {path.relative_to(tmp_path): text for path, text in generated_files(tmp_path).items()}

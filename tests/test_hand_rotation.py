@@ -96,6 +96,7 @@ def test_still_hand_under_orientation_noise_commands_no_rotation() -> None:
     assert max(rotations) < 0.05
 
 
+@pytest.mark.slow
 def test_mocap_orientation_noise_has_the_configured_spread() -> None:
     sigma = 2e-3
     mocap = MotionCapture(MocapConfig(track_hand=True, orientation_noise_std_rad=sigma,
@@ -139,6 +140,7 @@ def test_bad_hand_arguments_raise_typed_errors() -> None:
         OperatorConfig(place_yaw_rad=3.0)
 
 
+@pytest.mark.slow
 def test_operator_turns_the_hand_and_fingertips_during_the_transport() -> None:
     yaw = math.radians(30.0)
     operator = Operator(REFERENCE_SUBJECT, FeedbackType.DF, 0, 3,
@@ -158,6 +160,7 @@ def test_operator_turns_the_hand_and_fingertips_during_the_transport() -> None:
         np.array([0.0, 0.0, yaw])), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_rotated_pick_and_place_places_the_box_turned() -> None:
     """The operator turns the hand 30 deg: the box is placed turned the same way, by the
     commanded rotation (the dead band and rate limit of the mapping take the rest)."""

@@ -104,6 +104,7 @@ def test_noise_std_is_the_configured_one_over_ten_thousand_frames(noise_std_m: f
     assert np.max(np.abs(samples.mean(axis=0))) < 4.0 * noise_std_m / math.sqrt(10_000)
 
 
+@pytest.mark.slow
 def test_random_dropouts_have_the_configured_rate_and_duration() -> None:
     config = MocapConfig(dropout_rate_hz=2.0, dropout_mean_duration_s=0.03, seed=5)
     mocap = MotionCapture(config)

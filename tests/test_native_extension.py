@@ -282,6 +282,7 @@ def _last_line(result: subprocess.CompletedProcess[str]) -> str:
     return result.stderr.strip().splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_an_extension_built_from_a_hand_edited_c_file_is_refused(tmp_path: Path) -> None:
     """Edit generated/c/thimble.c, rebuild the extension with setup.py: the import refuses it."""
     tree = tmp_path / "tree"

@@ -221,6 +221,7 @@ def _hardware(config: SimulationConfig) -> np.ndarray:
     return hardware(config)
 
 
+@pytest.mark.slow
 def test_idle_filter_states_never_go_subnormal() -> None:
     """60 s with a still hand on the fast path: every state entry is 0 or >= 1e-200."""
     still = SimulationConfig(duration_s=60.0, start_position_m=HOME, plant_step_s=2.5e-4,
@@ -237,6 +238,7 @@ def test_every_fault_kind_is_reported() -> None:
     assert set(counts) == set(FAULT_NAMES)
 
 
+@pytest.mark.slow
 def test_the_fault_campaign_command_holds_its_promises(tmp_path: object) -> None:
     """``haptic-codegen faults --system pantograph``: every case detected or tolerated."""
     import json

@@ -372,6 +372,7 @@ def _rk4_step(hand: HumanHand, state: np.ndarray, t: float, h: float) -> np.ndar
     return state + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("frequency_hz", [0.5, 2.5])  # paper P's slow and fast motions
 def test_free_hand_tracks_a_sinusoid_with_the_second_order_response(frequency_hz: float) -> None:
     m, k, b = 0.2, 200.0, 3.5
@@ -445,6 +446,7 @@ def test_sinusoid_velocity_is_the_derivative_of_its_position() -> None:
                                                     0.08 + 0.01 * math.sin(1.0)])
 
 
+@pytest.mark.slow
 def test_sweep_cruises_at_constant_speed_and_turns_smoothly() -> None:
     start, end = np.array([-0.087, 0.04]), np.array([0.013, 0.04])  # 100 mm along x
     speed, turn = 0.05, 0.2

@@ -91,6 +91,7 @@ def observer_experiment() -> experiments.ExperimentResult:
     return experiments.observer_without_operator()
 
 
+@pytest.mark.slow
 def test_corrected_observer_is_unbiased_without_operator_where_eq_22_is_not(
     observer_experiment: experiments.ExperimentResult,
 ) -> None:
@@ -111,6 +112,7 @@ def feeling() -> experiments.ExperimentResult:
     return experiments.force_feeling()
 
 
+@pytest.mark.slow
 def test_literal_law_estimate_equals_f_ref_by_construction(
     feeling: experiments.ExperimentResult,
 ) -> None:
@@ -122,6 +124,7 @@ def test_literal_law_estimate_equals_f_ref_by_construction(
         assert literal["felt_force_rms_N"] > 5e-3  # what the paper's plot cannot show
 
 
+@pytest.mark.slow
 def test_inertia_compensation_reduces_the_true_felt_error(
     feeling: experiments.ExperimentResult,
 ) -> None:
@@ -133,6 +136,7 @@ def test_inertia_compensation_reduces_the_true_felt_error(
     assert with_inertia < 0.010
 
 
+@pytest.mark.slow
 def test_force_generation_meets_the_paper_claim() -> None:
     result = experiments.force_generation()
     assert result.summary["force_error_mean_N"] < 0.007
@@ -154,6 +158,7 @@ def test_configuration_errors_name_the_field() -> None:
         replace(SimulationConfig(duration_s=1.0), duration_s=-1.0)
 
 
+@pytest.mark.slow
 def test_cli_writes_summary_log_and_figures(tmp_path: Path) -> None:
     result = subprocess.run(
         [sys.executable, "-m", "haptic_codegen.runtime.cli", "pantograph", "observer",

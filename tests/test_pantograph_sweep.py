@@ -22,6 +22,7 @@ from haptic_codegen.runtime.pantograph.sweep import (
 METRICS = [name for name, kind in SCHEMA.columns if name.endswith("_N")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", ["none", "literal"])  # the setting; the largest gap
 def test_quick_measures_the_full_sweeps_quantities_within_the_tolerance(law: str) -> None:
     setting = Setting(23.0, 1000.0, law, "corrected", 100_000)

@@ -39,6 +39,7 @@ def records() -> dict[str, tuple[TrialRecord, float]]:
     return out
 
 
+@pytest.mark.slow
 def test_operator_phases_in_order_without_the_team() -> None:
     # a synthetic felt force: contact after 1 s, rising 1 N/s (DF target ~2 N is reached)
     operator = Operator(REFERENCE_SUBJECT, FeedbackType.DF, trial=0, seed=3)
@@ -57,6 +58,7 @@ def test_operator_phases_in_order_without_the_team() -> None:
     assert apertures[-1] > min(apertures)  # opened at the release
 
 
+@pytest.mark.slow
 def test_feedback_lowers_the_grip_against_no_feedback(
         records: dict[str, tuple[TrialRecord, float]]) -> None:
     # H1 direction, same subject parameters and seed: measured DF ~12 N vs NF ~17 N mean
@@ -65,6 +67,7 @@ def test_feedback_lowers_the_grip_against_no_feedback(
     assert df.max_relative_force_N < nf.max_relative_force_N - 5.0
 
 
+@pytest.mark.slow
 def test_run_trial_gives_a_complete_record_per_group(
         records: dict[str, tuple[TrialRecord, float]]) -> None:
     for group, (record, _wall) in records.items():
@@ -78,10 +81,12 @@ def test_run_trial_gives_a_complete_record_per_group(
         assert record.max_relative_force_N > 9.0  # above the slip force: it lifted
 
 
+@pytest.mark.slow
 def test_same_spec_same_record(records: dict[str, tuple[TrialRecord, float]]) -> None:
     assert run_trial(_spec("DF")) == records["DF"][0]
 
 
+@pytest.mark.slow
 def test_dropout_longer_than_the_timeout_is_lost_tracking() -> None:
     spec = _spec("DF")
     schedule = FaultSchedule([Fault(FaultKind.DROPOUT, 3.0, 3.25)])  # 250 ms > 100 ms timeout
@@ -96,6 +101,7 @@ def test_dropout_longer_than_the_timeout_is_lost_tracking() -> None:
     assert record_from_series(spec, series).excluded != "lost_tracking"
 
 
+@pytest.mark.slow
 def test_experiment_iv_summary_keys() -> None:
     result = pick_and_place(TRIAL_BASE, feedback="DF")
     summary = result.summary
@@ -110,6 +116,7 @@ def test_experiment_iv_summary_keys() -> None:
     assert log.units["grip_force"] == "N" and log.units["aperture"] == "m"
 
 
+@pytest.mark.slow
 def test_a_reduced_study_of_real_trials_runs_end_to_end(tmp_path: Path) -> None:
     """4 groups x 3 subjects x 1 trial of the real pick-and-place, in 2 processes (3, not 2:
     the population's exclusions, ~10 % of the trials, can leave a group of 2 with 1)."""

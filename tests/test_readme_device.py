@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -23,6 +25,7 @@ def _run(arguments: list[str], folder: Path) -> subprocess.CompletedProcess[str]
                           timeout=300)
 
 
+@pytest.mark.slow
 def test_readme_example_generates_checks_and_imports(tmp_path: Path) -> None:
     blocks = _blocks()
     description = blocks[0][1]

@@ -47,6 +47,7 @@ BASE_SUBJECT = SubjectParameters(reaction_time_s=0.25, grip_gain=1.0, motor_nois
 
 # --- exclusions arise from the operator model (physical trials) -----------------------------
 
+@pytest.mark.slow
 def test_an_early_closing_operator_is_excluded() -> None:
     """A hand opened little with a large NF margin connects the fingers before the lift."""
     subject = replace(BASE_SUBJECT, initial_aperture_m=0.06, no_feedback_margin=1.0)
@@ -57,6 +58,7 @@ def test_an_early_closing_operator_is_excluded() -> None:
     assert trial_features(subject, "NF", 0, 11).connected
 
 
+@pytest.mark.slow
 def test_an_occluded_marker_is_excluded() -> None:
     """Frequent occlusions (per subject) include one longer than the 100 ms hold timeout."""
     subject = replace(BASE_SUBJECT, occlusion_rate_hz=3.0)
@@ -66,6 +68,7 @@ def test_an_occluded_marker_is_excluded() -> None:
     assert exclusion(series) == "lost_tracking"
 
 
+@pytest.mark.slow
 def test_lost_tracking_probability_matches_the_capture_and_hold_policy() -> None:
     """The analytic P(lost) against MotionCapture + HoldThenStop driven at 500 Hz."""
     rate, duration, runs = 0.5, 4.0, 160
@@ -141,6 +144,7 @@ def test_the_fit_recovers_a_known_measure_model() -> None:
     assert np.all(np.abs(model.subject_std - 0.02) < 0.012)  # 32 subjects, 24 dof
 
 
+@pytest.mark.slow
 def test_calibration_is_reproducible_from_a_seed_and_hits_its_targets() -> None:
     records, config = _fake_bank(TRUE_COEFFICIENTS, subject_std=0.5, trial_std=0.5, seed=2)
     model = fit_measure_model(match_specs(records, config.specs()))
@@ -158,6 +162,7 @@ def test_calibration_is_reproducible_from_a_seed_and_hits_its_targets() -> None:
 MEANS, STD = (0.0, 0.5, 0.8, 1.0), 1.0
 
 
+@pytest.mark.slow
 def test_the_fast_tests_agree_with_scipy_f_oneway_and_tukey_hsd() -> None:
     rng = np.random.default_rng(8)
     for sizes in ((12, 12, 12, 12), (9, 12, 11, 10)):
@@ -179,6 +184,7 @@ def _normal_simulator() -> object:
     return _normal_groups
 
 
+@pytest.mark.slow
 def test_monte_carlo_power_matches_the_noncentral_f() -> None:
     replicates, n = 1500, 10
     counts = count_significant(_normal_groups, n, replicates, np.random.default_rng(0))
@@ -192,6 +198,7 @@ def test_monte_carlo_power_matches_the_noncentral_f() -> None:
     assert abs(null["anova"] / replicates - 0.05) < 3.5 * math.sqrt(0.05 * 0.95 / replicates)
 
 
+@pytest.mark.slow
 def test_the_power_campaign_resumes_and_reaches_the_analytic_sizes(tmp_path: Path) -> None:
     sizes = [4, 8, 16]
     table = run_power(tmp_path, {"model": "normal"}, _normal_simulator, sizes, 300, block=100,

@@ -72,6 +72,7 @@ def test_a_killed_study_resumes_without_losing_or_repeating_trials(tmp_path: Pat
     assert len(keys) == len(set(keys)) == len(complete)
 
 
+@pytest.mark.slow
 def test_analysis_gives_f_3_44_and_counts_exclusions(tmp_path: Path) -> None:
     records = run_trials(tmp_path, StudyConfig(subjects=12, trials=3, seed=2, jobs=1),
                          synthetic_trial, show_progress=False)
@@ -95,6 +96,7 @@ def test_bad_study_sizes_name_the_field() -> None:
     assert set(GROUPS) == {"NF", "DF", "CF", "BF"}
 
 
+@pytest.mark.slow
 def test_paper_comparison_lists_the_printed_f_tests(tmp_path: Path) -> None:
     from haptic_codegen.runtime.study.cli import paper_comparison
 

@@ -19,6 +19,7 @@ from haptic_codegen.runtime.team.joint_servo import ServoConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 
 
+@pytest.mark.slow
 def test_a_nan_joint_angle_stops_the_run_safely_with_its_log() -> None:
     schedule = FaultSchedule([Fault(FaultKind.NAN, 0.2, math.inf, channel=5)])
     result = simulate(TeamSimulationConfig(duration_s=0.4, joint_encoder_faults=schedule))

@@ -48,6 +48,7 @@ def _held_config() -> TeamSimulationConfig:
     return replace(base, settle_s=0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("switch", ["generated_tick", "fused_loop"])
 def test_generated_tick_equals_the_numpy_tick_over_1000_ticks(switch: str) -> None:
     config = _held_config()
@@ -76,6 +77,7 @@ def test_generated_tick_equals_the_numpy_tick_over_1000_ticks(switch: str) -> No
     np.testing.assert_allclose(generated.box.position, reference.box.position, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_fused_loop_without_box_or_table_equals_the_numpy_tick() -> None:
     config = TeamSimulationConfig(duration_s=1.0, box=None, table=None, command=_motion,
                                   wrench_feedback=False, acceleration_compensation=False)
@@ -135,6 +137,7 @@ def test_closed_loop_scan_is_bit_identical_to_the_object_by_object_loop_over_2_s
     assert float(np.max(outputs_scan[0])) < 5.0  # max |qdot| [rad/s]
 
 
+@pytest.mark.slow
 def test_closed_loop_equals_the_numpy_simulation_over_500_ticks() -> None:
     config = _held_config()
     simulation = TeamSimulation(config)
@@ -158,6 +161,7 @@ def test_closed_loop_equals_the_numpy_simulation_over_500_ticks() -> None:
     np.testing.assert_allclose(plant["box_position"], reference.box.position, rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_generated_python_and_native_equal_casadi_on_a_moving_grasp() -> None:
     simulation = TeamSimulation(_held_config())
     for k in range(50):

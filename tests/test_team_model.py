@@ -152,7 +152,8 @@ def property_residuals(robots: int, kind: str, seed: int) -> dict[str, float]:
 
 
 @pytest.mark.parametrize("kind", sorted(INERTIAS))
-@pytest.mark.parametrize("robots", [2, 3, 4])
+@pytest.mark.parametrize("robots", [2, pytest.param(3, marks=pytest.mark.slow),
+                                    pytest.param(4, marks=pytest.mark.slow)])
 def test_subtask_projection_properties(robots: int, kind: str) -> None:
     worst: dict[str, float] = {}
     for seed in range(SAMPLES):
@@ -161,7 +162,8 @@ def test_subtask_projection_properties(robots: int, kind: str) -> None:
     assert all(value <= RTOL_PROPERTY for value in worst.values()), worst
 
 
-@pytest.mark.parametrize("robots", [2, 3, 4])
+@pytest.mark.parametrize("robots", [2, pytest.param(3, marks=pytest.mark.slow),
+                                    pytest.param(4, marks=pytest.mark.slow)])
 def test_projections_decouple_the_team_inertia(robots: int) -> None:
     """P_s^T M P_s = blockdiag(M_c, M_r) (paper T eq. 14), and the exported blocks agree with it."""
     for seed in range(SAMPLES):

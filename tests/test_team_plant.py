@@ -143,6 +143,7 @@ def _grasp_lift_drop(t: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array([0.0, 0.0, vz, 0.0, 0.0, 0.3 * math.sin(4.0 * t)]), np.zeros(6)
 
 
+@pytest.mark.slow
 def test_two_seconds_of_closed_loop_equal_the_numpy_plant() -> None:
     # a 10 N grip (slip onset 9 N): the box slips in the pads, drops, lands on the table
     config = TeamSimulationConfig(duration_s=2.0, pad_gap_m=-10.0 / 2e4, grip_force_n=10.0,
@@ -161,6 +162,7 @@ def test_two_seconds_of_closed_loop_equal_the_numpy_plant() -> None:
             name, np.abs(actual - expected).max())
 
 
+@pytest.mark.slow
 def test_free_arms_without_box_or_table_equal_the_numpy_plant() -> None:
     config = TeamSimulationConfig(duration_s=0.2, box=None, table=None, command=_grasp_lift_drop)
     reference = simulate(config)

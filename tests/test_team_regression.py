@@ -32,6 +32,7 @@ import pytest
 from references import REFERENCES, SPREAD_FACTOR, Tolerances, held_box_run, violations
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(REFERENCES))
 def test_the_run_equals_the_stored_log_within_the_measured_spread(name: str) -> None:
     reference = REFERENCES[name]
@@ -53,6 +54,7 @@ def test_the_tolerances_are_a_small_multiple_of_a_measured_spread() -> None:
             assert tolerance <= 1e-7 * max(scale, 1e-3), (name, column, tolerance, scale)
 
 
+@pytest.mark.slow
 def test_a_one_ppm_heavier_box_fails_the_comparison() -> None:
     """The tolerances are not so loose that a real change passes: box mass x (1 + 1e-6)."""
     stored = REFERENCES["held_box"].stored()

@@ -222,6 +222,7 @@ def test_fast_held_descent_is_not_a_drop() -> None:
     assert box.drops == 0
 
 
+@pytest.mark.slow
 def test_slip_onset_near_9_newton_and_20_newton_lifts_safely() -> None:
     result = experiments.slip_test(release_rate_n_per_s=5.0, step_s=1e-3)
     assert result.summary["slip_onset_grip_N"] == pytest.approx(9.0, abs=1.0)
@@ -263,6 +264,7 @@ def test_torque_limits_are_counted() -> None:
     assert result.log["torque_limit_count"][-1] == result.fault_counts["torque_limit"]
 
 
+@pytest.mark.slow
 def test_opening_the_grip_drops_the_box_and_counts_it() -> None:
     def opening(_: float) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(6), np.array([0.0, -0.1, 0.0, 0.0, 0.0, 0.0])
@@ -278,6 +280,7 @@ def test_opening_the_grip_drops_the_box_and_counts_it() -> None:
     assert result.log["pad_normal_force"][-1].max() == 0.0
 
 
+@pytest.mark.slow
 def test_held_box_at_20_newton_is_stable() -> None:
     grip = 20.0
     config = TeamSimulationConfig(
@@ -295,6 +298,7 @@ def test_held_box_at_20_newton_is_stable() -> None:
     assert np.max(np.abs(log["box_velocity"])) < 5e-3
 
 
+@pytest.mark.slow
 def test_plant_step_convergence() -> None:
     """The default 0.5 ms step agrees with 0.25 ms to well below the sensor noise."""
     finals = []
@@ -341,6 +345,7 @@ def test_bad_home_shape_and_too_large_equilibrium_torque() -> None:
 
 
 # --- experiments and CLI -----------------------------------------------------------------
+@pytest.mark.slow
 def test_cli_writes_summary_logs_and_figures(tmp_path: Path) -> None:
     from haptic_codegen.runtime.cli import main
 
@@ -357,6 +362,7 @@ def test_cli_writes_summary_logs_and_figures(tmp_path: Path) -> None:
     assert log.units["coop_angular_velocity"] == "rad/s" and log.rows == 300
 
 
+@pytest.mark.slow
 def test_cooperative_translation_summary_has_the_paper_keys(tmp_path: Path) -> None:
     result = experiments.cooperative_translation(duration_s=0.2)
     errors = np.asarray(result.summary["coop_velocity_error_mean_mps"], dtype=float)

@@ -49,6 +49,7 @@ def test_trio_grasp_balances_and_every_arm_reaches_its_pad() -> None:
     assert len(simulation.relatives) == 2
 
 
+@pytest.mark.slow
 def test_held_trio_box_keeps_its_grip_and_does_not_drop() -> None:
     run = simulate(_held(0.4))
     assert not run.stopped_early
@@ -59,6 +60,7 @@ def test_held_trio_box_keeps_its_grip_and_does_not_drop() -> None:
     assert float(np.max(np.abs(box - box[0]))) < 2e-3  # held within 2 mm
 
 
+@pytest.mark.slow
 def test_three_arm_cooperative_command_has_no_relative_reference() -> None:
     """J_sr P_sc = 0 for N = 3: the cooperative reference moves no pair (command level)."""
     def command(time: float) -> tuple[np.ndarray, np.ndarray]:
@@ -102,6 +104,7 @@ def test_carry_profile_integrates_to_the_commanded_displacement() -> None:
     assert lifted == pytest.approx(0.05, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_three_arm_carry_moves_the_box_where_commanded(tmp_path: object) -> None:
     base = TeamSimulationConfig(duration_s=1.0,
                                 arms=carrying_trio(ServoConfig(torque_noise_std_nm=0.0)))
