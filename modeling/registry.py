@@ -1,6 +1,7 @@
 """The one code-generation choke point: every exported function is registered here.
 
-A system (``pantograph``, later the arms and the robot team) contributes a
+A system (``pantograph``, ``lwr4``, ``team``, ``team_loop``, ``team_plant``, ``thimble``,
+``feedback``: one ``*_export`` module each, listed in :data:`EXPORT_MODULES`) contributes a
 :class:`SystemExport`: its exported functions, each with named inputs and outputs, shapes,
 units, the equation it implements and a domain hint, plus the constants the generated modules
 carry (parameter names, default parameters). ``make codegen`` walks :func:`systems` and writes
