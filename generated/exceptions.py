@@ -3,7 +3,8 @@
 It lives in ``generated`` because this is the one package that every other part imports
 without importing CasADi: the generated Python, the native loader, ``modeling`` and
 ``runtime`` all raise these. Every message names the value, what was expected and how to
-fix it. ``haptic_codegen.runtime.exceptions`` re-exports them and adds the runtime's own.
+fix it. The runtime's own errors (``AllocatorError``, ``StudyDesignError``, ...) are in
+``haptic_codegen.runtime.core.errors``, which also re-exports these.
 """
 
 from __future__ import annotations
