@@ -1,4 +1,4 @@
-"""The team's control tick as one generated call, and the fault-free closed loop as one scan.
+"""The team's control tick as one generated call (the period and its scan: ``fused_loop``).
 
 See docs/models.md#team-loop.
 
