@@ -49,8 +49,12 @@ class EstimatorConfig:
         force_amplitude_n: A of the force model's intensity [N].
         hand_bandwidth_hz: f_h of the force model's intensity [Hz].
         compensation_cutoff_hz: f_c of the filter H of the law [Hz]; bounded by the
-            stability of experiment A on the Nano17 clamp (docs/models.md#estimator): at
-            1 kHz 14 Hz is stable there, 16 Hz oscillates (6-8 mN), 18 Hz and above diverge.
+            stability of experiment A on the Nano17 clamp (docs/models.md#estimator). At
+            1 kHz with the ``random_walk`` model the clamp keeps a bounded quantisation
+            limit cycle of 2.2 mN (standard deviation) at 14 Hz, 4.6 mN at 18 Hz (the
+            setting that meets both transparency targets) and 11.5 mN at 20 Hz; with the
+            ``integrated`` model 14 Hz is stable, 16 Hz oscillates (6-8 mN) and 18 Hz and
+            above diverge.
         compensation_damping: zeta of H [1].
         compensation_lead_periods: T_d of H in control periods (1: the law's force is the
             inertia force of the last period and acts over the next one).
