@@ -12,8 +12,9 @@ updated, the KKT matrix is refactorised in place by its bundled QDLDL). The outp
 * ``_thimble_qp.c``, the CPython extension of :mod:`.thimble_qp_template` (checks, Hessian,
   closed form, ADMM, polishing, fallback, all in C);
 * ``MANIFEST.json``: the OSQP version, the solver settings compiled in and the SHA-256 of
-  every compiled file (setup.py compiles the same digests into the extension; the binding
-  ``generated/native/thimble_qp.py`` compares them at import).
+  every compiled file (setup.py compiles the same digests into the extension;
+  :func:`haptic_codegen.runtime.team.allocator_native.load_thimble_qp` compares them at
+  import).
 
 The workspace holds the default problem (f_max 6 N, tilt 30 deg, w_d 1, lambda 10, identity
 geometry); the extension replaces P, A, l, u and the tolerances with each allocator's own at
