@@ -21,18 +21,21 @@ Sign convention (docs/models.md#dobc): M_n xddot + C_n xdot + G_n = F_m - F_h, F
 handle exerts on the operator's hand (what the operator feels). Goal: F_h = F_ref.
 
 Steps of one tick k:
+
 1. velocity: thetadot_k = a_v thetadot_{k-1} + (1 - a_v) (theta_k - theta_{k-1}) / T,
    a_v = exp(-2 pi f_v T) (finite difference of the encoder angles, first-order low-pass);
    xdot = J thetadot;
 2. acceleration: xddot_k = a_a xddot_{k-1} + (1 - a_a) (xdot_k - xdot_{k-1}) / T;
 3. observer (exact ZOH of g/(s + g), docs/models.md#dobc), fed with the force applied over the last
    period F = F_m,applied,k-1 - C_n xdot - G_n (paper P eq. 21):
+
    * ``printed`` (paper P eq. 22): z_k = e^{-gT} z_{k-1} + (1 - e^{-gT}) (F + g M_n v),
      F_hat = z_k - g M_n v; it estimates F_h - dM_n/dt v when M_n varies;
    * ``corrected`` (default): the same with F + dM_n/dt v, unbiased;
    * ``momentum``: generalised-momentum observer on p = M_n v, with dM_n/dt = C_n + C_n^T,
      sigma_k = sigma_{k-1} + T (F_m,applied,k-1 + C_n^T v - G_n - F_hat_{k-1}),
      F_hat_k = g (sigma_k - p_k) (needs no acceleration);
+
 4. law (each adds G_n to F_m when the device has gravity, i.e. gravity is compensated):
    ``none`` F_m = F_ref; ``coriolis`` (paper P eq. 24) F_m = F_ref + C_n xdot; ``literal``
    (paper P eqs. 20 + 22 + 23 solved exactly each tick, :func:`_literal_tick`): F_hat_h = F_ref

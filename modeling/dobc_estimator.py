@@ -401,7 +401,7 @@ def initial_estimator_state(model: DobcModel, force_model: ForceModelName, theta
     x_0 = [theta, 0, 0 (, 0)], P_0 diagonal: delta^2 / 12 on theta (one encoder step,
     uniform), (delta / T)^2 on thetadot (one count per period), sigma_F0^2 on f
     (``initial_force_std_n``, 1 N: the order of the largest force a haptic handle renders)
-    and q x 1 s on fdot (the variance the force model reaches in one second); tau_-1 = 0
+    and q x 1 s on fdot (the variance the force model reaches in one second); tau_(-1) = 0
     and the filter H at rest.
     """
     order = force_model_order(force_model)

@@ -13,9 +13,8 @@ r_i = p_i - p_c (frame {c} to robot i), r_{i,i+1} = p_i - p_{i+1}, all in world 
 * J_sr (6(N-1), 6N): block row i is [I S(r_{i,i+1}); 0 I] under robot i and -I_6 under robot
   i+1 (paper T eq. 7 generalised);
 * P_sc (6N, 6): block i is [I S^T(r_i); 0 I], i.e. pdot_i = pdot_c + omega_c x r_i (paper T eq. 10);
-* P_sr = M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1, the inertia-weighted right inverse of J_sr (paper T eq.
-12),
-  and its unweighted twin J_sr^T (J_sr J_sr^T)^-1 (M = I, Remark 3);
+* P_sr = M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1, the inertia-weighted right inverse of J_sr (paper T
+  eq. 12), and its unweighted twin J_sr^T (J_sr J_sr^T)^-1 (M = I, Remark 3);
 * J_sc = M_c^-1 P_sc^T M with M_c = P_sc^T M P_sc; M_r = (J_sr M^-1 J_sr^T)^-1 (paper T eq. 14);
 * subtask wrenches [h_c; h_r] = P_s^T h of a stacked wrench h (6N,) [N; N m] (paper T eq. 14);
 * dP_s/dt along the motion, the term of paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s.

@@ -1,6 +1,7 @@
 """Command-line interface ``haptic-codegen``.
 
-Subcommands:
+Subcommands::
+
     demo: the model's figures, paper P's four experiments with defaults (claims table), and
         short runs of paper T's experiments (i)-(iv).
     pantograph EXPERIMENT --out DIR: one experiment of paper P (force-generation, observer,

@@ -1,7 +1,7 @@
 """Generated C: CasADi's CodeGenerator for the kernels, plus our thin call API.
 
 For a system ``s`` this writes ``s.c``/``s.h`` (CasADi kernels ``s_<quantity>``) and
-``s_api.c``/``s_api.h``: one function per export with plain pointer arguments,
+``s_api.c``/``s_api.h``: one function per export with plain pointer arguments::
 
     int hc_s_<quantity>(const double *in_0, ..., double *out_0, ...);
 

@@ -1,4 +1,4 @@
-"""Compile a device package's extension in place: ``python -m ... package_build ROOT``.
+"""Compile a device package's extension in place (run as ``python -m`` with ``ROOT``).
 
 Run as a subprocess by :func:`haptic_codegen.modeling.codegen.package.build_extension`: it
 drives setuptools' ``build_ext`` (the standard toolchain, the compiler Python was built with)

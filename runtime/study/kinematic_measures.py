@@ -68,9 +68,8 @@ def work(
 
     Pass the manipulation stage's samples (T = t_n - t_1 is its duration).
 
-    - ``"paper"``: P of paper T eq. 26 is one number per stage, so the integral is P T (computed as
-    the
-      trapezoidal integral of the constant P).
+    - ``"paper"``: P of paper T eq. 26 is one number per stage, so the integral is P T
+      (computed as the trapezoidal integral of the constant P).
     - ``"invariant"``: integral ||pdot(t)|| ||f_m(t)|| dt, the integral of the instantaneous
       product (= T times the invariant effort). Both forms are origin-independent.
 

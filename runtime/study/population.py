@@ -30,7 +30,10 @@ __all__ = ["DEFAULT_POPULATION", "Population", "draw_subject"]
 class Population:
     """Distributions of the subject parameters (SI units; ASSUMED unless said fitted).
 
-    Attributes (lognormal: median and log-spread s; normal: mean and standard deviation):
+    Lognormal parameters are a median and a log-spread s; normal ones a mean and a standard
+    deviation.
+
+    Attributes:
         reaction_mean_s, reaction_std_s: Reaction time to a felt cue, normal [s].
         grip_gain_s: DF reflex gain factor, lognormal(1, s) [-].
         speed_median_mps, speed_s: Preferred transport speed, lognormal [m/s].

@@ -1,5 +1,7 @@
 """``haptic-codegen team ...``: paper T's experiments (i)-(iii) from the command line.
 
+Usage::
+
     haptic-codegen team coop-translation --out DIR [--duration 16] [--seed 0]
     haptic-codegen team coop-rotation --out DIR [--duration 6]
     haptic-codegen team relative-approach --out DIR [--duration 4]

@@ -2,14 +2,15 @@
 
 See docs/experiments.md#paper-t.
 
-(i) cooperative translation v_c^d = a sin(2 pi f t), a = [0, 0.07, 0.07] m/s,
-    f = [0, 1/16, 1/8] Hz, the box held (paper: mean error [2.3, 8.0]e-5 m/s, Fig. 7);
-(ii) cooperative rotation omega_c,z^d = -0.07 sin(2 pi t / 6) rad/s (1.8e-5 rad/s, Fig. 8);
-(iii) relative approach v_r,y^d = 0.05 m/s from 25 mm per pad until the virtual spring stores
-    the grip, hold (v_r^d = 0), then a manipulation phase with the motion of (i) (overshoot
-    3.2e-2 m/s, manipulation-phase error 2.6e-3 m/s, grip plateau ~24 N, Figs. 9-10);
-slip test: pads held kinematically lift the box at 20 N, then release the grip at 2 N/s until
-    it slips (docs/models.md#arms: ~9 N).
+- (i) cooperative translation v_c^d = a sin(2 pi f t), a = [0, 0.07, 0.07] m/s,
+  f = [0, 1/16, 1/8] Hz, the box held (paper: mean error [2.3, 8.0]e-5 m/s, Fig. 7);
+- (ii) cooperative rotation omega_c,z^d = -0.07 sin(2 pi t / 6) rad/s (1.8e-5 rad/s, Fig. 8);
+- (iii) relative approach v_r,y^d = 0.05 m/s from 25 mm per pad until the virtual spring stores
+  the grip, hold (v_r^d = 0), then a manipulation phase with the motion of (i) (overshoot
+  3.2e-2 m/s, manipulation-phase error 2.6e-3 m/s, grip plateau ~24 N, Figs. 9-10);
+
+and a slip test: pads held kinematically lift the box at 20 N, then release the grip at 2 N/s
+until it slips (docs/models.md#arms: ~9 N).
 
 "Mean error" is ambiguous in the paper; the summaries report the mean of |error| (the
 conservative reading, ``*_error_mean_*``) and the mean of the signed error

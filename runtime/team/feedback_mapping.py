@@ -27,25 +27,29 @@ c_vo), r_i,vo = p_i^h - c_vo:
   is felt pulling down;
 * paper T eq. 23: the internal part, on every finger, along the line between the fingertips (for
   M_f > 2, along r_i,vo), pushing into the pad, of magnitude (paper T section V-C):
-    DF (dynamic relative feedback): s_h |f_r|, the force each finger's own pad carries
+
+  - DF (dynamic relative feedback): s_h |f_r|, the force each finger's own pad carries
     (InternalShare.PER_PAD, default), or s_h |f_r| / M_f (InternalShare.LITERAL, paper T
     eq. 23 as printed; docs/deviations.md);
-    CF (constant relative feedback): s_h 20 N if |f_r| >= 20 N, else 0;
-    BF (binary feedback): s_h 7 N if |f_r| >= 7 N, else 0;
-    NF (no feedback): 0, and no external part either (nothing is rendered);
+  - CF (constant relative feedback): s_h 20 N if |f_r| >= 20 N, else 0;
+  - BF (binary feedback): s_h 7 N if |f_r| >= 7 N, else 0;
+  - NF (no feedback): 0, and no external part either (nothing is rendered);
+
   the external part is added to DF, CF and BF unless ``include_external`` is False (the
   paper's user study rendered the relative force only).
 * paper T eq. 24, thimble frame {t} of finger i (z into the pad, see
   :mod:`haptic_codegen.runtime.team.thimble_pose`; rotations world <- {t} given, or built by
   :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
-    TiltMapping.TOTAL_FORCE (default, docs/models.md#operator): the platform's push direction
+
+  - TiltMapping.TOTAL_FORCE (default, docs/models.md#operator): the platform's push direction
     along the TOTAL finger force, tilt clamped to +-30 deg keeping its azimuth, displacement
     d = k_t F_i,z (the normal component), clipped to the stroke; F_i,z <= 0 (a pull the
     platform cannot render) gives the rest pose;
-    TiltMapping.LITERAL (paper T eq. 24 as printed): alpha = atan(f_e,x / f_e,z),
+  - TiltMapping.LITERAL (paper T eq. 24 as printed): alpha = atan(f_e,x / f_e,z),
     beta = atan(f_e,y / f_e,z) of the EXTERNAL part in {t}, d = k_t |f_i| of the internal
     part, not clamped. In the paper's own grasp the object weight is shear on the pads,
     f_e,z ~ 0 and alpha, beta -> +-90 deg: the mapping is ill-posed (docs/models.md#operator).
+
   Eq. 24's tilt alpha (from the x shear) is, in the kinematics' convention, a pitch and beta
   (y shear) a roll: pose = (roll, pitch) = (-beta, -alpha), the small-angle inverse of the
   push direction u_t(roll, pitch). Eq. 24's s_h is applied once: our forces already carry

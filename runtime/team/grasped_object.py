@@ -9,7 +9,7 @@ The box (6 DoF, gravity -9.81 m/s^2 along world z) touches
 * the table, the plane z = height, under the box's 8 corners (unilateral).
 
 Every contact point (a *probe*: a pad point on a box face, or a box corner on the table) is
-a regularised stick-slip contact, vectorised over the points:
+a regularised stick-slip contact, vectorised over the points::
 
     normal:      f_n = max(0, k_n d + c_n ddot),  d the penetration [m];
     tangential:  F_t = -(k_t delta + c_t v_t),    delta the elastic tangential displacement

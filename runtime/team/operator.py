@@ -3,15 +3,15 @@
 See docs/experiments.md#paper-t.
 
 The operator wears two thimbles (thumb, index) tracked by the motion capture and commands the
-team through the virtual object (:mod:`haptic_codegen.runtime.team.command_mapping`): the centre of
-the
-fingertips moves the box (v_c^d), the aperture A = |p_index - p_thumb| closes and opens the
+team through the virtual object (:mod:`haptic_codegen.runtime.team.command_mapping`): the centre
+of the fingertips moves the box (v_c^d), the aperture A = |p_index - p_thumb| closes and opens the
 grasp (v_r^d; d/dt(p_1 - p_2) = s_r dA/dt along the grip axis). :class:`Operator` produces
 the TRUE fingertip positions over time, phase by phase (:class:`Phase`):
 
 1. REACH: the hand moves (minimum jerk) from its rest to the virtual object, the fingers
    open to the trial's initial aperture A_0; the teleoperation engages at its end;
 2. CLOSE: the fingers close, how depends on the rendered cue (section V-C):
+
    * NF: no force cue; the operator closes at its closing speed to a fixed internal target
      aperture A_0 - dA, dA = (2 g + F_goal / k) / (s_r (1 - 2 b / v)) (the visually
      estimated pad gaps g, with an error, plus the squeeze its internal model links to the
@@ -28,6 +28,7 @@ the TRUE fingertip positions over time, phase by phase (:class:`Phase`):
      stops after the reaction time (the fingers keep closing during it);
    * BF: the cue (7 N) only signals contact; after it is felt (+ reaction time) the
      operator adds the NF internal squeeze for the rest of the goal grip;
+
    a finger aperture cannot go below ``min_aperture_m`` (thumb and index touching: the
    "connected fingers" of the paper's exclusions);
 3. HOLD: keeps the aperture for ``hold_s``; 4. LIFT up by ``lift_m``; 5. TRANSPORT by

@@ -13,9 +13,8 @@ One 1 kHz control tick (paper T section V-A):
 3. impedance (paper T eq. 15, :class:`SubtaskImpedance`): the compliant reference twists
    v_c,ref = v_c^d + edot_c (world) and v_r,ref = v_r^d + R_i edot_r for each pair (i, i+1)
    (the relative error lives in the frame of robot i's reference flange);
-4. compose: v_ref = P_s [v_c,ref; v_r,ref] (paper T eq. 11, P_sr inertia-weighted, paper T eq. 12),
-with the
-   offsets of the reference flanges; integrate the reference flange poses;
+4. compose: v_ref = P_s [v_c,ref; v_r,ref] (paper T eq. 11, P_sr inertia-weighted, paper T
+   eq. 12), with the offsets of the reference flanges; integrate the reference flange poses;
 5. resolved-rate IK to joint references (clipped to the joint limits, counted), joint servo
    torques (clipped to the torque limits, counted), held over the period;
 6. plant: ``substeps`` semi-implicit Euler steps of the arms' rigid-body dynamics
