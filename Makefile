@@ -19,12 +19,12 @@ HEADERS := $(sort $(wildcard generated/c/*.h))
 OBJECTS := $(patsubst generated/c/%.c,$(C_BUILD)/obj/%.o,$(KERNELS))
 LIBRARY := $(C_BUILD)/libhaptic_codegen.a
 
-.PHONY: install codegen check-generated test lint bench demo lib embedded lock clean
+.PHONY: install codegen check-generated test lint docs bench demo lib embedded lock clean
 
 $(VENV)/.installed: pyproject.toml setup.py $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet -c $(CONSTRAINTS) pip setuptools numpy
-	$(PY) -m pip install --quiet --no-build-isolation -c $(CONSTRAINTS) -e '.[dev,pinocchio,robots]'
+	$(PY) -m pip install --quiet --no-build-isolation -c $(CONSTRAINTS) -e '.[dev,docs,pinocchio,robots]'
 	touch $@
 
 install: $(VENV)/.installed  ## create .venv, install the project editable with its compiled extensions
@@ -40,8 +40,17 @@ test: install  ## the test suite, on every core (pytest-xdist; each test file on
 	$(PY) -m pytest -q -n auto --dist loadfile
 
 lint: $(VENV)/.installed  ## ruff and mypy
-	$(VENV)/bin/ruff check setup.py modeling generated runtime tests bench
+	$(VENV)/bin/ruff check setup.py modeling generated runtime tests bench docs
 	$(VENV)/bin/mypy modeling generated runtime
+
+# The API reference from the docstrings (Sphinx: autodoc, autosummary, napoleon; docs/api/),
+# warnings as errors, then the check of every local link and anchor of the Markdown (no
+# network). The autosummary stubs are written afresh each time (a moved module leaves none).
+docs: install  ## API reference into build/docs/html (warnings are errors), check local links
+	rm -rf docs/api/_autosummary
+	$(VENV)/bin/sphinx-build -b html -q -W --keep-going -d build/docs/doctrees docs/api build/docs/html
+	$(PY) docs/check_links.py README.md CHANGELOG.md docs
+	@echo "API reference: build/docs/html/index.html"
 
 bench: install $(C_BUILD)/c_loop  ## benchmarks (not tests): timings and ratios measured in one run
 	$(PY) -m bench
@@ -51,7 +60,7 @@ demo: install  ## the main job: both papers' experiments, short, with figures an
 
 lock:  ## rewrite requirements/constraints.txt from pyproject.toml (pip-tools)
 	$(PY) -m pip install --quiet pip-tools
-	$(VENV)/bin/pip-compile --quiet --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links --extra dev --extra pinocchio --extra robots \
+	$(VENV)/bin/pip-compile --quiet --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links --extra dev --extra docs --extra pinocchio --extra robots \
 	    --output-file $(CONSTRAINTS) pyproject.toml
 
 # --- the generated C as a static library, and the programs that link it --------------------
@@ -75,4 +84,4 @@ embedded: $(C_BUILD)/pantograph_tick_demo  ## the fused tick in a C program with
 	$(C_BUILD)/pantograph_tick_demo
 
 clean:
-	rm -rf build generated/native/*.so .pytest_cache .mypy_cache .ruff_cache
+	rm -rf build docs/api/_autosummary generated/native/*.so .pytest_cache .mypy_cache .ruff_cache
