@@ -1,18 +1,18 @@
 """Emitter of the native form: a CPython extension per system, and its thin Python module.
 
-For a system ``s`` this writes
+For a system ``<s>`` this writes
 
-* ``generated/native/_s.c``: a CPython extension (``haptic_codegen.generated.native._s``) with
-  one ``METH_FASTCALL | METH_KEYWORDS`` function per export. Arguments are read straight from
-  float64 ndarrays (numpy C API; anything else goes once through the same validation as the
+* ``generated/native/_<s>.c``: a CPython extension (``haptic_codegen.generated.native._<s>``)
+  with one ``METH_FASTCALL | METH_KEYWORDS`` function per export. Arguments are read straight
+  from float64 ndarrays (numpy C API; anything else goes once through the same validation as the
   generated Python), copied into buffers on the C stack and passed to the call API
-  ``hc_s_<quantity>`` of ``generated/c/s_api.c``; outputs are written in place into new
+  ``hc_<s>_<quantity>`` of ``generated/c/<s>_api.c``; outputs are written in place into new
   column-major ndarrays. No static buffers: the functions are re-entrant and thread-safe.
   ``*_repeat`` and ``*_scan`` run in chunks of about 10 ms with the GIL released and check
   for Ctrl-C between chunks.
-* ``generated/native/s.py``: imports the extension through the loader (which checks the
+* ``generated/native/<s>.py``: imports the extension through the loader (which checks the
   source digests compiled into it against ``MANIFEST.json``), binds its functions under the
-  names of ``haptic_codegen.generated.s`` and defines the same constants.
+  names of ``haptic_codegen.generated.<s>`` and defines the same constants.
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ Carlo error of an estimate p from R replicates is sqrt(p (1 - p) / R).
 
 :func:`analytic_anova_power` is the exact power for normal groups with a common standard
 deviation (the noncentral F of ``scipy.stats.ncf``, noncentrality n sum (mu_g - mu)^2 /
-sigma^2): the check of the Monte Carlo machinery (tests/test_study_power.py).
+sigma^2): the check of the Monte Carlo machinery (tests/test_study_planning.py).
 """
 
 from __future__ import annotations
