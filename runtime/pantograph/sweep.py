@@ -1,7 +1,6 @@
 """``haptic-codegen pantograph sweep``: settings that reproduce paper P, and the best ones.
 
-Which settings reproduce paper P's claims, and which give the lowest TRUE felt-force error
-(issue 3 item 6).
+Which settings reproduce paper P's claims, and which give the lowest TRUE felt-force error.
 
 Grid: observer gain g x control rate x law x observer x encoder resolution. For each
 setting, force-feeling runs (F_ref = 50 mN, 20 mm hand motion) at 0.5, 2 and 3 Hz give
@@ -22,7 +21,7 @@ second discarded in both, so every frequency is averaged over whole periods of t
 force's magnitude (1 s at 0.5 Hz is one period of |sin|). Stated tolerance: every metric
 within :data:`QUICK_TOLERANCE_N` + :data:`QUICK_TOLERANCE_RELATIVE` x the full run's value
 (measured: <= 0.29 mN, 1.3 %, on five settings; tested on two in
-tests/test_pantograph_sweep.py). Before issue 13 the quick sweep ran 2 Hz only and
+tests/test_pantograph_sweep.py). Before release 2 the quick sweep ran 2 Hz only and
 reported the 2 Hz estimate error as the "slow" one (73.7 mN against 4.5 mN at 0.5 Hz for
 none/corrected/g = 23); the slow error is now the 0.5 Hz run's in both.
 """

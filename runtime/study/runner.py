@@ -1,4 +1,4 @@
-"""The simulated user study of paper T (issue 6 item 3, issue 13): a campaign.
+"""The simulated user study of paper T (its section V) as a campaign.
 
 See docs/experiments.md#paper-t.
 
