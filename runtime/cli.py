@@ -85,7 +85,9 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescrip
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``haptic-codegen`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = argparse.ArgumentParser(prog="haptic-codegen", description=__doc__,
+    # The docstring's reST literal-block marker ("Subcommands::") reads as one colon here.
+    description = (__doc__ or "").replace("::\n\n", ":\n")
+    parser = argparse.ArgumentParser(prog="haptic-codegen", description=description,
                                      formatter_class=_HelpFormatter, allow_abbrev=False)
     commands = parser.add_subparsers(dest="command", required=True)
     demo = commands.add_parser("demo", help="model figures and both papers' experiments",
