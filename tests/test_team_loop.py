@@ -177,6 +177,7 @@ def test_generated_python_and_native_equal_casadi_on_a_moving_grasp() -> None:
                         v_c, v_r, loop.gains])
 
 
+@pytest.mark.slow
 def test_three_arm_tick_native_equals_casadi() -> None:
     functions = casadi_functions("team_loop")
     rng = np.random.default_rng(3)

@@ -180,7 +180,8 @@ def test_projections_decouple_the_team_inertia(robots: int) -> None:
         assert np.linalg.eigvalsh(v["M_r"]).min() > 0.0
 
 
-@pytest.mark.parametrize("robots", [2, 3, 4])
+@pytest.mark.parametrize("robots", [2, pytest.param(3, marks=pytest.mark.slow),
+                                    pytest.param(4, marks=pytest.mark.slow)])
 def test_subtask_wrenches_are_the_net_and_internal_wrenches(robots: int) -> None:
     """h_c is the net wrench about p_c; [h_c; h_r] = P_s^T h and h = P_s^-T [h_c; h_r]."""
     rng = np.random.default_rng(7)
