@@ -2,19 +2,19 @@
 
 Measured side by side in one run (``python -m bench.team_plant``, also part of ``make bench``):
 two closed-loop simulations of the held box (paper T section V-A's setup, 1 kHz control,
-0.5 ms plant step), one with the numpy object loop (``TeamSimulation._plant``: ``ArmPlant`` +
-``GraspedObject``, the reference), one with the generated plant
-(``GeneratedPlant.advance``: pack the objects' state, one ``team_plant.n2_step_repeat(2, ...)``
-call, unpack), ticked alternately so that both see the same machine load. Each tick's plant
-call is timed; the table gives the median. Also timed: the bare native ``_repeat`` call for
-N = 2 and N = 3 (no packing), the per-call figure of :func:`bench.timing.per_call_ns`.
+0.5 ms plant step, the numpy tick: ``backend="numpy"``), one with the numpy object loop
+(``TeamSimulation._plant``: ``ArmPlant`` + ``GraspedObject``, the reference), one with its plant
+call replaced by the generated plant (``GeneratedPlant.advance``: pack the objects' state, one
+``team_plant.n2_step_repeat(2, ...)`` call, unpack), ticked alternately so that both see the
+same machine load. Each tick's plant call is timed; the table gives the median. Also timed:
+the bare native ``_repeat`` call for N = 2 and N = 3 (no packing), the per-call figure of
+:func:`bench.timing.per_call_ns`.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -47,9 +47,16 @@ def _timed(simulation: TeamSimulation, samples: list[float]) -> None:
 def measure(ticks: int = 400) -> list[dict[str, object]]:
     """Rows (path, median us per 1 ms of simulated time, ratio to the numpy loop)."""
     config = TeamSimulationConfig(duration_s=1.0, pad_gap_m=-_GRIP_N / 2e4,
-                                  grip_force_n=_GRIP_N, held=True)
-    simulations = {"numpy": TeamSimulation(config),
-                   "generated": TeamSimulation(replace(config, plant="generated"))}
+                                  grip_force_n=_GRIP_N, held=True, backend="numpy")
+    simulations = {"numpy": TeamSimulation(config), "generated": TeamSimulation(config)}
+    generated = simulations["generated"]
+    plant = GeneratedPlant(config.arms, config.box, config.pads, config.table,
+                           config.plant_step_s, config.substeps)
+
+    def generated_plant(*_: Any) -> Any:
+        return plant.advance(generated.q, generated.qdot, generated.tau, generated.box)[0]
+
+    generated._plant = generated_plant  # type: ignore[method-assign,assignment]
     samples: dict[str, list[float]] = {name: [] for name in simulations}
     for name, simulation in simulations.items():
         _timed(simulation, samples[name])
@@ -65,9 +72,6 @@ def measure(ticks: int = 400) -> list[dict[str, object]]:
     add("numpy object loop (ArmPlant + GraspedObject, 2 steps of 0.5 ms)", numpy_us)
     add("generated plant: pack + n2_step_repeat(2) + unpack",
         float(np.median(samples["generated"])) * 1e6)
-    generated = simulations["generated"]
-    plant = generated.generated_plant
-    assert plant is not None
     state = plant.pack(generated.q, generated.qdot, generated.box).copy()
     torques = np.concatenate(generated.tau)
     add("native n2_step_repeat(2, ...) alone",

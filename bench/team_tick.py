@@ -7,12 +7,12 @@ allocator; and their sum. The plant (arms and box integration) is simulation, no
 controller, and is timed apart.
 
 The generated control tick (``team_loop.n2_controller_tick``, docs/models.md#team-loop) is
-timed side by side with the numpy tick in the same run: through ``TeamSimulation.tick`` with
-``generated_tick=True`` (packing and unpacking the simulation's objects included), and the
-kernel call alone; the whole period (tick and the generated plant of arms, box, pads and
-table) as one call, as a ``_scan`` over 2 s of a held box, and through
-``TeamSimulation.tick`` with ``fused_loop=True``; with the ratios to the numpy tick and the
-real-time factors at 1 kHz.
+timed side by side with the numpy tick in the same run: the kernel call alone; the whole
+period (tick and the generated plant of arms, box, pads and table) as one call, as a
+``_scan`` over 2 s of a held box, through ``TeamSimulation.tick`` with the default
+``backend="generated"`` (objects and TickResult included, the teleoperation loop's path) and
+as ``simulate`` of 2 s of the held box (the experiments' path, log included); with the ratios
+to the numpy tick (``backend="numpy"``) and the real-time factors at 1 kHz.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from haptic_codegen.runtime.team.simulation import (
     TeamSimulation,
     TeamSimulationConfig,
     hold_still,
+    simulate,
 )
 
 __all__ = ["measure"]
@@ -48,19 +49,12 @@ def _median_us(samples: list[float]) -> float:
 
 
 def _generated(ticks: int) -> dict[str, float]:
-    """The generated tick, its kernel, the fused period, its scan, its simulation tick [us]."""
-    simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0, generated_tick=True))
-    simulation._plant = lambda *args: None  # type: ignore[method-assign,assignment]
-    times = []
-    for k in range(ticks):
-        start = time.perf_counter()
-        simulation.tick(k * 1e-3)
-        times.append(time.perf_counter() - start)
-    controller = simulation._generated
-    assert controller is not None
+    """The generated kernel, the fused period, its scan, its simulation tick and run [us]."""
+    simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0))
+    assert simulation.fused is not None
     arguments = (controller_state(simulation), np.concatenate(simulation.q),
                  np.concatenate(simulation.qdot), np.concatenate(simulation.tau),
-                 np.zeros(14), np.zeros(6), np.zeros(6), controller.gains)
+                 np.zeros(14), np.zeros(6), np.zeros(6), simulation.fused.gains)
     kernel_ns = per_call_ns(team_loop.n2_controller_tick, arguments, number=200)
     held = experiments._held(None, 1.0, hold_still, 0.0)
     loop = FusedLoop(TeamSimulation(replace(held, settle_s=0.0)))
@@ -72,20 +66,20 @@ def _generated(ticks: int) -> dict[str, float]:
                       np.zeros((count, 6)), loop.gains, loop.parameters)
     scan_ns = per_call_ns(team_loop.n2_closed_loop_tick_scan, scan_arguments, number=1,
                           repeat=3)
-    simulation = TeamSimulation(replace(held, settle_s=0.0, fused_loop=True))
+    simulation = TeamSimulation(replace(held, settle_s=0.0))
     fused_times = []
     for k in range(ticks):
         start = time.perf_counter()
         simulation.tick(k * 1e-3)
         fused_times.append(time.perf_counter() - start)
-    return {"tick": _median_us(times), "kernel": kernel_ns * 1e-3,
-            "fused": fused_ns * 1e-3, "scan": scan_ns * 1e-3 / count,
-            "fused_tick": _median_us(fused_times)}
+    run = simulate(replace(held, duration_s=2.0, settle_s=0.0))
+    return {"kernel": kernel_ns * 1e-3, "fused": fused_ns * 1e-3, "scan": scan_ns * 1e-3 / count,
+            "fused_tick": _median_us(fused_times), "run": 1e3 / run.real_time_factor}
 
 
 def measure(ticks: int = 400) -> list[dict[str, object]]:
     """Rows (part, median us per tick)."""
-    simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0))
+    simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0, backend="numpy"))
     plant = simulation._plant
     controller, plant_times = [], []
     generated = _generated(ticks)
@@ -125,8 +119,6 @@ def measure(ticks: int = 400) -> list[dict[str, object]]:
                  "us_per_tick": _median_us(plant_times)})
     numpy_tick = parts["team controller (projections, 2 impedances, IK, servo)"]
     rows += [
-        {"part": "team controller, generated (TeamSimulation.tick, generated_tick=True)",
-         "us_per_tick": generated["tick"], "numpy_over_this": numpy_tick / generated["tick"]},
         {"part": "team controller kernel alone (team_loop.n2_controller_tick)",
          "us_per_tick": generated["kernel"], "numpy_over_this": numpy_tick / generated["kernel"]},
         {"part": "whole period, tick + 2 steps of arms, box, pads, table "
@@ -134,9 +126,11 @@ def measure(ticks: int = 400) -> list[dict[str, object]]:
          "us_per_tick": generated["fused"], "real_time_factor": 1e3 / generated["fused"]},
         {"part": "the same as a run (n2_closed_loop_tick_scan, 2 s held box)",
          "us_per_tick": generated["scan"], "real_time_factor": 1e3 / generated["scan"]},
-        {"part": "TeamSimulation.tick with fused_loop=True (objects and TickResult included)",
+        {"part": "TeamSimulation.tick, backend='generated' (objects and TickResult included)",
          "us_per_tick": generated["fused_tick"],
          "real_time_factor": 1e3 / generated["fused_tick"]},
+        {"part": "simulate, backend='generated' (2 s held box, set-up and log included)",
+         "us_per_tick": generated["run"], "real_time_factor": 1e3 / generated["run"]},
         {"part": "numpy reference: controller + plant (TeamSimulation.tick)",
          "us_per_tick": numpy_tick + _median_us(plant_times),
          "real_time_factor": 1e3 / (numpy_tick + _median_us(plant_times))},

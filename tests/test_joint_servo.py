@@ -50,12 +50,12 @@ def test_uncapped_documented_stiffness_diverges_at_1_khz_on_the_rigid_model() ->
     uncapped = ServoConfig(law="lwr_joint_impedance", damping_ratio=0.7,
                            torque_noise_std_nm=0.0, max_joint_frequency_hz=1e4)
     simulation = TeamSimulation(TeamSimulationConfig(duration_s=1.0, box=None, table=None,
-                                                     arms=facing_pair(uncapped)))
+                                                     arms=facing_pair(uncapped), backend="numpy"))
     with pytest.raises(SafeStopError, match="servo_divergence"):
         for k in range(100):
             simulation.tick(k * 1e-3)
     capped = TeamSimulation(TeamSimulationConfig(duration_s=1.0, box=None, table=None,
-                                                 arms=facing_pair(LWR)))
+                                                 arms=facing_pair(LWR), backend="numpy"))
     for k in range(300):
         capped.tick(k * 1e-3)
     assert max(float(np.abs(rate).max()) for rate in capped.qdot) < 1e-3

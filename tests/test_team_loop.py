@@ -16,18 +16,27 @@ from haptic_codegen.generated import layouts
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
 from haptic_codegen.modeling.registry import casadi_functions
+from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team import experiments
+from haptic_codegen.runtime.team.arms import carrying_trio, facing_pair
 from haptic_codegen.runtime.team.fused_loop import FusedLoop, scan_closed_loop, step_closed_loop
 from haptic_codegen.runtime.team.generated_loop import (
     controller_gains,
     controller_state,
     load_controller_state,
 )
+from haptic_codegen.runtime.team.grasped_object import BoxConfig
+from haptic_codegen.runtime.team.joint_servo import ServoConfig
 from haptic_codegen.runtime.team.simulation import (
+    SafeStopError,
     TeamSimulation,
     TeamSimulationConfig,
+    simulate,
 )
+from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
+from haptic_codegen.runtime.team.three_arm import TRIO_BOX_MASS_KG, TRIO_BOX_SIZE_M
 
+TRIO_BOX = BoxConfig(mass_kg=TRIO_BOX_MASS_KG, size_m=TRIO_BOX_SIZE_M)
 TICK_FIELDS = ("subtask_twist", "flange_wrenches", "cooperative_wrench", "relative_wrench",
                "reference_cooperative", "reference_relative", "flange_offset",
                "reference_relative_velocity", "cooperative_reference_relative_twist",
@@ -48,11 +57,10 @@ def _held_config() -> TeamSimulationConfig:
     return replace(base, settle_s=0.0)
 
 
-@pytest.mark.parametrize("switch", ["generated_tick", "fused_loop"])
-def test_generated_tick_equals_the_numpy_tick_over_1000_ticks(switch: str) -> None:
+def test_generated_tick_equals_the_numpy_tick_over_1000_ticks() -> None:
     config = _held_config()
-    reference, generated = TeamSimulation(config), TeamSimulation(
-        replace(config, **{switch: True}))
+    reference = TeamSimulation(replace(config, backend="numpy"))
+    generated = TeamSimulation(replace(config, backend="generated"))
     worst = dict.fromkeys(TICK_FIELDS, 0.0)
     start, travel = reference.p_ref[0].copy(), 0.0
     for k in range(1000):
@@ -67,9 +75,8 @@ def test_generated_tick_equals_the_numpy_tick_over_1000_ticks(switch: str) -> No
     # the run moved and squeezed: the check is not of a resting state
     assert travel > 5e-3
     assert expected.grip_force_n > 5.0
-    controller = generated._generated or generated._fused
-    assert controller is not None
-    load_controller_state(generated, controller.state[-controller_state(generated).size:])
+    assert generated.fused is not None and reference.fused is None
+    load_controller_state(generated, generated.fused.state[-controller_state(generated).size:])
     np.testing.assert_allclose(np.concatenate(generated.q_ref), np.concatenate(reference.q_ref),
                                rtol=0, atol=1e-9)
     assert reference.box is not None and generated.box is not None
@@ -78,8 +85,10 @@ def test_generated_tick_equals_the_numpy_tick_over_1000_ticks(switch: str) -> No
 
 def test_fused_loop_without_box_or_table_equals_the_numpy_tick() -> None:
     config = TeamSimulationConfig(duration_s=1.0, box=None, table=None, command=_motion,
-                                  wrench_feedback=False, acceleration_compensation=False)
-    reference, fused = TeamSimulation(config), TeamSimulation(replace(config, fused_loop=True))
+                                  wrench_feedback=False, acceleration_compensation=False,
+                                  backend="numpy")
+    reference = TeamSimulation(config)
+    fused = TeamSimulation(replace(config, backend="generated"))
     for k in range(300):
         expected, actual = reference.tick(k * 1e-3), fused.tick(k * 1e-3)
         assert actual.contact is None and actual.box_position is None
@@ -87,6 +96,73 @@ def test_fused_loop_without_box_or_table_equals_the_numpy_tick() -> None:
             np.testing.assert_allclose(getattr(actual, name), getattr(expected, name),
                                        rtol=0, atol=1e-9, err_msg=name)
     assert float(np.max(np.abs(expected.reference_cooperative))) > 0.01
+
+
+def _ticked_log(config: TeamSimulationConfig) -> tuple[RunLog, dict[str, int]]:
+    """The log of ``config`` written tick by tick through TeamSimulation.tick, as simulate()
+    writes the numpy path's (the generated per-tick path that the teleoperation loop runs)."""
+    simulation = TeamSimulation(config)
+    settle = round(config.settle_s / config.control_period_s)
+    ticks = round(config.duration_s / config.control_period_s)
+    log = new_team_log(ticks, len(config.arms))
+    for k in range(settle + ticks):
+        tick = simulation.tick((k - settle) * config.control_period_s)
+        if k >= settle:
+            record_tick(log, k - settle, tick)
+    return log, simulation.counts
+
+
+@pytest.mark.parametrize("robots", [2, 3])
+def test_the_generated_run_is_bit_identical_to_the_generated_tick_by_tick(robots: int) -> None:
+    config = replace(_held_config(), duration_s=0.4, settle_s=0.1)
+    if robots == 3:
+        config = replace(config, arms=carrying_trio(), box=TRIO_BOX,
+                         command=lambda t: (_motion(t)[0], np.zeros(12)),
+                         pad_gap_m=-24.0 / 2e4, grip_force_n=24.0)
+    run = simulate(config)
+    log, counts = _ticked_log(config)
+    assert run.fault_counts == counts
+    assert sorted(run.log.names()) == sorted(log.names())
+    for name in log.names():
+        np.testing.assert_array_equal(run.log[name], log[name], err_msg=name)
+    assert run.log.metadata["backend"] == "generated"
+    assert run.real_time_factor > 0.0 and run.simulated_s == pytest.approx(0.5)
+    # and the generated run follows the numpy reference
+    reference = simulate(replace(config, backend="numpy"))
+    for name in ("coop_velocity", "relative_velocity", "grip_force_estimate", "joint_positions",
+                 "box_position", "pad_normal_force"):
+        scale = max(1.0, float(np.abs(reference.log[name]).max()))
+        assert np.abs(run.log[name] - reference.log[name]).max() <= 1e-9 * scale, name
+
+
+def test_a_diverging_servo_stops_the_generated_run_as_the_tick_does() -> None:
+    # a violent command drives the joints past max_joint_speed_radps: a safe stop
+    config = replace(_held_config(), duration_s=0.3, max_joint_speed_radps=0.5,
+                     command=lambda t: (np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0]), np.zeros(6)))
+    run = simulate(config)
+    assert run.stop_cause == "servo_divergence" and run.stopped_early
+    simulation = TeamSimulation(config)
+    with pytest.raises(SafeStopError, match="servo_divergence"):
+        for k in range(300):
+            simulation.tick(k * 1e-3)
+    assert len(run.log["time"]) == k
+    simulation.counts["servo_divergence"] += 1
+    assert run.fault_counts == simulation.counts
+
+
+@pytest.mark.parametrize(("changes", "field"), [
+    ({"arms": facing_pair(ServoConfig(law="lwr_joint_impedance"))}, "arms[0].servo.law"),
+    ({"plant_step_s": 2.5e-4}, "plant_step_s"),
+    ({"backend": "rk4"}, "backend"),
+])
+def test_what_the_generated_backend_cannot_run_is_refused_naming_the_field(
+        changes: dict[str, object], field: str) -> None:
+    with pytest.raises(ConfigurationError) as error:
+        TeamSimulationConfig(duration_s=1.0, **changes)  # type: ignore[arg-type]
+    assert error.value.field == field
+    if field != "backend":
+        assert "backend='numpy'" in str(error.value)
+        TeamSimulationConfig(duration_s=1.0, backend="numpy", **changes)  # type: ignore[arg-type]
 
 
 def test_state_packing_round_trips() -> None:

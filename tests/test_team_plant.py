@@ -144,11 +144,12 @@ def _grasp_lift_drop(t: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_two_seconds_of_closed_loop_equal_the_numpy_plant() -> None:
-    # a 10 N grip (slip onset 9 N): the box slips in the pads, drops, lands on the table
+    # a 10 N grip (slip onset 9 N): the box slips in the pads, drops, lands on the table;
+    # the generated backend's plant (and tick) against the numpy objects
     config = TeamSimulationConfig(duration_s=2.0, pad_gap_m=-10.0 / 2e4, grip_force_n=10.0,
-                                  command=_grasp_lift_drop)
+                                  command=_grasp_lift_drop, backend="numpy")
     reference = simulate(config)
-    generated = simulate(replace(config, plant="generated"))
+    generated = simulate(replace(config, backend="generated"))
     assert generated.fault_counts == reference.fault_counts
     assert reference.fault_counts["pad_slip_ticks"] > 100
     assert reference.fault_counts["object_drop"] >= 1
@@ -162,9 +163,10 @@ def test_two_seconds_of_closed_loop_equal_the_numpy_plant() -> None:
 
 
 def test_free_arms_without_box_or_table_equal_the_numpy_plant() -> None:
-    config = TeamSimulationConfig(duration_s=0.2, box=None, table=None, command=_grasp_lift_drop)
+    config = TeamSimulationConfig(duration_s=0.2, box=None, table=None, command=_grasp_lift_drop,
+                                  backend="numpy")
     reference = simulate(config)
-    generated = simulate(replace(config, plant="generated"))
+    generated = simulate(replace(config, backend="generated"))
     for name in ("joint_positions", "joint_torques", "coop_velocity"):
         expected = reference.log[name]
         scale = max(1.0, float(np.abs(expected).max()))
@@ -199,8 +201,8 @@ def test_a_free_box_falls_with_gravity_and_keeps_its_spin_energy() -> None:
 
 
 def test_bad_configurations_are_typed_errors() -> None:
-    with pytest.raises(ConfigurationError, match="plant"):
-        TeamSimulationConfig(duration_s=1.0, plant="rk4")  # type: ignore[arg-type]
+    with pytest.raises(ConfigurationError, match="backend"):
+        TeamSimulationConfig(duration_s=1.0, backend="rk4")  # type: ignore[arg-type]
     with pytest.raises(ConfigurationError, match="arms"):
         plant_parameters((*facing_pair(), *facing_pair()), BoxConfig(), ContactConfig(), None)
     with pytest.raises(ConfigurationError, match="plant_step_s"):

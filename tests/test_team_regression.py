@@ -10,8 +10,10 @@ purpose, when the loop's operator side changed: eq. 23's default share (each fin
 the force its own pad carries), the thimble QP solved in C and the safety-margin operator
 model (docs/deviations.md, docs/models.md#operator); the held-box log is the original.
 Every column must be equal exactly (``==``, not a
-tolerance): the N = 2 defaults must run the same floating-point operations as before.
-Regenerate only on a deliberate change of the N = 2 model, saying so in the commit.
+tolerance): the N = 2 defaults of the numpy reference (``backend="numpy"``, chosen explicitly
+here; the default generated backend is compared with it in tests/test_team_loop.py) must run
+the same floating-point operations as before. Regenerate only on a deliberate change of the
+N = 2 model, saying so in the commit.
 """
 
 from __future__ import annotations
@@ -46,13 +48,15 @@ def held_box_run() -> RunLog:
     """0.3 s of the held box (24 N grip) under :func:`_command`, seed 3, 50 ms settling."""
     config = TeamSimulationConfig(duration_s=0.3, command=_command,
                                   box_position_m=(0.0, 0.0, 0.305), pad_gap_m=-24.0 / 2.0e4,
-                                  grip_force_n=24.0, held=True, settle_s=0.05, seed=3)
+                                  grip_force_n=24.0, held=True, settle_s=0.05, seed=3,
+                                  backend="numpy")
     return simulate(config).log
 
 
 def pick_and_place_run() -> RunLog:
-    """Experiment (iv) with DF feedback and the default (N = 2) team."""
-    return pick_and_place(feedback="DF").logs["pick_and_place"]
+    """Experiment (iv) with DF feedback and the default (N = 2) team, numpy reference."""
+    base = TeamSimulationConfig(duration_s=1.0, backend="numpy")
+    return pick_and_place(base, feedback="DF").logs["pick_and_place"]
 
 
 def test_two_arm_closed_loop_is_bit_identical_to_the_stored_log() -> None:

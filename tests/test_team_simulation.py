@@ -296,13 +296,16 @@ def test_held_box_at_20_newton_is_stable() -> None:
 
 
 def test_plant_step_convergence() -> None:
-    """The default 0.5 ms step agrees with 0.25 ms to well below the sensor noise."""
+    """The default 0.5 ms step agrees with 0.25 ms to well below the sensor noise.
+
+    The numpy reference (the generated backend runs 0.5 ms only and refuses other steps).
+    """
     finals = []
     for step in (1e-3, 5e-4, 2.5e-4):
         config = TeamSimulationConfig(duration_s=0.3, command=_cooperative_motion,
                                       box_position_m=(0.0, 0.0, 0.305), pad_gap_m=-1e-3,
                                       grip_force_n=20.0, held=True, arms=NOISE_FREE,
-                                      plant_step_s=step)
+                                      plant_step_s=step, backend="numpy")
         log = simulate(config).log
         finals.append(np.concatenate([log["box_position"][-1], log["pad_normal_force"][-1]]))
     coarse, default = np.abs(finals[0] - finals[2]), np.abs(finals[1] - finals[2])

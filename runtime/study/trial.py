@@ -20,12 +20,13 @@ reason; the statistics skip it.
 
 Speed and fidelity: the trial runs the team at the experiments' 1 kHz control period with
 0.5 ms plant steps (the defaults of TeamSimulationConfig), each period one call of the
-generated closed loop (``fused_loop``: control tick and plant of arms, box, pads and table,
-docs/models.md#team-loop), and the thimble devices at 250 Hz (``thimble_every=4``). An
-earlier release ran the study at 2 ms with one 2 ms plant step to fit its time budget; that
-shortcut made the pads chatter between stick and slip (pad-slip ticks ~54 % of the ticks
-against 1.6 % at 0.5 ms) and raised the transport grip by ~13 %; it is gone. The measures are
-computed on the series decimated to 100 Hz (every 10th tick), well above the 6 Hz filter.
+generated closed loop (``backend="generated"``, the default: control tick and plant of arms,
+box, pads and table, docs/models.md#team-loop), and the thimble devices at 250 Hz
+(``thimble_every=4``). An earlier release ran the study at 2 ms with one 2 ms plant step to
+fit its time budget; that shortcut made the pads chatter between stick and slip (pad-slip
+ticks ~54 % of the ticks against 1.6 % at 0.5 ms) and raised the transport grip by ~13 %; it
+is gone. The measures are computed on the series decimated to 100 Hz (every 10th tick), well
+above the 6 Hz filter.
 """
 
 from __future__ import annotations
@@ -41,14 +42,14 @@ from haptic_codegen.runtime.team.study_trial import TrialSeries, study_trial
 __all__ = ["TRIAL_BASE", "TRIAL_SETTINGS", "exclusion", "record_from_series", "run_trial"]
 
 #: The study's team configuration (module docstring: 1 kHz, 0.5 ms steps, generated loop).
-TRIAL_BASE = TeamSimulationConfig(duration_s=1.0, fused_loop=True)
+TRIAL_BASE = TeamSimulationConfig(duration_s=1.0, backend="generated")
 _DECIMATION = 10  # 1 ms ticks -> 100 Hz series
 _THIMBLE_EVERY = 4  # thimble device at 250 Hz
 #: What a trial's result depends on besides its key: part of the study's campaign spec.
 TRIAL_SETTINGS: dict[str, object] = {
     "control_period_s": TRIAL_BASE.control_period_s, "plant_step_s": TRIAL_BASE.plant_step_s,
     "decimation": _DECIMATION, "thimble_every": _THIMBLE_EVERY,
-    "fused_loop": TRIAL_BASE.fused_loop}
+    "backend": TRIAL_BASE.backend}
 
 
 def exclusion(series: TrialSeries) -> str:

@@ -1,43 +1,67 @@
-"""The team's whole control period as one generated call, and a fault-free run as one scan.
+"""The team's whole control period as one generated call: the ``backend="generated"`` path.
 
 See docs/models.md#team-loop.
 
-``team_loop.n{N}_closed_loop_tick`` is the generated control tick followed by two steps of
-the generated team plant (arms, box, pads, table; ``team_plant.n{N}_step``):
+``team_loop.n{N}_closed_loop_tick`` is the generated control tick (paper T eqs. 11-15: the
+projections, the impedances, the resolved-rate IK, the joint servo, the wrench estimates)
+followed by two steps of the generated team plant (arms, box, pads, table;
+``team_plant.n{N}_step``), the state of both in one vector [plant, tau, controller]:
 
-* :class:`FusedLoop` runs a :class:`TeamSimulation` period by period through it
-  (``TeamSimulationConfig.fused_loop``): one C call a tick, the joint and box state written
-  back into the simulation's objects after each call (the teleoperation loop and the log
-  read them), the controller state kept in the kernel's vector;
-* :func:`scan_closed_loop` runs a whole fault-free run with precomputed commands in one C
-  call (``n{N}_closed_loop_tick_scan``), bit-identical to the object-by-object loop
+* :meth:`FusedLoop.run` is :func:`~haptic_codegen.runtime.team.simulation.simulate` with
+  ``TeamSimulationConfig(backend="generated")``: one kernel call a period, the state kept in
+  the kernel's vector, the log filled from the stacked outputs at the end; the run's faults
+  (encoder faults, a diverging servo, a non-finite state) are checked between calls as the
+  numpy path checks them;
+* :meth:`FusedLoop.tick` is one period of :meth:`TeamSimulation.tick` with that backend (the
+  teleoperation loop's tick): the joint and box state written back into the simulation's
+  objects after each call, a :class:`TickResult` returned;
+* :func:`scan_closed_loop` runs a fault-free run with precomputed commands in one C call
+  (``n{N}_closed_loop_tick_scan``), bit-identical to the object-by-object loop
   :func:`step_closed_loop`, which calls the generated controller tick and plant step one by
-  one from Python.
+  one from Python. The scan returns the per-tick outputs but not the per-tick plant state
+  (joint angles, torques, box pose), which the run's log needs, so :meth:`FusedLoop.run`
+  calls the per-period kernel.
+
+The numpy tick of :class:`TeamSimulation` stays the reference (``backend="numpy"``); the
+tests compare the two to 1e-9.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
-from haptic_codegen.generated.exceptions import InputShapeError
+from haptic_codegen.generated.exceptions import DomainError, InputShapeError, NonFiniteInputError
 from haptic_codegen.generated.native import team_loop, team_plant
 from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.generated_loop import (
     JOINTS,
-    ControlOutputs,
-    GeneratedController,
     TeamState,
     controller_gains,
     controller_state,
     layouts_of,
 )
-from haptic_codegen.runtime.team.grasped_object import BoxConfig, ContactConfig, ContactReport
+from haptic_codegen.runtime.team.generated_plant import plant_parameters
+from haptic_codegen.runtime.team.grasped_object import ContactReport
+from haptic_codegen.runtime.team.team_config import SafeStopError, hold_still
+from haptic_codegen.runtime.team.team_log import new_team_log
 from haptic_codegen.runtime.team.tick_result import TickResult
 
-__all__ = ["FusedLoop", "plant_parameters", "plant_state", "scan_closed_loop",
-           "step_closed_loop"]
+if TYPE_CHECKING:
+    from haptic_codegen.runtime.team.simulation import TeamSimulation
+
+__all__ = ["FusedLoop", "plant_state", "scan_closed_loop", "step_closed_loop"]
+
+#: The kernel's outputs after next_state, max_joint_speed and contact, in port order.
+_RECORDED = ("subtask_twist", "flange_wrenches", "cooperative_wrench", "relative_wrench",
+             "reference_cooperative", "reference_relative", "flange_offsets", "grip_forces",
+             "reference_relative_twist", "cooperative_reference_relative_twist", "clipped")
 
 
 def _plant_layouts(robots: int) -> tuple[Layout, Layout]:
@@ -73,33 +97,6 @@ def plant_state(simulation: TeamState) -> np.ndarray:
     return state.pack(values)
 
 
-def plant_parameters(simulation: TeamState) -> np.ndarray:
-    """The team plant's parameters (layout team_plant.n{N}_parameters) of a simulation."""
-    arms = simulation.arms
-    _, parameters = _plant_layouts(len(arms))
-    config = simulation.config
-    box, pads = config.box, config.pads
-    table = config.table
-    values: dict[str, object] = {
-        "box_present": 0.0 if box is None else 1.0,
-        "table_present": 0.0 if table is None else 1.0,
-        "pad_patch_half_width_m": pads.patch_half_width_m,
-        "table_height_m": table.height_m if table is not None else 0.0}
-    box = box if box is not None else BoxConfig()
-    values.update(box_mass_kg=box.mass_kg, box_size_m=box.size_m,
-                  box_drop_speed_mps=box.drop_speed_mps)
-    table_contact = table.contact if table is not None else ContactConfig()
-    for prefix, contact in (("pad", pads), ("table", table_contact)):
-        for name in ("normal_stiffness_n_per_m", "normal_damping_n_s_per_m",
-                     "tangential_stiffness_n_per_m", "tangential_damping_n_s_per_m",
-                     "friction_coefficient"):
-            values[f"{prefix}_{name}"] = getattr(contact, name)
-    for i, arm in enumerate(arms, start=1):
-        values[f"arm{i}_base_position_m"] = arm.plant.base_position
-        values[f"arm{i}_base_yaw_rad"] = arm.config.base_yaw_rad
-    return parameters.pack(values)
-
-
 class FusedLoop:
     """A simulation's periods by ``n{N}_closed_loop_tick`` (module docstring).
 
@@ -107,39 +104,57 @@ class FusedLoop:
         simulation: The run; its state, gains and plant parameters are read once.
 
     Attributes:
-        state: [plant, tau, controller], the authoritative copy during the run.
+        state: [plant (layout team_plant.n{N}_state), tau (7N) [N m], controller (layout
+            team_loop.n{N}_controller_state)], the authoritative copy during the run.
+        gains: The controller gains (layout team_loop.n{N}_gains), read once.
+        parameters: The plant parameters (layout team_plant.n{N}_parameters), read once.
     """
 
     def __init__(self, simulation: TeamState) -> None:
         n = self.robots = len(simulation.arms)
+        self.period = simulation.period
         self.state, self.gains, self.parameters = _loop_inputs(simulation)
         layout = _plant_layouts(n)[0]
         self._plant_size = layout.size
         self._slices = layout.slices()
         self._kernel = getattr(team_loop, f"n{n}_closed_loop_tick")
 
-    def tick(self, simulation: TeamState, time: float, command: tuple[np.ndarray, np.ndarray],
-             noise: np.ndarray) -> tuple[TickResult, float]:
-        """One period: the kernel call, then the simulation's joints, box and counts updated.
+    def _call(self, command: tuple[np.ndarray, np.ndarray], noise: np.ndarray
+              ) -> tuple[np.ndarray, ...]:
+        """One kernel call from :attr:`state`; returns (next_state, speed, contact, *recorded)."""
+        return tuple(self._kernel(self.state, noise.ravel(), command[0], command[1], self.gains,
+                                  self.parameters))
 
-        Args:
-            simulation: Its objects receive the new joint and box state and fault counts.
-            time: Time of the tick [s].
-            command: v_c^d (6,), v_r^d (6(N-1),) [m/s | rad/s], world.
-            noise: Standard-normal torque-sensor draws, (N, 7) [1].
+    def _count(self, counts: dict[str, int], contact: np.ndarray, clipped: np.ndarray,
+               box: bool) -> None:
+        """Add one period's clipping, drops and slip to the run's fault counts."""
+        n = self.robots
+        counts["joint_limit"] += int(clipped[:n].sum())
+        counts["torque_limit"] += int(clipped[n:].sum())
+        if box:
+            counts["object_drop"] = int(self.state[self._slices["drops"].start])
+            counts["pad_slip_ticks"] += int(contact[-1] != 0.0)
+
+    def tick(self, simulation: TeamSimulation, time: float) -> TickResult:
+        """One period of ``simulation`` at ``time`` [s] (:meth:`TeamSimulation.tick`).
+
+        The joint angles, rates and torques, the box's pose, velocities, anchors and drops
+        and the fault counts are written back into the simulation's objects (the
+        teleoperation loop and the log read them); the controller state stays in
+        :attr:`state`.
 
         Returns:
-            The tick's result and max |qdot| after the period [rad/s] (the caller's
-            servo-divergence check).
+            What the tick computed, the fields of the numpy tick's :class:`TickResult`.
 
         Raises:
+            SafeStopError: a non-finite measured joint angle or a diverging servo.
             NonFiniteInputError, DomainError: the state diverged.
         """
         n, parts = self.robots, self._slices
-        v_c_d, v_r_d = (np.asarray(part, dtype=float) for part in command)
-        state, speed, contact, *recorded = self._kernel(
-            self.state, np.asarray(noise, dtype=float).ravel(), v_c_d, v_r_d, self.gains,
-            self.parameters)
+        simulation._check_joint_encoders(time)
+        command = simulation._desired(time)
+        noise = simulation.rng.normal(0.0, 1.0, (n, JOINTS))
+        state, speed, contact, *recorded = self._call(command, noise)
         self.state = state
         q, qdot = state[parts["joint_positions"]], state[parts["joint_rates"]]
         # a copy: the log and the teleoperation loop keep the tick's torques
@@ -148,12 +163,9 @@ class FusedLoop:
             part = slice(JOINTS * i, JOINTS * (i + 1))
             simulation.q[i], simulation.qdot[i], simulation.tau[i] = q[part], qdot[part], \
                 torques[part]
-        clipped = recorded[-1]
-        counts = simulation.counts
-        counts["joint_limit"] += int(clipped[:n].sum())
-        counts["torque_limit"] += int(clipped[n:].sum())
-        report = None
         box = simulation.box
+        self._count(simulation.counts, contact, recorded[-1], box is not None)
+        report = None
         if box is not None:
             box.position, box.velocity = state[parts["box_position"]], state[parts["box_velocity"]]
             box.rotation = state[parts["box_rotation"]].reshape(3, 3)
@@ -162,18 +174,209 @@ class FusedLoop:
             box._table_anchors = state[parts["table_anchors"]].reshape(8, 3)
             box._falling = bool(state[parts["falling"]][0])
             box.drops = int(state[parts["drops"]][0])
-            counts["object_drop"] = box.drops
-            counts["pad_slip_ticks"] += int(contact[-1] != 0.0)
             report = ContactReport(snapshot(contact[:n]), contact[n: 2 * n] != 0.0,
                                    float(contact[2 * n]), box._falling)
-        control = ControlOutputs((v_c_d, v_r_d), (torques, *recorded))
-        return GeneratedController.result(simulation, time, control, report), float(speed)
+        if not float(speed) <= simulation.config.max_joint_speed_radps:  # NaN included
+            raise SafeStopError("servo_divergence")
+        return _tick_result(simulation, time, command, torques, recorded, report)
+
+    def run(self, simulation: TeamSimulation, settle: int, ticks: int,
+            progress: Callable[[int, int], None] | None = None
+            ) -> tuple[RunLog, str | None, int]:
+        """``settle`` unlogged and ``ticks`` logged periods from :attr:`state` (module docstring).
+
+        The faults end the run as :meth:`tick` would (the counts of ``simulation.counts``
+        updated, the log kept up to the tick before); the simulation's objects are not
+        updated (the state stays in :attr:`state`).
+
+        Args:
+            simulation: The run (its config, seeded generator, encoder faults and counts).
+            settle: Unlogged periods with zero commands before t = 0.
+            ticks: Logged periods from t = 0.
+            progress: Called as progress(done, total) every 1000 periods.
+
+        Returns:
+            The team log (:func:`~haptic_codegen.runtime.team.team_log.new_team_log`, one
+            row per logged period, truncated at a stop), the stop cause (or None) and the
+            number of periods completed (settling included).
+        """
+        n, period = self.robots, simulation.period
+        limit = simulation.config.max_joint_speed_radps
+        encoders = simulation._encoders
+        total = k = settle + ticks
+        # the draws of one (N, 7) call a period, in one call (the same stream)
+        noise = simulation.rng.normal(0.0, 1.0, (total, n * JOINTS))
+        profile = simulation.config.command
+        moving = profile is not hold_still
+        # every completed period's commands and kernel outputs, settling included
+        buffers: list[np.ndarray] = []
+        stop: str | None = None
+        for k in range(total):
+            time = (k - settle) * period
+            try:
+                if encoders is not None and not np.all(np.isfinite(
+                        encoders.publish(self.state[:JOINTS].copy(), time).value)):
+                    raise SafeStopError("joint_encoder_nonfinite")
+                if time < 0.0 or not moving:
+                    command = simulation._zero_command
+                elif k == settle:  # the profile's shapes checked once, with a clear message
+                    command = simulation._desired(time)
+                else:
+                    command = profile(time)
+                outputs = (*command, *self._call(command, noise[k]))
+            except SafeStopError as fault:
+                stop = fault.kind
+            except (NonFiniteInputError, DomainError):
+                stop = "diverged"
+            if stop is not None:
+                break
+            if not buffers:
+                buffers = [np.empty((total, np.size(value))) for value in outputs]
+            for buffer, value in zip(buffers, outputs, strict=True):
+                buffer[k] = value
+            self.state = outputs[2]
+            if not float(outputs[3]) <= limit:  # NaN included; the period's faults count
+                stop = "servo_divergence"
+                break
+            if progress is not None and k % 1000 == 0:
+                progress(k, total)
+        log = new_team_log(ticks, n)
+        logged = max(k - settle, 0) if stop is not None else ticks
+        if stop is not None:
+            log.truncate(logged)
+        if buffers:
+            completed = k + 1 if stop == "servo_divergence" else (k if stop else total)
+            self._fill(log, [buffer[:completed] for buffer in buffers], settle, logged,
+                       simulation.counts, simulation.box is not None)
+        return log, stop, k if stop is not None else total
+
+    def _fill(self, log: RunLog, columns: list[np.ndarray], settle: int, logged: int,
+              counts: dict[str, int], box: bool) -> None:
+        """Count the faults of the periods and write the logged ones into the log.
+
+        Args:
+            log: The team log, ``logged`` rows.
+            columns: v_c^d, v_r^d and the kernel's outputs (next_state, max_joint_speed,
+                contact, :data:`_RECORDED`) of every completed period, settling included,
+                each (periods, width).
+            settle: The unlogged periods at the start of ``columns``.
+            logged: The periods after them that the log keeps (as ``record_tick`` would).
+            counts: The run's fault counts, updated.
+            box: The run has a box (contact columns and drop and slip counts).
+        """
+        n, parts = self.robots, self._slices
+        states, contact, clipped = columns[2], columns[4], columns[-1]
+        joint_limits = np.cumsum(clipped[:, :n].sum(axis=1)) + counts["joint_limit"]
+        torque_limits = np.cumsum(clipped[:, n:].sum(axis=1)) + counts["torque_limit"]
+        drops = (states[:, parts["drops"].start] if box
+                 else np.full(len(states), float(counts["object_drop"])))
+        counts["joint_limit"], counts["torque_limit"] = int(joint_limits[-1]), \
+            int(torque_limits[-1])
+        if box:
+            counts["object_drop"] = int(drops[-1])
+            counts["pad_slip_ticks"] += int(np.count_nonzero(contact[:, -1]))
+        if logged == 0:
+            return
+        part = slice(settle, settle + logged)
+        count = logged
+        columns = [column[part] for column in columns]
+        states, contact = columns[2], columns[4]
+
+        def put(name: str, values: np.ndarray) -> None:
+            column = log[name]
+            column[:count] = values.reshape(column[:count].shape)
+
+        def translations(values: np.ndarray) -> np.ndarray:
+            return values.reshape(count, -1, 6)[:, :, :3].reshape(count, -1)
+
+        def rotations(values: np.ndarray) -> np.ndarray:
+            return values.reshape(count, -1, 6)[:, :, 3:].reshape(count, -1)
+
+        recorded = dict(zip(_RECORDED, columns[5:], strict=True))
+        measured = recorded["subtask_twist"]
+        put("time", np.arange(count) * self.period)
+        for suffix, (coop, rel) in (
+                ("_desired", (columns[0], columns[1])),
+                ("", (measured[:, :6], measured[:, 6:])),
+                ("_reference", (recorded["reference_cooperative"],
+                                recorded["reference_relative"]))):
+            put(f"coop_velocity{suffix}", coop[:, :3])
+            put(f"coop_angular_velocity{suffix}", coop[:, 3:])
+            put(f"relative_velocity{suffix}", translations(rel))
+            put(f"relative_angular_velocity{suffix}", rotations(rel))
+        put("reference_relative_velocity", translations(recorded["reference_relative_twist"]))
+        cooperative_part = recorded["cooperative_reference_relative_twist"]
+        put("cooperative_reference_relative_velocity", translations(cooperative_part))
+        put("cooperative_reference_relative_angular_velocity", rotations(cooperative_part))
+        put("coop_force_estimate", recorded["cooperative_wrench"][:, :3])
+        put("coop_torque_estimate", recorded["cooperative_wrench"][:, 3:])
+        put("relative_force_estimate", translations(recorded["relative_wrench"]))
+        put("relative_torque_estimate", rotations(recorded["relative_wrench"]))
+        put("grip_force_estimate", recorded["grip_forces"])
+        if box:
+            put("pad_normal_force", contact[:, :n])
+            put("pad_slipping", (contact[:, n: 2 * n] != 0.0).astype(float))
+            put("table_force", contact[:, 2 * n])
+            put("box_position", states[:, parts["box_position"]])
+            put("box_velocity", states[:, parts["box_velocity"]])
+        put("joint_positions", states[:, parts["joint_positions"]])
+        put("joint_torques", states[:, self._plant_size: self._plant_size + JOINTS * n])
+        put("torque_limit_count", torque_limits[part])
+        put("joint_limit_count", joint_limits[part])
+        put("object_drop_count", drops[part])
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    """A kernel's fresh output made read-only (no other reference to it is kept)."""
+    array.flags.writeable = False
+    return array
+
+
+def _tick_result(simulation: TeamSimulation, time: float, command: tuple[np.ndarray, np.ndarray],
+                 torques: np.ndarray, recorded: list[np.ndarray],
+                 report: ContactReport | None) -> TickResult:
+    """The TickResult of one fused period (fields as the numpy tick's, for N = 2 and 3).
+
+    Args:
+        simulation: Its box and fault counts after the period are read.
+        time: Time of the tick [s].
+        command: v_c^d (6,), v_r^d (6(N-1),) [m/s | rad/s], world.
+        torques: Torques held over the next period, (7N,) [N m].
+        recorded: The kernel's outputs after ``contact`` (:data:`_RECORDED`).
+        report: The contacts of the last plant step, or None (no box).
+    """
+    (v_s, h_hat, h_c, h_r, v_c_ref, v_r_ref, offsets, grips, reference_relative,
+     cooperative_relative, _) = recorded
+    robots = len(simulation.arms)
+    box = simulation.box if report is not None else None
+    translations = (reference_relative[:3] if robots == 2
+                    else reference_relative.reshape(-1, 6)[:, :3].ravel())
+    grips = np.ravel(grips)
+    return TickResult(
+        time_s=time, subtask_twist=_frozen(v_s),
+        desired_cooperative=snapshot(command[0]), desired_relative=snapshot(command[1]),
+        reference_cooperative=_frozen(v_c_ref), reference_relative=_frozen(v_r_ref),
+        flange_wrenches=_frozen(h_hat), cooperative_wrench=_frozen(h_c),
+        relative_wrench=_frozen(h_r), flange_offset=_frozen(offsets[:3]),
+        grip_force_n=float(grips[0]),
+        reference_relative_velocity=snapshot(translations),
+        cooperative_reference_relative_twist=_frozen(cooperative_relative),
+        contact=report,
+        box_position=snapshot(box.position) if box is not None else None,
+        box_velocity=snapshot(box.velocity) if box is not None else None,
+        joint_positions=snapshot(np.concatenate(simulation.q)),
+        joint_torques=_frozen(torques),
+        fault_counts=MappingProxyType(dict(simulation.counts)),
+        pair_grip_forces_n=None if robots == 2 else snapshot(grips))
 
 
 def _loop_inputs(simulation: TeamState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     state = np.concatenate([plant_state(simulation), *simulation.tau,
                             controller_state(simulation)])
-    return state, controller_gains(simulation), plant_parameters(simulation)
+    config = simulation.config
+    parameters = plant_parameters([arm.config for arm in simulation.arms], config.box,
+                                  config.pads, config.table)
+    return state, controller_gains(simulation), parameters
 
 
 def step_closed_loop(simulation: TeamState, noise: np.ndarray, cooperative: np.ndarray,

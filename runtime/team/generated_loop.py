@@ -1,23 +1,19 @@
-"""The team's control tick as one generated call, and the fault-free closed loop as one scan.
+"""The generated team controller's vectors: a simulation's state and gains packed and unpacked.
 
 See docs/models.md#team-loop.
 
-:class:`GeneratedController` runs the control tick of a :class:`TeamSimulation` through the
-generated ``team_loop.n{N}_controller_tick`` (projections, impedances, resolved-rate IK,
-joint servo and wrench estimation fused in one C function) instead of the numpy steps of
-:meth:`TeamSimulation.tick`, which stays the reference (the tests compare the two to 1e-9
-over 1000 ticks). The simulation's objects keep the state: each tick packs it into the
-kernel's vectors and unpacks the result, so the numpy plant, the box and the fault counts
-work unchanged; the torque-sensor noise is drawn from the simulation's own seeded generator.
-
-The whole period (tick and plant) as one generated call, and a run as one scan, are in
+The generated control tick ``team_loop.n{N}_controller_tick`` (projections, impedances
+(paper T eqs. 11-15), resolved-rate IK, joint servo and wrench estimation fused in one C
+function) takes the controller state and the gains as flat vectors (layouts
+``team_loop.n{N}_controller_state`` and ``team_loop.n{N}_gains``). :func:`controller_state`
+and :func:`controller_gains` pack them from a :class:`TeamSimulation`'s objects,
+:func:`load_controller_state` writes a state back. The closed loop that runs the tick and the
+plant in one call (``TeamSimulationConfig(backend="generated")``) is in
 :mod:`haptic_codegen.runtime.team.fused_loop`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from types import MappingProxyType
 from typing import Protocol
 
 import numpy as np
@@ -26,20 +22,17 @@ from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
-from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.team.arms import Arm
 from haptic_codegen.runtime.team.grasped_object import (
     BoxConfig,
     ContactConfig,
-    ContactReport,
     GraspedObject,
     TableConfig,
 )
 from haptic_codegen.runtime.team.impedance import SubtaskImpedance
-from haptic_codegen.runtime.team.tick_result import TickResult
 
-__all__ = ["ControlOutputs", "GeneratedController", "TeamState", "controller_gains",
-           "controller_state", "load_controller_state"]
+__all__ = ["JOINTS", "TeamState", "controller_gains", "controller_state", "layouts_of",
+           "load_controller_state"]
 
 JOINTS = 7
 
@@ -73,6 +66,11 @@ class TeamState(Protocol):
 
 
 def layouts_of(robots: int) -> tuple[Layout, Layout]:
+    """The controller-state and gains layouts of N = ``robots`` (team_loop.n{N}_*).
+
+    Raises:
+        ConfigurationError: no generated team_loop functions for this N.
+    """
     try:
         return (getattr(layouts, f"TEAM_LOOP_N{robots}_CONTROLLER_STATE"),
                 getattr(layouts, f"TEAM_LOOP_N{robots}_GAINS"))
@@ -122,12 +120,6 @@ def controller_gains(simulation: TeamState) -> np.ndarray:
         acceleration_compensation=1.0 if config.acceleration_compensation else 0.0)
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    """A kernel's fresh output made read-only (no other reference to it is kept)."""
-    array.flags.writeable = False
-    return array
-
-
 def _impedance_state(impedance: SubtaskImpedance) -> np.ndarray:
     return np.concatenate([impedance.position_error, impedance.velocity_error,
                            impedance.rotation_error, impedance.angular_velocity_error])
@@ -166,93 +158,3 @@ def load_controller_state(simulation: TeamState, vector: np.ndarray) -> None:
         block = errors[12 * k: 12 * k + 12]
         impedance.position_error, impedance.velocity_error = block[0:3], block[3:6]
         impedance.rotation_error, impedance.angular_velocity_error = block[6:9], block[9:12]
-
-
-@dataclass(frozen=True)
-class ControlOutputs:
-    """What one generated control tick returned (ports of ``n{N}_controller_tick``).
-
-    Attributes:
-        command: (v_c^d (6,), v_r^d (6(N-1),)) [m/s | rad/s], world.
-        outputs: The kernel's outputs after the state: torques (7N) [N m], then the
-            recorded quantities in port order (docs/models.md#team-loop).
-    """
-
-    command: tuple[np.ndarray, np.ndarray]
-    outputs: tuple[np.ndarray, ...]
-
-
-class GeneratedController:
-    """The control tick of ``simulation`` by the generated kernel (module docstring).
-
-    Args:
-        simulation: The simulation whose tick this replaces; its gains are read once.
-
-    Attributes:
-        state: The controller state (layout team_loop.n{N}_controller_state), the
-            authoritative copy while the generated tick runs: the simulation's reference
-            poses, joint references and impedance errors are written back only by
-            :meth:`write_back` (nothing else reads them during a run).
-        gains: The gains vector (layout team_loop.n{N}_gains), read once.
-    """
-
-    def __init__(self, simulation: TeamState) -> None:
-        self.robots = len(simulation.arms)
-        self.gains = controller_gains(simulation)
-        self.state = controller_state(simulation)
-        self._kernel = getattr(team_loop, f"n{self.robots}_controller_tick")
-
-    def write_back(self, simulation: TeamState) -> None:
-        """Write :attr:`state` into the simulation's objects (reference poses, impedances)."""
-        load_controller_state(simulation, self.state)
-
-    def control(self, simulation: TeamState, command: tuple[np.ndarray, np.ndarray],
-                noise: np.ndarray) -> ControlOutputs:
-        """Steps 1-5 of the tick (docs/models.md#team-loop); the plant is the caller's.
-
-        Args:
-            simulation: Its joint state is read, its torques and fault counts updated.
-            command: v_c^d (6,) and v_r^d (6(N-1),) [m/s | rad/s], world.
-            noise: Standard-normal torque-sensor draws, shape (N, 7) [1].
-
-        Returns:
-            The command and the kernel's outputs.
-
-        Raises:
-            NonFiniteInputError, DomainError: the state diverged.
-        """
-        n = self.robots
-        v_c_d, v_r_d = (np.asarray(part, dtype=float) for part in command)
-        self.state, *outputs = self._kernel(
-            self.state, np.concatenate(simulation.q), np.concatenate(simulation.qdot),
-            np.concatenate(simulation.tau), np.asarray(noise, dtype=float).ravel(), v_c_d, v_r_d,
-            self.gains)
-        torques, clipped = outputs[0], outputs[-1]
-        simulation.tau = [torques[JOINTS * i: JOINTS * (i + 1)].copy() for i in range(n)]
-        simulation.counts["joint_limit"] += int(clipped[:n].sum())
-        simulation.counts["torque_limit"] += int(clipped[n:].sum())
-        return ControlOutputs((v_c_d, v_r_d), tuple(outputs))
-
-    @staticmethod
-    def result(simulation: TeamState, time: float, control: ControlOutputs,
-               report: ContactReport | None) -> TickResult:
-        """The TickResult of a generated tick after the plant (fields as the numpy tick's)."""
-        (torques, v_s, h_hat, h_c, h_r, v_c_ref, v_r_ref, offsets, grips, reference_relative,
-         cooperative_relative, _) = control.outputs
-        box = simulation.box if report is not None else None
-        return TickResult(
-            time_s=time, subtask_twist=_frozen(v_s),
-            desired_cooperative=snapshot(control.command[0]),
-            desired_relative=snapshot(control.command[1]),
-            reference_cooperative=_frozen(v_c_ref), reference_relative=_frozen(v_r_ref),
-            flange_wrenches=_frozen(h_hat), cooperative_wrench=_frozen(h_c),
-            relative_wrench=_frozen(h_r), flange_offset=_frozen(offsets[:3]),
-            grip_force_n=float(np.ravel(grips)[0]),
-            reference_relative_velocity=_frozen(reference_relative[:3]),
-            cooperative_reference_relative_twist=_frozen(cooperative_relative),
-            contact=report,
-            box_position=snapshot(box.position) if box is not None else None,
-            box_velocity=snapshot(box.velocity) if box is not None else None,
-            joint_positions=snapshot(np.concatenate(simulation.q)),
-            joint_torques=_frozen(torques),
-            fault_counts=MappingProxyType(dict(simulation.counts)))

@@ -39,6 +39,8 @@ checks the energy of a free arm and the step-size convergence.
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -56,8 +58,6 @@ from haptic_codegen.runtime.core.faults import SampleStream
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.arms import Arm, pad_rotation
 from haptic_codegen.runtime.team.fused_loop import FusedLoop
-from haptic_codegen.runtime.team.generated_loop import GeneratedController
-from haptic_codegen.runtime.team.generated_plant import GeneratedPlant
 from haptic_codegen.runtime.team.grasped_object import (
     GRAVITY_MPS2,
     BoxConfig,
@@ -69,7 +69,9 @@ from haptic_codegen.runtime.team.impedance import (
 )
 from haptic_codegen.runtime.team.rotations import rotation_from_vector
 from haptic_codegen.runtime.team.team_config import (
+    BACKENDS,
     FAULTS,
+    Backend,
     CommandProfile,
     SafeStopError,
     TeamSimulationConfig,
@@ -78,8 +80,9 @@ from haptic_codegen.runtime.team.team_config import (
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
 from haptic_codegen.runtime.team.tick_result import TickResult
 
-__all__ = ["CommandProfile", "SafeStopError", "SimulationResult", "TeamSimulation",
-           "TeamSimulationConfig", "hold_still", "simulate"]
+__all__ = ["BACKENDS", "Backend", "CommandProfile", "SafeStopError", "SimulationResult",
+           "TeamSimulation", "TeamSimulationConfig", "hold_still", "real_time_factor", "simulate",
+           "timing_metrics"]
 
 
 @dataclass(frozen=True)
@@ -92,12 +95,40 @@ class SimulationResult:
     joint angle measured: the run stops safely), ``servo_divergence`` (a joint rate beyond
     ``max_joint_speed_radps``: the run stops safely), ``diverged`` (1 when a non-finite state
     stopped the run). ``stop_cause`` names the fault that ended the run early, else None.
+    ``simulated_s`` is the simulated time [s] (settling and the periods up to a stop
+    included) and ``wall_time_s`` the wall time of :func:`simulate` [s] (set-up included).
     """
 
     log: RunLog
     fault_counts: dict[str, int]
     stopped_early: bool
     stop_cause: str | None = None
+    simulated_s: float = 0.0
+    wall_time_s: float = 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time (settling included) per wall time of the run [1]."""
+        return real_time_factor(self.simulated_s, self.wall_time_s)
+
+    def timing(self) -> dict[str, float]:
+        """The run's speed as summary metrics (:func:`timing_metrics`)."""
+        return timing_metrics(self.simulated_s, self.wall_time_s)
+
+
+def real_time_factor(simulated_s: float, wall_time_s: float) -> float:
+    """Simulated time per wall time [1] (inf for a zero wall time)."""
+    return simulated_s / wall_time_s if wall_time_s > 0.0 else math.inf
+
+
+def timing_metrics(simulated_s: float, wall_time_s: float) -> dict[str, float]:
+    """``simulated_time_s`` [s], ``wall_time_s`` [s] and ``real_time_factor`` [1] of a run.
+
+    The team experiments put these into their summaries (summary.json and the metrics
+    table); the factor is the simulated time (settling included) over the wall time.
+    """
+    return {"simulated_time_s": simulated_s, "wall_time_s": wall_time_s,
+            "real_time_factor": real_time_factor(simulated_s, wall_time_s)}
 
 
 class _TeamFunctions:
@@ -157,12 +188,9 @@ class TeamSimulation:
         self.relatives = [SubtaskImpedance(config.relative, self.period)
                           for _ in range(robots - 1)]
         self._zero_command = (np.zeros(6), np.zeros(6 * (robots - 1)))
-        self.generated_plant = (GeneratedPlant(config.arms, config.box, config.pads, config.table,
-                                               config.plant_step_s, config.substeps)
-                                if config.plant == "generated" else None)
         self._initial_equilibrium(axes)
-        self._generated = GeneratedController(self) if config.generated_tick else None
-        self._fused = FusedLoop(self) if config.fused_loop else None
+        #: The generated closed loop (``backend="generated"``), or None (the numpy tick).
+        self.fused = FusedLoop(self) if config.backend == "generated" else None
 
     @property
     def relative(self) -> SubtaskImpedance:
@@ -218,8 +246,8 @@ class TeamSimulation:
         Raises:
             NonFiniteInputError, DomainError, numpy.linalg.LinAlgError: the state diverged.
         """
-        if self._generated is not None or self._fused is not None:
-            return self._generated_tick(time)
+        if self.fused is not None:
+            return self.fused.tick(self, time)
         config, dt, arms, functions = self.config, self.period, self.arms, self._functions
         self._check_joint_encoders(time)
         poses, jacobians, twists = [], [], []
@@ -240,8 +268,7 @@ class TeamSimulation:
         offsets = self._offsets([pose[0] for pose in poses])
         v_s = functions.subtask_projection_inverse(M, *offsets) @ v
         h_c, h_r = functions.subtask_wrenches(M, *offsets, h_hat)
-        v_c_d, v_r_d = (self._command(time) if time >= 0.0 and config.command is not hold_still
-                        else self._zero_command)
+        v_c_d, v_r_d = self._desired(time)
         feedback = 1.0 if config.wrench_feedback else 0.0
         v_c_ref = v_c_d + self.cooperative.step(feedback * h_c)
         v_r_ref = v_r_d + self._relative_deviations(feedback, h_r)
@@ -290,6 +317,12 @@ class TeamSimulation:
             fault_counts=MappingProxyType(dict(self.counts)),
             pair_grip_forces_n=None if self.robots == 2 else snapshot(np.array(grips)))
 
+    def _desired(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """v_c^d (6,), v_r^d (6(N-1),) of the tick at ``time`` [s]: zero before t = 0."""
+        if time >= 0.0 and self.config.command is not hold_still:
+            return self._command(time)
+        return self._zero_command
+
     def _command(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """The configured command at ``time`` [s], its shapes checked for this N."""
         v_c_d, v_r_d = self.config.command(time)
@@ -314,27 +347,6 @@ class TeamSimulation:
             parts += [R @ deviation[:3], R @ deviation[3:]]
         return np.concatenate(parts)
 
-    def _generated_tick(self, time: float) -> TickResult:
-        """The tick by the generated kernels (config.generated_tick or config.fused_loop)."""
-        self._check_joint_encoders(time)
-        command = self.config.command(time) if time >= 0.0 else self._zero_command
-        noise = self.rng.normal(0.0, 1.0, (len(self.arms), 7))
-        if self._fused is not None:
-            result, speed = self._fused.tick(self, time, command, noise)
-        else:
-            assert self._generated is not None
-            control = self._generated.control(self, command, noise)
-            arms = self.arms
-            poses = [arm.plant.flange_pose(q) for arm, q in zip(arms, self.q, strict=True)]
-            jacobians = [arm.plant.jacobian(q) for arm, q in zip(arms, self.q, strict=True)]
-            report = self._plant(poses, jacobians,
-                                 [J @ qdot for J, qdot in zip(jacobians, self.qdot, strict=True)])
-            speed = max(float(np.abs(qdot).max()) for qdot in self.qdot)
-            result = self._generated.result(self, time, control, report)
-        if not speed <= self.config.max_joint_speed_radps:  # NaN included
-            raise SafeStopError("servo_divergence")
-        return result
-
     def _check_joint_encoders(self, time: float) -> None:
         """Stop safely on a non-finite joint angle measured on arm 1 (injected faults)."""
         if self._encoders is None:
@@ -346,12 +358,6 @@ class TeamSimulation:
     def _plant(self, poses: list[tuple[np.ndarray, np.ndarray]], jacobians: list[np.ndarray],
                twists: list[np.ndarray]) -> ContactReport | None:
         """Advance the arms and the box over one control period (module docstring)."""
-        if self.generated_plant is not None:
-            generated, slip = self.generated_plant.advance(self.q, self.qdot, self.tau, self.box)
-            if self.box is not None:
-                self.counts["object_drop"] = self.box.drops
-                self.counts["pad_slip_ticks"] += slip
-            return generated
         step, arms = self.config.plant_step_s, self.arms
         report: ContactReport | None = None
         slipped = False
@@ -382,39 +388,53 @@ def simulate(config: TeamSimulationConfig, progress: Callable[[int, int], None] 
              ) -> SimulationResult:
     """Run the closed loop (module docstring) and log every control tick from t = 0.
 
+    ``config.backend`` chooses the computation: ``"generated"`` runs
+    :meth:`~haptic_codegen.runtime.team.fused_loop.FusedLoop.run` (one generated C call a
+    period), ``"numpy"`` the reference tick :meth:`TeamSimulation.tick`, period by period.
+
     Args:
         config: The run.
         progress: Called as progress(done_ticks, total_ticks) every 1000 ticks.
 
     Returns:
-        The log (one row per logged tick), the fault counts and whether the run stopped
-        early (a non-finite state, counted as ``diverged``).
+        The log (one row per logged tick), the fault counts, whether the run stopped
+        early (a non-finite state, counted as ``diverged``) and its wall time.
     """
+    started = time.perf_counter()
     simulation = TeamSimulation(config)
     period = config.control_period_s
     settle, ticks = round(config.settle_s / period), round(config.duration_s / period)
-    log = new_team_log(ticks, len(config.arms))
     stop_cause: str | None = None
-    for k in range(settle + ticks):
-        row = k - settle
-        try:
-            tick = simulation.tick(row * period)
-        except SafeStopError as stop:
-            stop_cause = stop.kind
-        except (NonFiniteInputError, DomainError, np.linalg.LinAlgError):
-            stop_cause = "diverged"
+    if simulation.fused is not None:
+        log, stop_cause, periods = simulation.fused.run(simulation, settle, ticks, progress)
         if stop_cause is not None:
             simulation.counts[stop_cause] += 1
-            log.truncate(max(row, 0))
-            break
-        if row >= 0:
-            record_tick(log, row, tick)
-        if progress is not None and k % 1000 == 0:
-            progress(k, settle + ticks)
+    else:
+        log = new_team_log(ticks, len(config.arms))
+        periods = settle + ticks
+        for k in range(settle + ticks):
+            row = k - settle
+            try:
+                tick = simulation.tick(row * period)
+            except SafeStopError as stop:
+                stop_cause = stop.kind
+            except (NonFiniteInputError, DomainError, np.linalg.LinAlgError):
+                stop_cause = "diverged"
+            if stop_cause is not None:
+                simulation.counts[stop_cause] += 1
+                log.truncate(max(row, 0))
+                periods = k
+                break
+            if row >= 0:
+                record_tick(log, row, tick)
+            if progress is not None and k % 1000 == 0:
+                progress(k, settle + ticks)
+    wall = time.perf_counter() - started
     log.metadata.update({"control_period_s": period, "plant_step_s": config.plant_step_s,
                          "settle_s": config.settle_s, "seed": config.seed,
                          "box": config.box is not None,
                          "wrench_feedback": config.wrench_feedback, "stop_cause": stop_cause,
-                         "generated_tick": config.generated_tick,
-                         "fused_loop": config.fused_loop})
-    return SimulationResult(log, dict(simulation.counts), stop_cause is not None, stop_cause)
+                         "backend": config.backend, "simulated_s": periods * period,
+                         "wall_time_s": wall})
+    return SimulationResult(log, dict(simulation.counts), stop_cause is not None, stop_cause,
+                            periods * period, wall)

@@ -4,8 +4,9 @@ See docs/conventions.md#team and docs/models.md#arms.
 
 :class:`TeamSimulationConfig` describes one closed-loop run of
 :class:`~haptic_codegen.runtime.team.simulation.TeamSimulation` (N = 2 or 3 arms, their
-grasps, the box, contacts, gains, periods); :data:`CommandProfile` is the type of its
-command, :func:`hold_still` the zero command, :data:`FAULTS` the fault kinds the run counts
+grasps, the box, contacts, gains, periods, and the backend that computes it: :data:`Backend`,
+one of :data:`BACKENDS`); :data:`CommandProfile` is the type of its command,
+:func:`hold_still` the zero command, :data:`FAULTS` the fault kinds the run counts
 and :class:`SafeStopError` the fault that ends a run in the safe state. All are re-exported
 by :mod:`haptic_codegen.runtime.team.simulation`.
 """
@@ -20,7 +21,7 @@ from typing import Literal
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.generated.native import team
+from haptic_codegen.generated.native import team, team_loop
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.team.arms import ArmConfig, facing_pair
 from haptic_codegen.runtime.team.grasped_object import BoxConfig, ContactConfig, TableConfig
@@ -30,10 +31,15 @@ from haptic_codegen.runtime.team.impedance import (
     ImpedanceGains,
 )
 
-__all__ = ["FAULTS", "CommandProfile", "SafeStopError", "TeamSimulationConfig", "hold_still"]
+__all__ = ["BACKENDS", "FAULTS", "Backend", "CommandProfile", "SafeStopError",
+           "TeamSimulationConfig", "hold_still"]
 
 #: t [s] -> (v_c^d (6,) [m/s | rad/s], v_r^d (6(N-1),)), world components.
 CommandProfile = Callable[[float], tuple[np.ndarray, np.ndarray]]
+#: How a team run is computed (``TeamSimulationConfig.backend``): "generated" (the default,
+#: the fused C closed loop) or "numpy" (the reference).
+Backend = Literal["generated", "numpy"]
+BACKENDS: tuple[Backend, ...] = ("generated", "numpy")
 FAULTS = ("torque_limit", "joint_limit", "object_drop", "pad_slip_ticks", "diverged",
           "joint_encoder_nonfinite", "servo_divergence")
 
@@ -87,17 +93,18 @@ class TeamSimulationConfig:
         max_joint_speed_radps: Joint rate beyond which the servo is diverging [rad/s]: the
             LWR 4+ moves its joints at up to 1.9-3.6 rad/s, a violent 3 m/s command reaches
             6 rad/s, a diverging 1 MHz servo over 1000 rad/s; the run then stops safely.
-        generated_tick: Run the control tick through the generated fused kernel
-            (:mod:`haptic_codegen.runtime.team.generated_loop`, docs/models.md#team-loop)
-            instead of the numpy steps of :meth:`TeamSimulation.tick`, the reference
-            (the ``pd`` servo law only).
-        fused_loop: Run the whole period, control tick and plant (arms, box, pads, table),
-            as one generated call (:mod:`haptic_codegen.runtime.team.fused_loop`): the fast
-            path of the study and the experiments (the ``pd`` servo law only).
-        plant: ``"numpy"``: the object loop of :meth:`TeamSimulation._plant` (the reference);
-            ``"generated"``: the same plant in one C call per period
-            (:class:`~haptic_codegen.runtime.team.generated_plant.GeneratedPlant`,
-            docs/models.md#team-plant).
+        backend: How the run is computed (:data:`BACKENDS`). ``"generated"`` (the
+            default): the control tick (paper T eqs. 11-15, IK, servo) and two plant steps
+            of the arms, box, pads and table as one generated C call a period
+            (``team_loop.n{N}_closed_loop_tick``, :mod:`haptic_codegen.runtime.team.fused_loop`,
+            docs/models.md#team-loop); :func:`~haptic_codegen.runtime.team.simulation.simulate`
+            calls it in a lean loop that keeps the state in the kernel's vector. It runs
+            the ``pd`` servo law, ``plant_step_s = control_period_s / 2`` and N in
+            ``team_loop.ROBOT_COUNTS``; any other configuration is refused with a
+            ConfigurationError that names the field and asks for ``backend="numpy"``.
+            ``"numpy"``: the step-by-step numpy tick and object plant of
+            :class:`~haptic_codegen.runtime.team.simulation.TeamSimulation`, the
+            reference (tests/test_team_regression.py holds its logs), any servo law and step.
     """
 
     duration_s: float
@@ -120,9 +127,7 @@ class TeamSimulationConfig:
     acceleration_compensation: bool = True
     joint_encoder_faults: FaultSchedule | None = None
     max_joint_speed_radps: float = 20.0
-    generated_tick: bool = False
-    fused_loop: bool = False
-    plant: Literal["numpy", "generated"] = "numpy"
+    backend: Backend = "generated"
 
     def __post_init__(self) -> None:
         """Reject a duration, period or step that cannot run, naming the field."""
@@ -136,18 +141,37 @@ class TeamSimulationConfig:
         if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9):
             raise ConfigurationError("plant_step_s", self.plant_step_s,
                                      f"a divisor of the control period {self.control_period_s} s")
-        if self.plant not in ("numpy", "generated"):
-            raise ConfigurationError("plant", self.plant, "'numpy' or 'generated'")
-        laws = sorted({arm.servo.law for arm in self.arms} - {"pd"})
-        if (self.generated_tick or self.fused_loop) and laws:
-            raise ConfigurationError(
-                "arms", laws[0], "the 'pd' servo law for generated_tick / fused_loop (the "
-                "generated tick fuses the PD law; run this law with the numpy tick)")
         if len(self.arms) not in team.ROBOT_COUNTS:
             raise ConfigurationError("arms", len(self.arms),
                                      f"N in {tuple(team.ROBOT_COUNTS)} arms (the generated team "
                                      "functions are exported for these N; add N to "
                                      "modeling/team_export.py for another team)")
+        if self.backend not in BACKENDS:
+            raise ConfigurationError("backend", self.backend, f"one of {BACKENDS}")
+        if self.backend == "generated":
+            self._check_generated()
+
+    def _check_generated(self) -> None:
+        """Refuse what the generated closed loop cannot run, naming the field (backend doc)."""
+        choose = "; choose backend='numpy' (CLI: --backend numpy) for it"
+        robots = tuple(int(n) for n in team_loop.ROBOT_COUNTS)
+        if len(self.arms) not in robots:
+            raise ConfigurationError("arms", len(self.arms),
+                                     f"N in {robots} arms with backend='generated' (the sizes "
+                                     f"of the generated team_loop functions){choose}")
+        for i, arm in enumerate(self.arms):
+            if arm.servo.law != "pd":
+                raise ConfigurationError(
+                    f"arms[{i}].servo.law", arm.servo.law,
+                    f"the 'pd' servo law with backend='generated' (the generated tick fuses the "
+                    f"joint PD, not {arm.servo.law!r}){choose}")
+        substeps = int(team_loop.PLANT_SUBSTEPS[0])
+        step = self.control_period_s / substeps
+        if abs(self.plant_step_s - step) > 1e-12 * step:
+            raise ConfigurationError(
+                "plant_step_s", self.plant_step_s,
+                f"control_period_s / {substeps} = {step:g} s with backend='generated' (the "
+                f"generated closed loop runs {substeps} plant steps a period){choose}")
 
     @property
     def substeps(self) -> int:
