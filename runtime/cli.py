@@ -7,7 +7,8 @@ Subcommands:
         force-feeling, positioning), the settings sweep (sweep) or the estimator's transparency
         study (transparency).
     team EXPERIMENT --out DIR: one experiment of paper T (coop-translation, coop-rotation,
-        relative-approach, pick-and-place).
+        relative-approach, pick-and-place, three-arm-carry), by the generated closed loop
+        (``--backend numpy``: the numpy reference); its summary reports the real-time factor.
     study run --out DIR: the simulated user study (4 groups x subjects x trials).
     codegen --urdf PATH --tip LINK --name NAME --out DIR (or --model module:function): a
         self-contained package DIR/NAME for your own device.

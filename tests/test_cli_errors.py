@@ -71,6 +71,10 @@ INVALID = [
     ([*TEAM, "--place-yaw", "0.3"], "--place-yaw"),
     (["team", "pick-and-place", "--out", "OUT", "--place-yaw", "2"], "--place-yaw"),
     ([*TEAM, "--servo-law", "torque"], "--servo-law"),
+    ([*TEAM, "--backend", "rk4"], "--backend"),
+    # what the default generated backend cannot run asks for --backend numpy
+    ([*TEAM, "--servo-law", "lwr_joint_impedance"], "--backend numpy"),
+    ([*TEAM, "--plant-step", "1e-4"], "--backend numpy"),
     # the team's ranges
     ([*TEAM, "--duration", "1e9"], "--duration"),
     ([*TEAM, "--duration", "0"], "--duration"),

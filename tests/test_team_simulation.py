@@ -344,7 +344,8 @@ def test_bad_home_shape_and_too_large_equilibrium_torque() -> None:
 
 
 # --- experiments and CLI -----------------------------------------------------------------
-def test_cli_writes_summary_logs_and_figures(tmp_path: Path) -> None:
+def test_cli_writes_summary_logs_and_figures(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
     from haptic_codegen.runtime.cli import main
 
     assert main(["team", "coop-rotation", "--out", str(tmp_path), "--duration", "0.3",
@@ -358,6 +359,26 @@ def test_cli_writes_summary_logs_and_figures(tmp_path: Path) -> None:
     assert (tmp_path / "coop_rotation.png").stat().st_size > 0
     log = load(tmp_path / "logs" / "coop_rotation" / "log.npz")
     assert log.units["coop_angular_velocity"] == "rad/s" and log.rows == 300
+    # the default backend and the run's speed, in summary.json and the printed table
+    assert summary["configuration"]["backend"] == "generated"
+    assert metrics["simulated_time_s"] == pytest.approx(1.3)  # 1 s settling + 0.3 s
+    assert metrics["real_time_factor"] == pytest.approx(
+        metrics["simulated_time_s"] / metrics["wall_time_s"])
+    assert "real_time_factor" in capsys.readouterr().out
+
+
+def test_cli_backend_numpy_runs_the_reference(tmp_path: Path) -> None:
+    from haptic_codegen.runtime.cli import main
+
+    generated, reference = tmp_path / "generated", tmp_path / "numpy"
+    for out, backend in ((generated, "generated"), (reference, "numpy")):
+        assert main(["team", "coop-rotation", "--out", str(out), "--duration", "0.1",
+                     "--no-progress", "--backend", backend]) == 0
+    summaries = [json.loads((out / "summary.json").read_text())
+                 for out in (generated, reference)]
+    assert [s["configuration"]["backend"] for s in summaries] == ["generated", "numpy"]
+    a, b = (s["metrics"]["coop_angular_velocity_error_mean_radps"] for s in summaries)
+    assert a == pytest.approx(b, rel=1e-6)
 
 
 def test_cooperative_translation_summary_has_the_paper_keys(tmp_path: Path) -> None:

@@ -5,11 +5,19 @@
     haptic-codegen team relative-approach --out DIR [--duration 4]
     haptic-codegen team pick-and-place --out DIR [--feedback DF] [--place-yaw 0]  (exp. (iv))
     haptic-codegen team three-arm-carry --out DIR [--duration 6.5]   (N = 3 robots)
-    options: --plant-step 5e-4, --servo-bandwidth 12, --torque-noise 0.02,
-             --servo-law pd|lwr_joint_impedance, --no-acceleration-compensation, --no-progress
+    options: --backend generated|numpy, --plant-step 5e-4, --servo-bandwidth 12,
+             --torque-noise 0.02, --servo-law pd|lwr_joint_impedance,
+             --no-acceleration-compensation, --no-progress
+
+``--backend`` chooses how the team is computed (``TeamSimulationConfig.backend``):
+``generated`` (the default) runs the generated closed loop, one C call a control period;
+``numpy`` the numpy reference. The generated loop runs the ``pd`` servo law with the default
+0.5 ms plant step; another ``--servo-law`` or ``--plant-step`` needs ``--backend numpy``
+(refused with the flag named otherwise).
 
 Each writes ``DIR/summary.json`` (metrics with SI units in their names, the paper's numbers,
-the fault counts, the figure names), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
+the run's ``real_time_factor`` (simulated time / wall time), the fault counts, the figure
+names; the backend under ``configuration``), ``DIR/logs/<run>/log.npz`` and ``log.csv`` (the run-log
 format of :mod:`haptic_codegen.runtime.core.log`) and the figures ``DIR/*.png``.
 ``--duration`` is the logged motion of (i) and (ii) and the manipulation phase of (iii) [s].
 Wire it into a parent parser with :func:`add_arguments` (which adds the ``experiment``
@@ -31,7 +39,7 @@ from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team import experiments, pick_and_place, three_arm
 from haptic_codegen.runtime.team.arms import facing_pair
 from haptic_codegen.runtime.team.joint_servo import SERVO_LAWS, ServoConfig
-from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
+from haptic_codegen.runtime.team.simulation import BACKENDS, TeamSimulationConfig
 
 __all__ = ["DEFAULT_DURATIONS_S", "EXPERIMENTS", "add_arguments", "base_config", "main",
            "run_experiment", "write_result"]
@@ -49,8 +57,8 @@ DEFAULT_DURATIONS_S = {"coop-translation": 16.0, "coop-rotation": 6.0, "relative
                        "three-arm-carry": 6.5}
 
 
-#: Longest --duration [s]: the team runs near real time from Python, so an hour of it
-#: takes about an hour; longer runs are refused rather than left to exhaust the memory.
+#: Longest --duration [s]: the numpy reference runs near real time, so an hour of it takes
+#: about an hour; longer runs are refused rather than left to exhaust the memory.
 MAX_DURATION_S = 3600.0
 #: Flags by destination, for messages; and the options each experiment uses.
 FLAGS = {"duration": "--duration", "seed": "--seed", "plant_step": "--plant-step",
@@ -59,9 +67,10 @@ FLAGS = {"duration": "--duration", "seed": "--seed", "plant_step": "--plant-step
          "feedback": "--feedback", "plant_step_s": "--plant-step",
          "bandwidth_hz": "--servo-bandwidth", "torque_noise_std_nm": "--torque-noise",
          "duration_s": "--duration", "place_yaw": "--place-yaw", "place_yaw_rad": "--place-yaw",
-         "servo_law": "--servo-law", "law": "--servo-law"}
+         "servo_law": "--servo-law", "law": "--servo-law", "backend": "--backend",
+         **{f"arms[{i}].servo.law": "--servo-law" for i in range(2)}}
 _COMMON = {"out", "overwrite", "no_progress", "seed", "plant_step", "servo_bandwidth",
-           "torque_noise", "no_acceleration_compensation", "servo_law"}
+           "torque_noise", "no_acceleration_compensation", "servo_law", "backend"}
 APPLICABLE = {"coop-translation": _COMMON | {"duration"}, "coop-rotation": _COMMON | {"duration"},
               "relative-approach": _COMMON | {"duration"},
               "pick-and-place": _COMMON | {"feedback", "place_yaw"},
@@ -82,6 +91,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "sets it): the motion of coop-translation (default 16) and "
                              "coop-rotation (6), the manipulation phase of relative-approach (4), "
                              "three-arm-carry (6.5, at least 6)")
+    parser.add_argument("--backend", choices=BACKENDS, default=defaults.backend,
+                        help="how the team is computed: generated (default; the generated "
+                             "closed loop, one C call a control period, the pd servo law and "
+                             "the 0.5 ms plant step) or numpy (the reference, any servo law "
+                             "and step)")
     parser.add_argument("--seed", type=options.number("", 0, 2**63 - 1, strict=False,
                                                       integer=True),
                         default=defaults.seed, help="seed of the joint-torque noise")
@@ -121,7 +135,8 @@ def base_config(arguments: argparse.Namespace) -> TeamSimulationConfig:
     return TeamSimulationConfig(
         duration_s=1.0, arms=facing_pair(servo), plant_step_s=arguments.plant_step,
         seed=arguments.seed,
-        acceleration_compensation=not arguments.no_acceleration_compensation)
+        acceleration_compensation=not arguments.no_acceleration_compensation,
+        backend=arguments.backend)
 
 
 def run_experiment(name: str, base: TeamSimulationConfig | None = None,
@@ -194,7 +209,7 @@ def main(arguments: argparse.Namespace) -> int:
         "cooperative_gains": asdict(base.cooperative), "relative_gains": asdict(base.relative),
         "pads": asdict(base.pads), "box": asdict(base.box) if base.box else None,
         "acceleration_compensation": base.acceleration_compensation,
-        "place_yaw_rad": arguments.place_yaw}
+        "place_yaw_rad": arguments.place_yaw, "backend": base.backend}
     path = write_result(result, out, configuration)
     print(results.format_summary(result.summary, path))
     return 0

@@ -68,9 +68,14 @@ _PAPER = {"coop_velocity_error_mean_mps": [2.3e-5, 8.0e-5],
 
 
 def _record(result: ExperimentResult, label: str, run: SimulationResult) -> RunLog:
-    """Keep a run's log and fault counts under ``label``; return the log."""
+    """Keep a run's log and fault counts under ``label``, its speed in the summary; return the log.
+
+    The summary gets ``simulated_time_s``, ``wall_time_s`` and ``real_time_factor``
+    (:func:`~haptic_codegen.runtime.team.simulation.timing_metrics`).
+    """
     result.logs[label] = run.log
     result.fault_counts[label] = run.fault_counts
+    result.summary.update(run.timing())
     return run.log
 
 

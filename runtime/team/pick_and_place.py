@@ -115,7 +115,7 @@ def pick_and_place(base: TeamSimulationConfig | None = None, feedback: str = "DF
         "duration_s": float(time[-1]),
         "fingers_connected": run.fingers_connected,
         "stopped_early": run.stopped_early,
-        **run.fault_counts})
+        **run.fault_counts, **run.timing()})
     if place_yaw_rad != 0.0:
         box_yaw = float(log["box_yaw"][-1] - log["box_yaw"][0])
         window = (time >= lift) & (time <= placed) if math.isfinite(lift) else time < 0.0

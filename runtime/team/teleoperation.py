@@ -30,6 +30,7 @@ from t = 0.
 from __future__ import annotations
 
 import math
+import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -58,6 +59,7 @@ from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,
     TeamSimulationConfig,
+    timing_metrics,
 )
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
 from haptic_codegen.runtime.team.thimble_device import ThimbleDevice
@@ -163,6 +165,8 @@ class LoopResult:
         fingers_connected: The operator's aperture reached its minimum while closing.
         goal_grip_n: The operator's goal grip F_goal [N].
         stopped_early: The team simulation diverged (a non-finite state).
+        simulated_s: Simulated time [s] (the team's settling included).
+        wall_time_s: Wall time of :func:`run_loop` [s] (set-up included).
     """
 
     log: RunLog
@@ -171,6 +175,12 @@ class LoopResult:
     fingers_connected: bool
     goal_grip_n: float
     stopped_early: bool
+    simulated_s: float = 0.0
+    wall_time_s: float = 0.0
+
+    def timing(self) -> dict[str, float]:
+        """The run's speed as summary metrics (:func:`~.simulation.timing_metrics`)."""
+        return timing_metrics(self.simulated_s, self.wall_time_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -378,6 +388,7 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
     Returns:
         The log, the phase times and the fault counts.
     """
+    started = _time.perf_counter()
     loop = Teleoperation(config)
     loop.settle()
     period, ticks = loop.period, round(config.max_duration_s / loop.period)
@@ -414,6 +425,7 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
         if progress is not None and row % 1000 == 0:
             progress(row, ticks)
     log.truncate(end_row)
+    simulated_s = loop.team.config.settle_s + end_row * period
     operator = loop.operator
     log.metadata.update({"experiment": "pick-and-place", "feedback": config.feedback.name,
                          "trial": config.trial, "seed": config.seed,
@@ -421,4 +433,4 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
                          "goal_grip_n": operator.goal_grip_n})
     return LoopResult(log, {phase.name: t for phase, t in operator.phase_times.items()},
                       loop.fault_counts(), operator.fingers_connected, operator.goal_grip_n,
-                      stopped_early)
+                      stopped_early, simulated_s, _time.perf_counter() - started)

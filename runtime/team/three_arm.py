@@ -129,6 +129,7 @@ def three_arm_carry(base: TeamSimulationConfig | None = None, duration_s: float 
     run = simulate(config, progress=progress)
     result = ExperimentResult("three-arm-carry")
     log = result.record("three_arm_carry", run)
+    result.summary.update(run.timing())
     limits = lwr4.POSITION_LIMITS
     joints = log["joint_positions"].reshape(len(log["time"]), 3, 7)
     margin = np.degrees(np.min(limits - np.abs(joints), axis=(0, 2)))
