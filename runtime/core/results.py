@@ -9,6 +9,7 @@ run-log format of :mod:`~haptic_codegen.runtime.core.log`) and the PNG figures.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +19,8 @@ import numpy as np
 
 from haptic_codegen.runtime.core.log import RunLog
 
-__all__ = ["ExperimentResult", "RecordedRun", "format_summary", "json_default", "write_result"]
+__all__ = ["ExperimentResult", "RecordedRun", "format_summary", "json_default", "timing_metrics",
+           "write_result"]
 
 
 class RecordedRun(Protocol):
@@ -49,6 +51,22 @@ class ExperimentResult:
         self.logs[label] = run.log
         self.fault_counts[label] = dict(run.fault_counts)
         return run.log
+
+
+def timing_metrics(simulated_s: float, wall_time_s: float) -> dict[str, float]:
+    """A run's speed as summary metrics: simulated and wall time, their ratio.
+
+    Args:
+        simulated_s: Simulated time of the run [s] (settling included).
+        wall_time_s: Wall time it took [s].
+
+    Returns:
+        ``simulated_time_s`` [s], ``wall_time_s`` [s] and ``real_time_factor`` [1] (simulated
+        time / wall time; inf for a zero wall time).
+    """
+    factor = simulated_s / wall_time_s if wall_time_s > 0.0 else math.inf
+    return {"simulated_time_s": simulated_s, "wall_time_s": wall_time_s,
+            "real_time_factor": factor}
 
 
 def json_default(value: object) -> object:

@@ -71,7 +71,7 @@ def _record(result: ExperimentResult, label: str, run: SimulationResult) -> RunL
     """Keep a run's log and fault counts under ``label``, its speed in the summary; return the log.
 
     The summary gets ``simulated_time_s``, ``wall_time_s`` and ``real_time_factor``
-    (:func:`~haptic_codegen.runtime.team.simulation.timing_metrics`).
+    (:func:`~haptic_codegen.runtime.core.results.timing_metrics`).
     """
     result.logs[label] = run.log
     result.fault_counts[label] = run.fault_counts

@@ -11,10 +11,13 @@ over the period. It is the same graph as the numpy object loop of
 :class:`~haptic_codegen.runtime.team.arm_plant.ArmPlant`), which stays the reference: the tests
 compare the two per step and over 2 s of closed loop.
 
-The state lives in the runtime's objects (the joint vectors of the simulation, the box's
+The state lives in the runtime's objects (the joint vectors of a simulation, the box's
 pose, twist, anchors and drop counter); :meth:`GeneratedPlant.advance` packs them into the
-generated state vector (layout ``TEAM_PLANT_N{N}_STATE``), calls the step and writes them back,
-so the rest of the simulation is unchanged whichever plant runs.
+generated state vector (layout ``TEAM_PLANT_N{N}_STATE``), calls the step and writes them
+back: the per-step comparison with the object loop (tests/test_team_plant.py) and
+bench/team_plant.py run it so. The simulation's ``backend="generated"`` runs the same plant
+inside the fused period (:mod:`haptic_codegen.runtime.team.fused_loop`), whose plant
+parameters are :func:`plant_parameters`.
 """
 
 from __future__ import annotations

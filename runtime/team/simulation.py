@@ -22,6 +22,12 @@ with the
    M qddot + c + g = tau + J^T h_contact coupled to the box (:class:`GraspedObject`), the
    contact wrenches evaluated at the start of each step.
 
+Backend (``TeamSimulationConfig.backend``): the steps above are the numpy reference
+(``"numpy"``); the default ``"generated"`` runs steps 1-6 as one generated C call a period
+(``team_loop.n{N}_closed_loop_tick``, :mod:`haptic_codegen.runtime.team.fused_loop`), the
+same operations to 1e-9 (tests/test_team_loop.py), for the configurations it supports (the
+config refuses the others, naming the field).
+
 The team has N = 2 or 3 robots (the generated ``n2_*`` and ``n3_*`` team functions, the
 grasp of each arm in its :class:`ArmConfig`: :func:`facing_pair` by default,
 :func:`~haptic_codegen.runtime.team.arms.carrying_trio` for three); the arms, the box and the
@@ -39,7 +45,6 @@ checks the energy of a free arm and the step-size convergence.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -56,6 +61,7 @@ from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.faults import SampleStream
 from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.core.results import timing_metrics
 from haptic_codegen.runtime.team.arms import Arm, pad_rotation
 from haptic_codegen.runtime.team.fused_loop import FusedLoop
 from haptic_codegen.runtime.team.grasped_object import (
@@ -81,8 +87,7 @@ from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
 from haptic_codegen.runtime.team.tick_result import TickResult
 
 __all__ = ["BACKENDS", "Backend", "CommandProfile", "SafeStopError", "SimulationResult",
-           "TeamSimulation", "TeamSimulationConfig", "hold_still", "real_time_factor", "simulate",
-           "timing_metrics"]
+           "TeamSimulation", "TeamSimulationConfig", "hold_still", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -109,26 +114,14 @@ class SimulationResult:
     @property
     def real_time_factor(self) -> float:
         """Simulated time (settling included) per wall time of the run [1]."""
-        return real_time_factor(self.simulated_s, self.wall_time_s)
+        return float(self.timing()["real_time_factor"])
 
     def timing(self) -> dict[str, float]:
-        """The run's speed as summary metrics (:func:`timing_metrics`)."""
+        """``simulated_time_s`` [s], ``wall_time_s`` [s], ``real_time_factor`` [1].
+
+        As :func:`~haptic_codegen.runtime.core.results.timing_metrics` returns them.
+        """
         return timing_metrics(self.simulated_s, self.wall_time_s)
-
-
-def real_time_factor(simulated_s: float, wall_time_s: float) -> float:
-    """Simulated time per wall time [1] (inf for a zero wall time)."""
-    return simulated_s / wall_time_s if wall_time_s > 0.0 else math.inf
-
-
-def timing_metrics(simulated_s: float, wall_time_s: float) -> dict[str, float]:
-    """``simulated_time_s`` [s], ``wall_time_s`` [s] and ``real_time_factor`` [1] of a run.
-
-    The team experiments put these into their summaries (summary.json and the metrics
-    table); the factor is the simulated time (settling included) over the wall time.
-    """
-    return {"simulated_time_s": simulated_s, "wall_time_s": wall_time_s,
-            "real_time_factor": real_time_factor(simulated_s, wall_time_s)}
 
 
 class _TeamFunctions:
@@ -143,7 +136,15 @@ class _TeamFunctions:
 
 
 class TeamSimulation:
-    """The state of a run and its control tick (module docstring)."""
+    """The state of a run and its control tick (module docstring).
+
+    Args:
+        config: The run; ``config.backend`` chooses the tick (:meth:`tick`).
+
+    Attributes:
+        fused: The generated closed loop of ``backend="generated"`` (it holds the
+            controller state during the run), or None for the numpy tick.
+    """
 
     def __init__(self, config: TeamSimulationConfig) -> None:
         """Place the box, solve the arms' initial IK and initialise the impedances."""
@@ -236,14 +237,19 @@ class TeamSimulation:
         return tuple(position - centre for position in positions)
 
     def tick(self, time: float) -> TickResult:
-        """One control period at ``time`` [s] (module docstring).
+        """One control period at ``time`` [s] (module docstring), by ``config.backend``.
+
+        With ``backend="generated"`` one call of the fused kernel
+        (:meth:`~haptic_codegen.runtime.team.fused_loop.FusedLoop.tick`, the objects' joint
+        and box state written back); with ``"numpy"`` the steps of the module docstring.
 
         Returns:
-            What the tick computed (the estimated and subtask wrenches, the measured,
-            desired and reference subtask twists, the grip, the contacts, the joint state
-            after the period and the fault counts).
+            What the tick computed (the estimated and subtask wrenches (paper T eq. 14), the
+            measured, desired and reference subtask twists (paper T eqs. 11, 15), the grip,
+            the contacts, the joint state after the period and the fault counts).
 
         Raises:
+            SafeStopError: a non-finite measured joint angle or a diverging servo.
             NonFiniteInputError, DomainError, numpy.linalg.LinAlgError: the state diverged.
         """
         if self.fused is not None:

@@ -39,6 +39,7 @@ import numpy as np
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.core.results import timing_metrics
 from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
 from haptic_codegen.runtime.team.command_mapping import CommandMapping, CommandMappingConfig
 from haptic_codegen.runtime.team.feedback_mapping import (
@@ -59,7 +60,6 @@ from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,
     TeamSimulationConfig,
-    timing_metrics,
 )
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
 from haptic_codegen.runtime.team.thimble_device import ThimbleDevice
@@ -179,7 +179,10 @@ class LoopResult:
     wall_time_s: float = 0.0
 
     def timing(self) -> dict[str, float]:
-        """The run's speed as summary metrics (:func:`~.simulation.timing_metrics`)."""
+        """``simulated_time_s`` [s], ``wall_time_s`` [s], ``real_time_factor`` [1].
+
+        As :func:`~haptic_codegen.runtime.core.results.timing_metrics` returns them.
+        """
         return timing_metrics(self.simulated_s, self.wall_time_s)
 
 
