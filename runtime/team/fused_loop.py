@@ -29,6 +29,7 @@ tests compare the two to 1e-9.
 from __future__ import annotations
 
 from collections.abc import Callable
+from itertools import pairwise
 from types import MappingProxyType
 from typing import TYPE_CHECKING
 
@@ -208,8 +209,10 @@ class FusedLoop:
         noise = simulation.rng.normal(0.0, 1.0, (total, n * JOINTS))
         profile = simulation.config.command
         moving = profile is not hold_still
-        # every completed period's commands and kernel outputs, settling included
-        buffers: list[np.ndarray] = []
+        # every completed period's [v_c^d, v_r^d, next_state, contact, recorded] as one row,
+        # settling included (the kernel's max_joint_speed is checked, not kept)
+        rows = np.empty(0)
+        widths: list[int] = []
         stop: str | None = None
         for k in range(total):
             time = (k - settle) * period
@@ -223,19 +226,20 @@ class FusedLoop:
                     command = simulation._desired(time)
                 else:
                     command = profile(time)
-                outputs = (*command, *self._call(command, noise[k]))
+                state, speed, *outputs = self._call(command, noise[k])
             except SafeStopError as fault:
                 stop = fault.kind
             except (NonFiniteInputError, DomainError):
                 stop = "diverged"
             if stop is not None:
                 break
-            if not buffers:
-                buffers = [np.empty((total, np.size(value))) for value in outputs]
-            for buffer, value in zip(buffers, outputs, strict=True):
-                buffer[k] = value
-            self.state = outputs[2]
-            if not float(outputs[3]) <= limit:  # NaN included; the period's faults count
+            parts = (*command, state, *outputs)
+            if not widths:
+                widths = [np.size(part) for part in parts]
+                rows = np.empty((total, sum(widths)))
+            np.concatenate(parts, out=rows[k])
+            self.state = state
+            if not float(speed) <= limit:  # NaN included; the period's faults count
                 stop = "servo_divergence"
                 break
             if progress is not None and k % 1000 == 0:
@@ -244,10 +248,12 @@ class FusedLoop:
         logged = max(k - settle, 0) if stop is not None else ticks
         if stop is not None:
             log.truncate(logged)
-        if buffers:
+        if widths:
             completed = k + 1 if stop == "servo_divergence" else (k if stop else total)
-            self._fill(log, [buffer[:completed] for buffer in buffers], settle, logged,
-                       simulation.counts, simulation.box is not None)
+            edges = np.cumsum([0, *widths])
+            columns = [rows[:completed, start:end] for start, end in pairwise(edges)]
+            self._fill(log, columns, settle, logged, simulation.counts,
+                       simulation.box is not None)
         return log, stop, k if stop is not None else total
 
     def _fill(self, log: RunLog, columns: list[np.ndarray], settle: int, logged: int,
@@ -256,16 +262,16 @@ class FusedLoop:
 
         Args:
             log: The team log, ``logged`` rows.
-            columns: v_c^d, v_r^d and the kernel's outputs (next_state, max_joint_speed,
-                contact, :data:`_RECORDED`) of every completed period, settling included,
-                each (periods, width).
+            columns: v_c^d, v_r^d and the kernel's outputs but max_joint_speed
+                (next_state, contact, :data:`_RECORDED`) of every completed period,
+                settling included, each (periods, width).
             settle: The unlogged periods at the start of ``columns``.
             logged: The periods after them that the log keeps (as ``record_tick`` would).
             counts: The run's fault counts, updated.
             box: The run has a box (contact columns and drop and slip counts).
         """
         n, parts = self.robots, self._slices
-        states, contact, clipped = columns[2], columns[4], columns[-1]
+        states, contact, clipped = columns[2], columns[3], columns[-1]
         joint_limits = np.cumsum(clipped[:, :n].sum(axis=1)) + counts["joint_limit"]
         torque_limits = np.cumsum(clipped[:, n:].sum(axis=1)) + counts["torque_limit"]
         drops = (states[:, parts["drops"].start] if box
@@ -280,7 +286,7 @@ class FusedLoop:
         part = slice(settle, settle + logged)
         count = logged
         columns = [column[part] for column in columns]
-        states, contact = columns[2], columns[4]
+        states, contact = columns[2], columns[3]
 
         def put(name: str, values: np.ndarray) -> None:
             column = log[name]
@@ -292,7 +298,7 @@ class FusedLoop:
         def rotations(values: np.ndarray) -> np.ndarray:
             return values.reshape(count, -1, 6)[:, :, 3:].reshape(count, -1)
 
-        recorded = dict(zip(_RECORDED, columns[5:], strict=True))
+        recorded = dict(zip(_RECORDED, columns[4:], strict=True))
         measured = recorded["subtask_twist"]
         put("time", np.arange(count) * self.period)
         for suffix, (coop, rel) in (

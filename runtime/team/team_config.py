@@ -130,7 +130,12 @@ class TeamSimulationConfig:
     backend: Backend = "generated"
 
     def __post_init__(self) -> None:
-        """Reject a duration, period or step that cannot run, naming the field."""
+        """Reject a duration, period, step, team size or backend that cannot run, naming the field.
+
+        Raises:
+            ConfigurationError: the field, its value and what it accepts; for what the
+                generated backend cannot run, the message asks for ``backend="numpy"``.
+        """
         if not (math.isfinite(self.duration_s) and self.duration_s > 0.0):
             raise ConfigurationError("duration_s", self.duration_s, "a finite time > 0 s")
         if not (math.isfinite(self.settle_s) and self.settle_s >= 0.0):
