@@ -30,8 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from itertools import pairwise
-from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -40,6 +39,7 @@ from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.exceptions import DomainError, InputShapeError, NonFiniteInputError
 from haptic_codegen.generated.native import team_loop, team_plant
 from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.faults import SampleStream
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.generated_loop import (
     JOINTS,
@@ -50,12 +50,9 @@ from haptic_codegen.runtime.team.generated_loop import (
 )
 from haptic_codegen.runtime.team.generated_plant import plant_parameters
 from haptic_codegen.runtime.team.grasped_object import ContactReport
-from haptic_codegen.runtime.team.team_config import SafeStopError, hold_still
+from haptic_codegen.runtime.team.team_config import SafeStopError, TeamSimulationConfig, hold_still
 from haptic_codegen.runtime.team.team_log import new_team_log
-from haptic_codegen.runtime.team.tick_result import TickResult
-
-if TYPE_CHECKING:
-    from haptic_codegen.runtime.team.simulation import TeamSimulation
+from haptic_codegen.runtime.team.tick_result import TickResult, fused_tick_result
 
 __all__ = ["FusedLoop", "plant_state", "scan_closed_loop", "step_closed_loop"]
 
@@ -63,6 +60,26 @@ __all__ = ["FusedLoop", "plant_state", "scan_closed_loop", "step_closed_loop"]
 _RECORDED = ("subtask_twist", "flange_wrenches", "cooperative_wrench", "relative_wrench",
              "reference_cooperative", "reference_relative", "flange_offsets", "grip_forces",
              "reference_relative_twist", "cooperative_reference_relative_twist", "clipped")
+
+
+class Simulation(TeamState, Protocol):
+    """What the fused loop reads and writes of a ``TeamSimulation`` (besides :class:`TeamState`).
+
+    A protocol, so that this module does not import the simulation that imports it.
+    """
+
+    config: TeamSimulationConfig
+    rng: np.random.Generator
+    _encoders: SampleStream[np.ndarray] | None
+    _zero_command: tuple[np.ndarray, np.ndarray]
+
+    def _desired(self, time: float) -> tuple[np.ndarray, np.ndarray]:
+        """v_c^d, v_r^d of the tick at ``time`` [s] (zero before t = 0)."""
+        ...
+
+    def _check_joint_encoders(self, time: float) -> None:
+        """Raise SafeStopError on a non-finite measured joint angle of arm 1."""
+        ...
 
 
 def _plant_layouts(robots: int) -> tuple[Layout, Layout]:
@@ -136,7 +153,7 @@ class FusedLoop:
             counts["object_drop"] = int(self.state[self._slices["drops"].start])
             counts["pad_slip_ticks"] += int(contact[-1] != 0.0)
 
-    def tick(self, simulation: TeamSimulation, time: float) -> TickResult:
+    def tick(self, simulation: Simulation, time: float) -> TickResult:
         """One period of ``simulation`` at ``time`` [s] (:meth:`TeamSimulation.tick`).
 
         The joint angles, rates and torques, the box's pose, velocities, anchors and drops
@@ -179,9 +196,11 @@ class FusedLoop:
                                    float(contact[2 * n]), box._falling)
         if not float(speed) <= simulation.config.max_joint_speed_radps:  # NaN included
             raise SafeStopError("servo_divergence")
-        return _tick_result(simulation, time, command, torques, recorded, report)
+        moved = (box.position, box.velocity) if box is not None else None
+        return fused_tick_result(time, command, torques, recorded, report, moved,
+                                 np.concatenate(simulation.q), simulation.counts)
 
-    def run(self, simulation: TeamSimulation, settle: int, ticks: int,
+    def run(self, simulation: Simulation, settle: int, ticks: int,
             progress: Callable[[int, int], None] | None = None
             ) -> tuple[RunLog, str | None, int]:
         """``settle`` unlogged and ``ticks`` logged periods from :attr:`state` (module docstring).
@@ -330,50 +349,6 @@ class FusedLoop:
         put("torque_limit_count", torque_limits[part])
         put("joint_limit_count", joint_limits[part])
         put("object_drop_count", drops[part])
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    """A kernel's fresh output made read-only (no other reference to it is kept)."""
-    array.flags.writeable = False
-    return array
-
-
-def _tick_result(simulation: TeamSimulation, time: float, command: tuple[np.ndarray, np.ndarray],
-                 torques: np.ndarray, recorded: list[np.ndarray],
-                 report: ContactReport | None) -> TickResult:
-    """The TickResult of one fused period (fields as the numpy tick's, for N = 2 and 3).
-
-    Args:
-        simulation: Its box and fault counts after the period are read.
-        time: Time of the tick [s].
-        command: v_c^d (6,), v_r^d (6(N-1),) [m/s | rad/s], world.
-        torques: Torques held over the next period, (7N,) [N m].
-        recorded: The kernel's outputs after ``contact`` (:data:`_RECORDED`).
-        report: The contacts of the last plant step, or None (no box).
-    """
-    (v_s, h_hat, h_c, h_r, v_c_ref, v_r_ref, offsets, grips, reference_relative,
-     cooperative_relative, _) = recorded
-    robots = len(simulation.arms)
-    box = simulation.box if report is not None else None
-    translations = (reference_relative[:3] if robots == 2
-                    else reference_relative.reshape(-1, 6)[:, :3].ravel())
-    grips = np.ravel(grips)
-    return TickResult(
-        time_s=time, subtask_twist=_frozen(v_s),
-        desired_cooperative=snapshot(command[0]), desired_relative=snapshot(command[1]),
-        reference_cooperative=_frozen(v_c_ref), reference_relative=_frozen(v_r_ref),
-        flange_wrenches=_frozen(h_hat), cooperative_wrench=_frozen(h_c),
-        relative_wrench=_frozen(h_r), flange_offset=_frozen(offsets[:3]),
-        grip_force_n=float(grips[0]),
-        reference_relative_velocity=snapshot(translations),
-        cooperative_reference_relative_twist=_frozen(cooperative_relative),
-        contact=report,
-        box_position=snapshot(box.position) if box is not None else None,
-        box_velocity=snapshot(box.velocity) if box is not None else None,
-        joint_positions=snapshot(np.concatenate(simulation.q)),
-        joint_torques=_frozen(torques),
-        fault_counts=MappingProxyType(dict(simulation.counts)),
-        pair_grip_forces_n=None if robots == 2 else snapshot(grips))
 
 
 def _loop_inputs(simulation: TeamState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -2,7 +2,8 @@
 
 See docs/models.md#team.
 
-The tick (:mod:`haptic_codegen.runtime.team.simulation`) returns a :class:`TickResult`; the
+The tick (:mod:`haptic_codegen.runtime.team.simulation`) returns a :class:`TickResult`
+(:func:`fused_tick_result` builds it from the generated kernel's outputs); the
 team's log (:func:`haptic_codegen.runtime.team.team_log.record_tick`) records it and the
 teleoperation loop's feedback step reads its wrenches from it, never from the log. Every
 array is a read-only snapshot taken during the tick (world components; shapes given for
@@ -13,14 +14,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
+from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.team.grasped_object import ContactReport
 
-__all__ = ["TickResult"]
-
-
+__all__ = ["TickResult", "fused_tick_result"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,3 +85,53 @@ class TickResult:
     def subtask_wrench(self) -> np.ndarray:
         """[h_c; h_r], (12,) [N | N m] (paper T eq. 14)."""
         return np.concatenate([self.cooperative_wrench, self.relative_wrench])
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    """A kernel's fresh output made read-only (no other reference to it is kept)."""
+    array.flags.writeable = False
+    return array
+
+
+def fused_tick_result(time: float, command: tuple[np.ndarray, np.ndarray], torques: np.ndarray,
+                      recorded: list[np.ndarray], report: ContactReport | None,
+                      box: tuple[np.ndarray, np.ndarray] | None, joint_positions: np.ndarray,
+                      counts: Mapping[str, int]) -> TickResult:
+    """The TickResult of one generated period (``team_loop.n{N}_closed_loop_tick``).
+
+    The fields are the numpy tick's, for N = 2 and 3 (``pair_grip_forces_n`` and every
+    pair's rows of ``reference_relative_velocity`` for N = 3).
+
+    Args:
+        time: Time of the tick [s].
+        command: v_c^d (6,), v_r^d (6(N-1),) [m/s | rad/s], world.
+        torques: Torques held over the next period, (7N,) [N m].
+        recorded: The kernel's outputs after ``contact``, in port order: v_s (paper T
+            eq. 11), h_hat, h_c, h_r (eq. 14), v_c,ref, v_r,ref (eq. 15), the flange
+            offsets, the pair grips, J_sr v_ref, J_sr P_sc v_c,ref, the clipping flags.
+        report: The contacts of the last plant step, or None (no box).
+        box: The box's position (3,) [m] and velocity (3,) [m/s] after the period, or None.
+        joint_positions: [q_1; ...; q_N] after the period, (7N,) [rad].
+        counts: The run's fault counts after the period.
+    """
+    (v_s, h_hat, h_c, h_r, v_c_ref, v_r_ref, offsets, grips, reference_relative,
+     cooperative_relative, _) = recorded
+    robots = len(torques) // 7
+    translations = (reference_relative[:3] if robots == 2
+                    else reference_relative.reshape(-1, 6)[:, :3].ravel())
+    grips = np.ravel(grips)
+    return TickResult(
+        time_s=time, subtask_twist=_frozen(v_s),
+        desired_cooperative=snapshot(command[0]), desired_relative=snapshot(command[1]),
+        reference_cooperative=_frozen(v_c_ref), reference_relative=_frozen(v_r_ref),
+        flange_wrenches=_frozen(h_hat), cooperative_wrench=_frozen(h_c),
+        relative_wrench=_frozen(h_r), flange_offset=_frozen(offsets[:3]),
+        grip_force_n=float(grips[0]),
+        reference_relative_velocity=snapshot(translations),
+        cooperative_reference_relative_twist=_frozen(cooperative_relative),
+        contact=report,
+        box_position=snapshot(box[0]) if box is not None else None,
+        box_velocity=snapshot(box[1]) if box is not None else None,
+        joint_positions=snapshot(joint_positions), joint_torques=_frozen(torques),
+        fault_counts=MappingProxyType(dict(counts)),
+        pair_grip_forces_n=None if robots == 2 else snapshot(grips))
