@@ -84,7 +84,7 @@ def measure(ticks: int = 400) -> list[dict[str, object]]:
     controller, plant_times = [], []
     generated = _generated(ticks)
     for k in range(ticks):
-        simulation._plant = lambda *args: None  # type: ignore[method-assign,assignment]
+        simulation._plant = lambda *args: None  # type: ignore[method-assign]
         start = time.perf_counter()
         simulation.tick(k * 1e-3)
         controller.append(time.perf_counter() - start)
