@@ -68,10 +68,13 @@ class Simulation(TeamState, Protocol):
     A protocol, so that this module does not import the simulation that imports it.
     """
 
-    config: TeamSimulationConfig
     rng: np.random.Generator
     _encoders: SampleStream[np.ndarray] | None
     _zero_command: tuple[np.ndarray, np.ndarray]
+
+    @property
+    def config(self) -> TeamSimulationConfig:
+        """The run's configuration (read only, as in :class:`TeamState`)."""
 
     def _desired(self, time: float) -> tuple[np.ndarray, np.ndarray]:
         """v_c^d, v_r^d of the tick at ``time`` [s] (zero before t = 0)."""
