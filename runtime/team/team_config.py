@@ -147,8 +147,9 @@ class TeamSimulationConfig:
             raise ConfigurationError("plant_step_s", self.plant_step_s,
                                      f"a divisor of the control period {self.control_period_s} s")
         if len(self.arms) not in team.ROBOT_COUNTS:
+            counts = tuple(int(n) for n in team.ROBOT_COUNTS)
             raise ConfigurationError("arms", len(self.arms),
-                                     f"N in {tuple(team.ROBOT_COUNTS)} arms (the generated team "
+                                     f"N in {counts} arms (the generated team "
                                      "functions are exported for these N; add N to "
                                      "modeling/team_export.py for another team)")
         if self.backend not in BACKENDS:
