@@ -99,7 +99,8 @@ def held_box_run(box_mass_kg: float = 1.0) -> dict[str, np.ndarray]:
 
     config = TeamSimulationConfig(duration_s=0.3, command=_team_command,
                                   box_position_m=(0.0, 0.0, 0.305), pad_gap_m=-24.0 / 2.0e4,
-                                  grip_force_n=24.0, held=True, settle_s=0.05, seed=3)
+                                  grip_force_n=24.0, held=True, settle_s=0.05, seed=3,
+                                  backend="numpy")
     config = replace(config, box=BoxConfig(mass_kg=box_mass_kg))
     log = simulate(config).log
     return {name: np.asarray(log[name]) for name in log.names()}
@@ -112,10 +113,15 @@ PICK_AND_PLACE_COLUMNS = ("coop_velocity", "coop_velocity_desired",
 
 
 def pick_and_place_run() -> dict[str, np.ndarray]:
-    """Experiment (iv) of paper T with DF feedback, the default two-arm team, every 10th row."""
-    from haptic_codegen.runtime.team.pick_and_place import pick_and_place
+    """Experiment (iv) of paper T with DF feedback, the default two-arm team, every 10th row.
 
-    log = pick_and_place(feedback="DF").logs["pick_and_place"]
+    The numpy reference backend (``backend="numpy"``, chosen explicitly).
+    """
+    from haptic_codegen.runtime.team.pick_and_place import pick_and_place
+    from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
+
+    base = TeamSimulationConfig(duration_s=1.0, backend="numpy")
+    log = pick_and_place(base, feedback="DF").logs["pick_and_place"]
     stored = {name: np.asarray(log[name])[::10] for name in PICK_AND_PLACE_COLUMNS}
     stored["rows"] = np.asarray(len(log["time"]))
     return stored

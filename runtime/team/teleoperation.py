@@ -30,6 +30,7 @@ from t = 0.
 from __future__ import annotations
 
 import math
+import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -38,6 +39,7 @@ import numpy as np
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.core.results import timing_metrics
 from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
 from haptic_codegen.runtime.team.command_mapping import CommandMapping, CommandMappingConfig
 from haptic_codegen.runtime.team.feedback_mapping import (
@@ -163,6 +165,8 @@ class LoopResult:
         fingers_connected: The operator's aperture reached its minimum while closing.
         goal_grip_n: The operator's goal grip F_goal [N].
         stopped_early: The team simulation diverged (a non-finite state).
+        simulated_s: Simulated time [s] (the team's settling included).
+        wall_time_s: Wall time of :func:`run_loop` [s] (set-up included).
     """
 
     log: RunLog
@@ -171,6 +175,15 @@ class LoopResult:
     fingers_connected: bool
     goal_grip_n: float
     stopped_early: bool
+    simulated_s: float = 0.0
+    wall_time_s: float = 0.0
+
+    def timing(self) -> dict[str, float]:
+        """``simulated_time_s`` [s], ``wall_time_s`` [s], ``real_time_factor`` [1].
+
+        As :func:`~haptic_codegen.runtime.core.results.timing_metrics` returns them.
+        """
+        return timing_metrics(self.simulated_s, self.wall_time_s)
 
 
 @dataclass(frozen=True, eq=False)
@@ -378,6 +391,7 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
     Returns:
         The log, the phase times and the fault counts.
     """
+    started = _time.perf_counter()
     loop = Teleoperation(config)
     loop.settle()
     period, ticks = loop.period, round(config.max_duration_s / loop.period)
@@ -414,6 +428,7 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
         if progress is not None and row % 1000 == 0:
             progress(row, ticks)
     log.truncate(end_row)
+    simulated_s = loop.team.config.settle_s + end_row * period
     operator = loop.operator
     log.metadata.update({"experiment": "pick-and-place", "feedback": config.feedback.name,
                          "trial": config.trial, "seed": config.seed,
@@ -421,4 +436,4 @@ def run_loop(config: LoopConfig, progress: Progress = None) -> LoopResult:
                          "goal_grip_n": operator.goal_grip_n})
     return LoopResult(log, {phase.name: t for phase, t in operator.phase_times.items()},
                       loop.fault_counts(), operator.fingers_connected, operator.goal_grip_n,
-                      stopped_early)
+                      stopped_early, simulated_s, _time.perf_counter() - started)
