@@ -1,6 +1,6 @@
 """Symbolic derivations in CasADi SX and the code-generation choke point.
 
-``haptic_codegen.modeling.lagrange`` (the Euler-Lagrange toolkit),
+``haptic_codegen.modeling.mechanics.lagrange`` (the Euler-Lagrange toolkit),
 ``haptic_codegen.modeling.pantograph`` (the Pantograph
 model), ``haptic_codegen.modeling.registry`` (every exported function),
 ``haptic_codegen.modeling.codegen`` (the emitters),

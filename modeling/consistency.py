@@ -34,8 +34,8 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling.devices import DeviceModel, device_from_tree
-from haptic_codegen.modeling.lagrange import christoffel_coriolis, time_derivative
-from haptic_codegen.modeling.rigid_body import Body, RigidBodyTree, TipFrame
+from haptic_codegen.modeling.mechanics.lagrange import christoffel_coriolis, time_derivative
+from haptic_codegen.modeling.mechanics.rigid_body import Body, RigidBodyTree, TipFrame
 
 __all__ = ["BUILT_IN", "CheckResult", "check_device", "device_from_manifest", "load_package"]
 

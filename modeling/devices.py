@@ -4,11 +4,11 @@ A :class:`DeviceModel` is what every generated device package exports, from one 
 
 * :func:`device_from_urdf`: a URDF file (Pinocchio's parser, our RNEA/CRBA on SX);
 * :func:`device_from_dh`: a standard Denavit-Hartenberg table of a revolute arm;
-* :func:`device_from_tree`: a :class:`~haptic_codegen.modeling.rigid_body.RigidBodyTree`
+* :func:`device_from_tree`: a :class:`~haptic_codegen.modeling.mechanics.rigid_body.RigidBodyTree`
   written by hand (revolute and prismatic joints, any axes and origins);
 * :func:`device_from_lagrangian`: kinetic and potential energy in generalised coordinates
   and the tip pose, through the Euler-Lagrange toolkit (closed chains reduced with
-  :func:`haptic_codegen.modeling.lagrange.reduce_closed_chain` come in this way).
+  :func:`haptic_codegen.modeling.mechanics.lagrange.reduce_closed_chain` come in this way).
 
 Every model has the same quantities, in SI units, gravity along the root z axis: the tip pose
 T(q) (4, 4); its geometric Jacobian J(q) (6, n), rows [linear; angular], world-aligned at the
@@ -28,10 +28,9 @@ import casadi as ca
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.lagrange import joint_space_model
-from haptic_codegen.modeling.linalg import spd_inverse, spd_solve
-from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, exported
-from haptic_codegen.modeling.rigid_body import (
+from haptic_codegen.modeling.mechanics.lagrange import joint_space_model
+from haptic_codegen.modeling.mechanics.linalg import spd_inverse, spd_solve
+from haptic_codegen.modeling.mechanics.rigid_body import (
     RigidBodyTree,
     TipFrame,
     crba,
@@ -40,6 +39,7 @@ from haptic_codegen.modeling.rigid_body import (
     rnea,
     tree_from_dh,
 )
+from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, exported
 from haptic_codegen.modeling.urdf import MimicPolicy, read_urdf
 
 __all__ = [
@@ -174,7 +174,7 @@ def device_from_dh(name: str, a: Sequence[float], d: Sequence[float], alpha: Seq
         d: Link offsets d_i, (n,) [m].
         alpha: Link twists alpha_i, (n,) [rad].
         inertial: (10 n,) per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz] in DH frame i
-            (the order of :data:`haptic_codegen.modeling.serial_arm.INERTIAL_FIELDS`).
+            (the order of :data:`haptic_codegen.modeling.mechanics.serial_arm.INERTIAL_FIELDS`).
         joint_names: Names of the joints, ``joint1`` ... by default.
         task_axes: Translational task axes; by default those the flange moves along.
     """

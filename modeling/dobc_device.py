@@ -44,7 +44,7 @@ from haptic_codegen.modeling.dobc_estimator import (
     initial_estimator_state,
 )
 from haptic_codegen.modeling.dobc_layouts import JointWords
-from haptic_codegen.modeling.lagrange import (
+from haptic_codegen.modeling.mechanics.lagrange import (
     JointSpaceModel,
     christoffel_coriolis,
     project_to_task_space,

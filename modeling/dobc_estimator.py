@@ -58,7 +58,7 @@ from haptic_codegen.generated._layout import Field, Layout
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling.dobc import DobcModel, flush_tiny
 from haptic_codegen.modeling.dobc_layouts import JointWords
-from haptic_codegen.modeling.linalg import spd_solve
+from haptic_codegen.modeling.mechanics.linalg import spd_solve
 
 __all__ = [
     "ESTIMATOR_LAWS",

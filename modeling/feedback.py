@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.linalg import spd_solve
+from haptic_codegen.modeling.mechanics.linalg import spd_solve
 from haptic_codegen.modeling.team import check_robot_count, subtask_wrenches
 
 __all__ = ["FEEDBACK_CODES", "FINGERS", "OUTPUT_NAMES", "SETTING_NAMES", "FeedbackGraph",

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from haptic_codegen.modeling.serial_arm import INERTIAL_FIELDS, DenavitHartenberg
+from haptic_codegen.modeling.mechanics.serial_arm import INERTIAL_FIELDS, DenavitHartenberg
 
 __all__ = [
     "DEFAULT_INERTIAL_PARAMETERS",

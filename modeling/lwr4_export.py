@@ -12,6 +12,7 @@ from haptic_codegen.modeling.lwr4 import (
     POSITION_LIMITS,
     TORQUE_LIMITS,
 )
+from haptic_codegen.modeling.mechanics.serial_arm import SerialArmSymbols, build_serial_arm
 from haptic_codegen.modeling.registry import (
     ExportedFunction,
     Port,
@@ -19,7 +20,6 @@ from haptic_codegen.modeling.registry import (
     exported,
     register_system,
 )
-from haptic_codegen.modeling.serial_arm import SerialArmSymbols, build_serial_arm
 
 __all__ = ["lwr4_export"]
 

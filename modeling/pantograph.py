@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.lagrange import (
+from haptic_codegen.modeling.mechanics.lagrange import (
     JointSpaceModel,
     joint_space_model,
     project_to_task_space,

@@ -26,7 +26,7 @@ P_s^T M P_s = blockdiag(M_c, M_r) (the inertia decoupling of paper T eq. 14).
 M is a general symmetric positive definite (6N, 6N) inertia (e.g. the stacked Cartesian
 inertias blockdiag(Lambda_1, ..., Lambda_N)). Every linear solve is of an SPD matrix (M,
 J_sr M^-1 J_sr^T, M_c, J_sr J_sr^T) and uses the Cholesky solve of
-:mod:`haptic_codegen.modeling.linalg`:
+:mod:`haptic_codegen.modeling.mechanics.linalg`:
 backward stable without pivoting, about half the instructions of the unpivoted symbolic QR of
 ``ca.solve`` and, measured on random SPD M for N = 4, a residual |J_sr P_sr - I| of 3e-14
 against 3e-12 with ``ca.solve``. ``ca.inv`` of a symbolic matrix larger than 3 x 3 (a cofactor
@@ -46,7 +46,7 @@ from itertools import pairwise
 import casadi as ca
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.linalg import spd_solve
+from haptic_codegen.modeling.mechanics.linalg import spd_solve
 
 __all__ = [
     "check_robot_count",

@@ -37,14 +37,14 @@ from functools import cache
 
 import casadi as ca
 
-from haptic_codegen.modeling.linalg import spd_solve
 from haptic_codegen.modeling.lwr4 import (
     DEFAULT_INERTIAL_PARAMETERS,
     DH,
     POSITION_LIMITS,
     TORQUE_LIMITS,
 )
-from haptic_codegen.modeling.serial_arm import build_serial_arm
+from haptic_codegen.modeling.mechanics.linalg import spd_solve
+from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
 from haptic_codegen.modeling.team import (
     check_robot_count,
     relative_jacobian,

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.linalg import spd_solve
 from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH
-from haptic_codegen.modeling.serial_arm import build_serial_arm
+from haptic_codegen.modeling.mechanics.linalg import spd_solve
+from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
 from haptic_codegen.modeling.team_plant_layouts import (
     JOINTS,
     PAD_POINTS,

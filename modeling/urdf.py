@@ -4,7 +4,8 @@ Pinocchio (PyPI package ``pin``) reads the URDF: it composes the joint origins (
 merges the bodies behind fixed joints into their parents (mass, centre of mass and rotated
 inertial frames combined) and ignores the meshes. This module only translates its joint
 placements, joint axes and body inertias into our description; every kinematic and dynamic
-quantity is then derived by our own RNEA/CRBA on SX (:mod:`haptic_codegen.modeling.rigid_body`).
+quantity is then derived by our own RNEA/CRBA on SX
+(:mod:`haptic_codegen.modeling.mechanics.rigid_body`).
 
 Supported joints: revolute, continuous (one angle coordinate, where Pinocchio uses
 (cos, sin)), prismatic, fixed (merged). Refused with :class:`ConfigurationError`: floating and
@@ -23,7 +24,7 @@ from typing import Literal
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.rigid_body import Body, RigidBodyTree, TipFrame
+from haptic_codegen.modeling.mechanics.rigid_body import Body, RigidBodyTree, TipFrame
 
 __all__ = ["UrdfModel", "example_robot_urdf", "read_urdf"]
 

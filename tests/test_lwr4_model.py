@@ -18,8 +18,8 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH, POSITION_LIMITS
+from haptic_codegen.modeling.mechanics.serial_arm import lagrangian_model, rnea_mass_matrix
 from haptic_codegen.modeling.registry import system
-from haptic_codegen.modeling.serial_arm import lagrangian_model, rnea_mass_matrix
 from haptic_codegen.modeling.sympy_reference import serial_arm as reference
 
 DH_TABLE = np.column_stack([DH.a, DH.d, DH.alpha])
@@ -166,7 +166,7 @@ def test_cartesian_inertia_and_dynamically_consistent_inverse() -> None:
         inverse = lwr4.dynamically_consistent_inverse(q)
         assert_close(jacobian @ inverse, np.eye(6), bound, "J J# = I")
         # Cholesky solves keep the residual at rounding level even at cond ~ 1e7 (measured
-        # <= 8.1e-13); CasADi's unpivoted SX QR gave 1.7e-5 here (modeling/linalg.py)
+        # <= 8.1e-13); CasADi's unpivoted SX QR gave 1.7e-5 here (modeling/mechanics/linalg.py)
         assert np.abs(jacobian @ inverse - np.eye(6)).max() < 1e-11
         assert_close(inverse, np.linalg.solve(inertia, jacobian.T) @ lwr4.cartesian_inertia(q),
                      bound, "J# = M^-1 J^T Lambda")

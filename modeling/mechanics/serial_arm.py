@@ -17,7 +17,8 @@ for the bias and gravity forces and the composite-rigid-body algorithm (CRBA) fo
 Reason: they give O(n) and O(n^2) graphs, where the Euler-Lagrange route (Hessian of T,
 Christoffel symbols) builds O(n^3) graphs that compile to slower C (for the LWR: 2.0k SX
 instructions for M by RNEA columns, fewer by CRBA). The Euler-Lagrange route of
-``haptic_codegen.modeling.lagrange`` is kept as :func:`lagrangian_model`, and M by RNEA columns as
+``haptic_codegen.modeling.mechanics.lagrange`` is kept as :func:`lagrangian_model`, and M by RNEA
+columns as
 :func:`rnea_mass_matrix`; both cross-check the exported forms in the tests.
 
 References:
@@ -35,8 +36,8 @@ import casadi as ca
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.lagrange import JointSpaceModel, joint_space_model
-from haptic_codegen.modeling.linalg import spd_inverse, spd_solve
+from haptic_codegen.modeling.mechanics.lagrange import JointSpaceModel, joint_space_model
+from haptic_codegen.modeling.mechanics.linalg import spd_inverse, spd_solve
 
 __all__ = [
     "INERTIAL_FIELDS",
@@ -345,7 +346,7 @@ def lagrangian_model(
 
     T = sum_i 1/2 m_i |v_Gi|^2 + 1/2 w_i^T R_i I_i R_i^T w_i, V = -sum_i m_i g . p_Gi
     ([Siciliano2009] eqs. 7.14-7.31), then M, Christoffel C and g from
-    ``haptic_codegen.modeling.lagrange``.
+    ``haptic_codegen.modeling.mechanics.lagrange``.
 
     Args:
         dh: DH table.
