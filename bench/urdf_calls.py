@@ -30,8 +30,8 @@ def measure() -> list[dict[str, object]]:
         import pinocchio as pin
 
         from haptic_codegen.modeling.codegen.package import write_package
-        from haptic_codegen.modeling.devices import device_from_urdf
-        from haptic_codegen.modeling.urdf import example_robot_urdf
+        from haptic_codegen.modeling.devices.model import device_from_urdf
+        from haptic_codegen.modeling.devices.urdf import example_robot_urdf
         paths = {robot: example_robot_urdf(robot) for robot in ROBOTS}  # type: ignore[arg-type]
     except (ImportError, ConfigurationError):  # no pinocchio or example-robot-data
         return []

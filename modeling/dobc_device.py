@@ -2,7 +2,7 @@
 
 See docs/models.md#dobc.
 
-A :class:`~haptic_codegen.modeling.devices.DeviceModel` with as many translational task axes
+A :class:`~haptic_codegen.modeling.devices.model.DeviceModel` with as many translational task axes
 as joints (m = n, e.g. a 2-DoF paddle on x, y) gets the same fused ticks as the Pantograph
 (:mod:`haptic_codegen.modeling.dobc`), for every law and observer: :func:`device_dobc_model`
 turns it into the task-space model of the tick, :func:`dobc_functions` into the exported
@@ -26,7 +26,7 @@ from dataclasses import replace
 import casadi as ca
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.devices import DeviceModel
+from haptic_codegen.modeling.devices.model import DeviceModel
 from haptic_codegen.modeling.dobc import (
     LAWS,
     OBSERVERS,
@@ -165,7 +165,7 @@ def dobc_functions(model: DeviceModel, laws: Sequence[str] = LAWS,
 
 def with_dobc(system: SystemExport, model: DeviceModel, laws: Sequence[str] = LAWS,
               observers: Sequence[str] = OBSERVERS) -> SystemExport:
-    """``system`` (:func:`~haptic_codegen.modeling.devices.device_export`) with its DOBC ticks.
+    """``system`` (:func:`~haptic_codegen.modeling.devices.model.device_export`) with DOBC ticks.
 
     Adds :func:`dobc_functions`, the constants ``CONTROL_LAWS``, ``CONTROL_OBSERVERS``,
     ``CONTROL_STATE_NAMES`` and ``CONTROL_GAIN_NAMES``, and the two layouts.

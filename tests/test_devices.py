@@ -9,7 +9,7 @@ import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling import consistency
-from haptic_codegen.modeling.devices import (
+from haptic_codegen.modeling.devices.model import (
     DeviceModel,
     device_from_dh,
     device_from_lagrangian,
@@ -55,8 +55,8 @@ def _branched() -> tuple[DeviceModel, list[object]]:
 def _urdf(robot: str, tip: str) -> tuple[DeviceModel, list[object]]:
     pytest.importorskip("pinocchio")
     pytest.importorskip("cmeel")
-    from haptic_codegen.modeling.devices import device_from_urdf
-    from haptic_codegen.modeling.urdf import example_robot_urdf
+    from haptic_codegen.modeling.devices.model import device_from_urdf
+    from haptic_codegen.modeling.devices.urdf import example_robot_urdf
 
     return device_from_urdf(robot, example_robot_urdf(robot), tip, mimic="independent"), []
 
@@ -136,7 +136,7 @@ def _urdf_text(joint: str) -> str:
 
 def test_urdf_continuous_joint_and_refusals(tmp_path: object) -> None:
     pytest.importorskip("pinocchio")
-    from haptic_codegen.modeling.urdf import read_urdf
+    from haptic_codegen.modeling.devices.urdf import read_urdf
 
     path = tmp_path / "r.urdf"  # type: ignore[operator]
     second = ('<joint name="j2" type="revolute"><parent link="b"/><child link="c"/>'

@@ -19,7 +19,7 @@ from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeEr
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.modeling import pantograph_export
 from haptic_codegen.modeling.codegen.package import package_files
-from haptic_codegen.modeling.devices import device_from_dh, device_from_lagrangian
+from haptic_codegen.modeling.devices.model import device_from_dh, device_from_lagrangian
 from haptic_codegen.modeling.dobc import LAWS, OBSERVERS, DobcModel, build_dobc_tick
 from haptic_codegen.modeling.dobc_device import device_dobc_model, dobc_functions
 from haptic_codegen.modeling.pantograph import build_pantograph
@@ -310,7 +310,7 @@ def test_cli_dobc_refuses_fewer_task_axes_than_joints(
 
     (tmp_path / "dobc_flat_model.py").write_text(
         "import numpy as np\n"
-        "from haptic_codegen.modeling.devices import device_from_dh\n"
+        "from haptic_codegen.modeling.devices.model import device_from_dh\n"
         "def flat():\n"
         "    link = [0.05, -0.04, 0, 0, 1e-6, 0, 0, 1e-5, 0, 1e-5]\n"
         "    return device_from_dh('flat', a=[0.08, 0.07], d=[0, 0], alpha=[0, 0],\n"

@@ -17,7 +17,7 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.layouts import PANTOGRAPH_ESTIMATOR_GAINS as GAINS
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.modeling.codegen.package import package_files
-from haptic_codegen.modeling.devices import device_from_dh
+from haptic_codegen.modeling.devices.model import device_from_dh
 from haptic_codegen.modeling.dobc_device import device_dobc_model
 from haptic_codegen.modeling.dobc_estimator import (
     build_estimator_tick,

@@ -13,8 +13,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from haptic_codegen.modeling.devices import device_from_urdf
-from haptic_codegen.modeling.urdf import example_robot_urdf, read_urdf
+from haptic_codegen.modeling.devices.model import device_from_urdf
+from haptic_codegen.modeling.devices.urdf import example_robot_urdf, read_urdf
 
 pin = pytest.importorskip("pinocchio")
 pytest.importorskip("cmeel")  # example-robot-data ships through cmeel (extra `robots`)

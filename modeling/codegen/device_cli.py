@@ -8,7 +8,7 @@
 
 ``codegen`` writes and compiles the package ``DIR/NAME/`` (see
 :mod:`haptic_codegen.modeling.codegen.package`); ``check`` runs the consistency suite
-(:mod:`haptic_codegen.modeling.consistency`) on a package folder or a built-in device
+(:mod:`haptic_codegen.modeling.devices.consistency`) on a package folder or a built-in device
 (``lwr4``). Bad arguments print ``--flag: message`` and exit with status 2.
 """
 
@@ -62,7 +62,7 @@ def add_check_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _model(arguments: argparse.Namespace) -> object:
-    from haptic_codegen.modeling.devices import DeviceModel, device_from_urdf
+    from haptic_codegen.modeling.devices.model import DeviceModel, device_from_urdf
 
     axes = tuple(arguments.task_axes) if arguments.task_axes else None
     if arguments.urdf is not None:
@@ -95,7 +95,7 @@ def _model(arguments: argparse.Namespace) -> object:
         raise UsageError("--model", str(error)) from error
     if not isinstance(model, DeviceModel):
         raise UsageError("--model", f"{arguments.model}() returned {type(model).__name__}, "
-                         "expected a haptic_codegen.modeling.devices.DeviceModel")
+                         "expected a haptic_codegen.modeling.devices.model.DeviceModel")
     if arguments.name and arguments.name != model.name:
         raise UsageError("--name", f"{arguments.name!r} differs from the model's name "
                          f"{model.name!r}; omit --name or rename the model")

@@ -44,7 +44,7 @@ from haptic_codegen.modeling.codegen.native_emitter import (
     emit_native_module,
 )
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
-from haptic_codegen.modeling.devices import DeviceModel, device_export
+from haptic_codegen.modeling.devices.model import DeviceModel, device_export
 from haptic_codegen.modeling.dobc_device import with_dobc, with_estimator
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
 

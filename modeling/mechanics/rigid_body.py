@@ -6,7 +6,7 @@ body (or the root) through a fixed origin transform followed by the joint's moti
 along a unit axis given in the joint frame. The body frame is the joint frame after the
 motion; the inertial parameters (mass, centre of mass, inertia tensor about the centre of
 mass) are in the body frame. Fixed joints are merged before a tree is built
-(:mod:`haptic_codegen.modeling.urdf` gets them merged by Pinocchio's parser;
+(:mod:`haptic_codegen.modeling.devices.urdf` gets them merged by Pinocchio's parser;
 :func:`tree_from_dh` has none).
 
 The algorithms work in world-frame spatial coordinates about the root origin, [angular;

@@ -1,6 +1,6 @@
 """One consistency suite for every device: ``haptic-codegen check NAME|DIR`` and the tests.
 
-For a :class:`~haptic_codegen.modeling.devices.DeviceModel` (rebuilt from a package's
+For a :class:`~haptic_codegen.modeling.devices.model.DeviceModel` (rebuilt from a package's
 ``MANIFEST.json`` description, or a built-in device) and its generated forms, at seeded
 random configurations:
 
@@ -33,7 +33,7 @@ import casadi as ca
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.devices import DeviceModel, device_from_tree
+from haptic_codegen.modeling.devices.model import DeviceModel, device_from_tree
 from haptic_codegen.modeling.mechanics.lagrange import christoffel_coriolis, time_derivative
 from haptic_codegen.modeling.mechanics.rigid_body import Body, RigidBodyTree, TipFrame
 
@@ -99,7 +99,7 @@ def load_package(folder: Path) -> tuple[DeviceModel, list[ModuleType]]:
 
 def _lwr4() -> tuple[DeviceModel, list[ModuleType]]:
     """The LWR 4+ as a device from its DH table, against its generated modules."""
-    from haptic_codegen.modeling.devices import device_from_dh
+    from haptic_codegen.modeling.devices.model import device_from_dh
     from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH
 
     model = device_from_dh("lwr4", DH.a, DH.d, DH.alpha, DEFAULT_INERTIAL_PARAMETERS)

@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.modeling.devices.urdf import MimicPolicy, read_urdf
 from haptic_codegen.modeling.mechanics.lagrange import joint_space_model
 from haptic_codegen.modeling.mechanics.linalg import spd_inverse, spd_solve
 from haptic_codegen.modeling.mechanics.rigid_body import (
@@ -40,7 +41,6 @@ from haptic_codegen.modeling.mechanics.rigid_body import (
     tree_from_dh,
 )
 from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, exported
-from haptic_codegen.modeling.urdf import MimicPolicy, read_urdf
 
 __all__ = [
     "DeviceModel",
@@ -153,7 +153,7 @@ def device_from_tree(name: str, tree: RigidBodyTree, tip: TipFrame,
 
 def device_from_urdf(name: str, path: str | Path, tip: str, mimic: MimicPolicy = "refuse",
                      task_axes: Sequence[str] | None = None) -> DeviceModel:
-    """A device from a URDF file and its tip link (see :mod:`haptic_codegen.modeling.urdf`).
+    """A device from a URDF file and its tip link (see :mod:`haptic_codegen.modeling.devices.urdf`).
 
     Raises:
         ConfigurationError: an unsupported joint, a mimic joint (unless ``mimic`` is
