@@ -3,7 +3,7 @@
 See docs/models.md#dobc.
 
 The Pantograph's fused tick is the instance n = m = 2 of the generic DOBC tick of
-:mod:`haptic_codegen.modeling.dobc` (whose docstring lists the steps: velocity and
+:mod:`haptic_codegen.modeling.dobc.tick` (whose docstring lists the steps: velocity and
 acceleration filters, observer by ZOH, law, direction-preserving current saturation, next
 state), with the task x = E, the end effector in the base frame, no gravity force (the
 device is horizontal) and one torque constant K_t and current limit I_max shared by the two
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from typing import TypeAlias
 
-from haptic_codegen.modeling.dobc import (
+from haptic_codegen.modeling.dobc.tick import (
     LAWS,
     OBSERVERS,
     TINY,

@@ -1,6 +1,6 @@
 """The Pantograph's model-based estimator ticks and their closed loop (docs/models.md#estimator).
 
-The EKF of :mod:`haptic_codegen.modeling.dobc_estimator` on the Pantograph's task-space model
+The EKF of :mod:`haptic_codegen.modeling.dobc.estimator` on the Pantograph's task-space model
 (n = m = 2, shared K_t and I_max), exported as:
 
 * ``estimator_tick_<law>_<force_model>``: one fused estimator-and-law tick;
@@ -17,7 +17,7 @@ from collections.abc import Callable
 import casadi as ca
 
 from haptic_codegen.generated._layout import Field, Layout
-from haptic_codegen.modeling.dobc_estimator import (
+from haptic_codegen.modeling.dobc.estimator import (
     ESTIMATOR_LAWS,
     FORCE_MODELS,
     EstimatorLawName,
@@ -96,7 +96,7 @@ def estimator_functions(model: PantographSymbols, export: Callable[..., Exported
                 f"estimator_tick_{law}_{force_model}",
                 f"One fused EKF state-and-force estimator tick: law '{law}', force model "
                 f"'{force_model}'.",
-                "docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator (beyond "
+                "docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond "
                 "paper P; the sign convention of docs/models.md#dobc)",
                 ((Port("theta", (2,), "rad", "measured (quantised) motor angles"), tick.theta),
                  (Port("state", (size,), "SI", f"estimator state, ESTIMATOR_STATE_"
@@ -120,7 +120,7 @@ def estimator_functions(model: PantographSymbols, export: Callable[..., Exported
         functions.append(export(
             f"estimator_initial_state_{force_model}",
             "The estimator state at rest at the measured motor angles.",
-            "docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator."
+            "docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator."
             "initial_estimator_state",
             ((Port("theta", (2,), "rad", "measured motor angles"), theta),
              (Port("gains", (gains_size,), "SI", "order ESTIMATOR_GAIN_NAMES"), gains)),

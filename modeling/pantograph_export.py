@@ -9,7 +9,7 @@ from functools import partial
 
 import casadi as ca
 
-from haptic_codegen.modeling.dobc_estimator import ESTIMATOR_LAWS, FORCE_MODELS
+from haptic_codegen.modeling.dobc.estimator import ESTIMATOR_LAWS, FORCE_MODELS
 from haptic_codegen.modeling.pantograph import build_pantograph, inverse_kinematics_expression
 from haptic_codegen.modeling.pantograph_control import (
     GAIN_NAMES,

@@ -9,7 +9,7 @@ See docs/conventions.md#pantograph (parameters) and docs/models.md#dobc (control
 from __future__ import annotations
 
 from haptic_codegen.generated._layout import Field, Layout
-from haptic_codegen.modeling.dobc_layouts import control_gains_layout, control_state_layout
+from haptic_codegen.modeling.dobc.layouts import control_gains_layout, control_state_layout
 
 __all__ = ["CONTROL_GAINS", "CONTROL_STATE", "LOOP_HARDWARE", "LOOP_STATE", "PARAMETERS",
            "PLANT_ENVIRONMENT", "PLANT_STATE"]
@@ -36,7 +36,7 @@ PARAMETERS = Layout("pantograph.parameters", (
 ))
 
 #: State of the fused DOBC control tick (paper P eqs. 18-24 as in docs/models.md#dobc): the
-#: generic DOBC layout (:mod:`haptic_codegen.modeling.dobc_layouts`) with n = m = 2.
+#: generic DOBC layout (:mod:`haptic_codegen.modeling.dobc.layouts`) with n = m = 2.
 CONTROL_STATE = control_state_layout("pantograph", 2, 2)
 
 #: Gains of the control tick: one K_t and one I_max shared by the two motors.

@@ -18,8 +18,8 @@ from haptic_codegen.generated.layouts import PANTOGRAPH_ESTIMATOR_GAINS as GAINS
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.modeling.codegen.package import package_files
 from haptic_codegen.modeling.devices.model import device_from_dh
-from haptic_codegen.modeling.dobc_device import device_dobc_model
-from haptic_codegen.modeling.dobc_estimator import (
+from haptic_codegen.modeling.dobc.device import device_dobc_model
+from haptic_codegen.modeling.dobc.estimator import (
     build_estimator_tick,
     estimator_gains_layout,
     estimator_state_layout,
@@ -340,7 +340,7 @@ def test_user_device_package_has_the_estimator(tmp_path: Path) -> None:
     tick = build_estimator_tick(device_dobc_model(model), "inertia", "integrated")  # type: ignore[arg-type]
     function = ca.Function("t", [tick.theta, tick.state, tick.force_reference, tick.gains],
                            [tick.currents, tick.next_state, tick.force_estimate])
-    from haptic_codegen.modeling.dobc_estimator import initial_estimator_state
+    from haptic_codegen.modeling.dobc.estimator import initial_estimator_state
 
     theta0, g0 = ca.SX.sym("t", 2), ca.SX.sym("g", gains.size)
     start = ca.Function("s", [theta0, g0], [initial_estimator_state(
@@ -356,7 +356,7 @@ def test_compensation_filter_is_lag_free_to_third_order() -> None:
 
     H leads by T_d (it makes up for the loop delay): y_k follows u one period ahead.
     """
-    from haptic_codegen.modeling.dobc_estimator import FILTER_ORDER, _compensation_filter
+    from haptic_codegen.modeling.dobc.estimator import FILTER_ORDER, _compensation_filter
 
     value, states = ca.SX.sym("u"), ca.SX.sym("s", FILTER_ORDER)
     output, following = _compensation_filter(value, states, 1e-3, 14.0, 0.7, 1e-3)

@@ -12,7 +12,7 @@
 
 With ``dobc=True`` (CLI ``--dobc``) the package also has the fused DOBC control ticks
 ``control_tick`` and ``control_tick_<law>_<observer>`` of
-:mod:`haptic_codegen.modeling.dobc_device` (docs/models.md#dobc).
+:mod:`haptic_codegen.modeling.dobc.device` (docs/models.md#dobc).
 
 Support code: the package carries copies of ``haptic_codegen.generated.exceptions``,
 ``._arguments`` and ``.native._support``, with their imports pointed at ``<name>``, instead
@@ -45,7 +45,7 @@ from haptic_codegen.modeling.codegen.native_emitter import (
 )
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
 from haptic_codegen.modeling.devices.model import DeviceModel, device_export
-from haptic_codegen.modeling.dobc_device import with_dobc, with_estimator
+from haptic_codegen.modeling.dobc.device import with_dobc, with_estimator
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
 
 __all__ = ["build_extension", "package_files", "write_package"]

@@ -1,7 +1,7 @@
 """The named layouts of a DOBC control tick's state and gains, for any n-joint device.
 
 One definition for every device, built-in or user (docs/models.md#dobc): the fused tick of
-:mod:`haptic_codegen.modeling.dobc` reads its state and gains through these layouts, and
+:mod:`haptic_codegen.modeling.dobc.tick` reads its state and gains through these layouts, and
 ``make codegen`` (or ``haptic-codegen codegen --dobc``) writes them out with the device's
 other layouts. The sizes follow the device: n joint coordinates, m task coordinates (m = n).
 """

@@ -4,7 +4,7 @@ See docs/models.md#dobc.
 
 A :class:`~haptic_codegen.modeling.devices.model.DeviceModel` with as many translational task axes
 as joints (m = n, e.g. a 2-DoF paddle on x, y) gets the same fused ticks as the Pantograph
-(:mod:`haptic_codegen.modeling.dobc`), for every law and observer: :func:`device_dobc_model`
+(:mod:`haptic_codegen.modeling.dobc.tick`), for every law and observer: :func:`device_dobc_model`
 turns it into the task-space model of the tick, :func:`dobc_functions` into the exported
 functions ``control_tick`` (law ``inertia``, observer ``corrected``) and
 ``control_tick_<law>_<observer>``, with the layouts ``<name>.control_state`` and
@@ -27,15 +27,7 @@ import casadi as ca
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling.devices.model import DeviceModel
-from haptic_codegen.modeling.dobc import (
-    LAWS,
-    OBSERVERS,
-    DobcModel,
-    LawName,
-    ObserverName,
-    build_dobc_tick,
-)
-from haptic_codegen.modeling.dobc_estimator import (
+from haptic_codegen.modeling.dobc.estimator import (
     ESTIMATOR_LAWS,
     FORCE_MODELS,
     build_estimator_tick,
@@ -43,7 +35,15 @@ from haptic_codegen.modeling.dobc_estimator import (
     estimator_state_layout,
     initial_estimator_state,
 )
-from haptic_codegen.modeling.dobc_layouts import JointWords
+from haptic_codegen.modeling.dobc.layouts import JointWords
+from haptic_codegen.modeling.dobc.tick import (
+    LAWS,
+    OBSERVERS,
+    DobcModel,
+    LawName,
+    ObserverName,
+    build_dobc_tick,
+)
 from haptic_codegen.modeling.mechanics.lagrange import (
     JointSpaceModel,
     christoffel_coriolis,
@@ -126,8 +126,9 @@ def dobc_functions(model: DeviceModel, laws: Sequence[str] = LAWS,
 
     Args:
         model: The device (n task axes for n joints).
-        laws: Laws to generate, among :data:`~haptic_codegen.modeling.dobc.LAWS`.
-        observers: Observers to generate, among :data:`~haptic_codegen.modeling.dobc.OBSERVERS`.
+        laws: Laws to generate, among :data:`~haptic_codegen.modeling.dobc.tick.LAWS`.
+        observers: Observers to generate, among
+        :data:`~haptic_codegen.modeling.dobc.tick.OBSERVERS`.
 
     Raises:
         ConfigurationError: m != n, or an unknown law or observer.
@@ -143,7 +144,7 @@ def dobc_functions(model: DeviceModel, laws: Sequence[str] = LAWS,
             model.name, quantity,
             f"One fused DOBC control tick: law '{law}', observer '{observer}'.",
             "docs/models.md#dobc; paper P eqs. 18-24 corrected; "
-            "haptic_codegen.modeling.dobc",
+            "haptic_codegen.modeling.dobc.tick",
             ((Port("theta", (n,), "rad or m", "measured joint coordinates, JOINT_NAMES"),
               tick.theta),
              (Port("state", (state_size,), "SI", "controller state, CONTROL_STATE_NAMES"),
@@ -190,7 +191,7 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
 
     ``estimator_tick_<law>_<force_model>`` for the laws ``none`` and ``inertia`` and both
     force models, and ``estimator_initial_state_<force_model>``: the ticks of
-    :func:`haptic_codegen.modeling.dobc_estimator.build_estimator_tick` on the device's
+    :func:`haptic_codegen.modeling.dobc.estimator.build_estimator_tick` on the device's
     task-space model (one K_t, I_max and encoder step per joint).
 
     Raises:
@@ -210,7 +211,7 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
                 model.name, f"estimator_tick_{law}_{force_model}",
                 f"One fused EKF state-and-force estimator tick: law '{law}', force model "
                 f"'{force_model}'.",
-                "docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator",
+                "docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator",
                 ((Port("theta", (n,), "rad or m", "measured joint coordinates, JOINT_NAMES"),
                   tick.theta),
                  (Port("state", (size,), "SI", f"estimator state, {state_names}"), tick.state),
@@ -235,7 +236,7 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
         functions.append(exported(
             model.name, f"estimator_initial_state_{force_model}",
             "The estimator state at rest at the measured joint coordinates.",
-            "docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator",
+            "docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator",
             ((Port("theta", (n,), "rad or m", "measured joint coordinates"), theta),
              (Port("gains", (gains_size,), "SI", "order ESTIMATOR_GAIN_NAMES"), gains)),
             ((Port("state", (size,), "SI", "estimator state at rest"),

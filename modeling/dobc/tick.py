@@ -7,7 +7,7 @@ F_ref (m,) and the device parameters, and returns the motor currents, the next s
 operator-force estimate F_hat_h and the inertia force F_inertia, as one SX graph that
 ``make codegen`` exports as a single fused C function. The Pantograph's tick
 (:mod:`haptic_codegen.modeling.pantograph_control`) is the instance n = m = 2; a user device
-gets its ticks from :mod:`haptic_codegen.modeling.dobc_device`.
+gets its ticks from :mod:`haptic_codegen.modeling.dobc.device`.
 
 What the tick needs of a device (:class:`DobcModel`), as SX functions of theta (and
 thetadot): the task Jacobian J (m, n), the task inertia M_n (m, m), a Christoffel-consistent
@@ -51,7 +51,7 @@ import casadi as ca
 
 from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
-from haptic_codegen.modeling.dobc_layouts import (
+from haptic_codegen.modeling.dobc.layouts import (
     JointWords,
     control_gains_layout,
     control_state_layout,

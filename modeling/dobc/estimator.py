@@ -5,7 +5,7 @@ See docs/models.md#estimator.
 Beyond paper P: instead of a finite difference of the encoder angles filtered at 40 Hz and
 the DOBC of paper P eqs. 21-22, an extended Kalman filter over the device state and the
 operator's force, built on the device's exact dynamics (the task-space model of
-:class:`~haptic_codegen.modeling.dobc.DobcModel`), exported as one fused tick with its law.
+:class:`~haptic_codegen.modeling.dobc.tick.DobcModel`), exported as one fused tick with its law.
 
 State (N = 2 n + order m): x = [theta (n), thetadot (n), f (m)] for ``order = 1``
 (``random_walk``: f' = w), and x = [theta, thetadot, f, fdot (m)] for ``order = 2``
@@ -56,8 +56,8 @@ import casadi as ca
 
 from haptic_codegen.generated._layout import Field, Layout
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling.dobc import DobcModel, flush_tiny
-from haptic_codegen.modeling.dobc_layouts import JointWords
+from haptic_codegen.modeling.dobc.layouts import JointWords
+from haptic_codegen.modeling.dobc.tick import DobcModel, flush_tiny
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
 
 __all__ = [
