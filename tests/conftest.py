@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from haptic_codegen.modeling.pantograph_parameters import PARAMETER_SETS
+from haptic_codegen.modeling.pantograph.parameters import PARAMETER_SETS
 
 
 @pytest.fixture(params=sorted(PARAMETER_SETS))

@@ -16,7 +16,7 @@ from haptic_codegen.generated.exceptions import (
     ParameterError,
 )
 from haptic_codegen.generated.native import pantograph as native
-from haptic_codegen.modeling.pantograph_parameters import PARAMETER_SETS, PantographParameters
+from haptic_codegen.modeling.pantograph.parameters import PARAMETER_SETS, PantographParameters
 
 HOME = np.deg2rad([37.59, 142.41])
 P = native.DEFAULT_PARAMETERS

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling import consistency
+from haptic_codegen.modeling.devices import consistency
 from haptic_codegen.modeling.devices.model import (
     DeviceModel,
     device_from_dh,

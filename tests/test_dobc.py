@@ -17,13 +17,13 @@ import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.generated.native import pantograph
-from haptic_codegen.modeling import pantograph_export
 from haptic_codegen.modeling.codegen.package import package_files
 from haptic_codegen.modeling.devices.model import device_from_dh, device_from_lagrangian
 from haptic_codegen.modeling.dobc.device import device_dobc_model, dobc_functions
 from haptic_codegen.modeling.dobc.tick import LAWS, OBSERVERS, DobcModel, build_dobc_tick
-from haptic_codegen.modeling.pantograph import build_pantograph
-from haptic_codegen.modeling.pantograph_control import build_control_tick
+from haptic_codegen.modeling.pantograph import export as pantograph_export
+from haptic_codegen.modeling.pantograph.control import build_control_tick
+from haptic_codegen.modeling.pantograph.model import build_pantograph
 from haptic_codegen.modeling.registry import exported
 
 ROOT = Path(__file__).resolve().parents[1]

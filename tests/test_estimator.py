@@ -24,8 +24,8 @@ from haptic_codegen.modeling.dobc.estimator import (
     estimator_gains_layout,
     estimator_state_layout,
 )
-from haptic_codegen.modeling.pantograph import build_pantograph
-from haptic_codegen.modeling.pantograph_control import dobc_model
+from haptic_codegen.modeling.pantograph.control import dobc_model
+from haptic_codegen.modeling.pantograph.model import build_pantograph
 
 HOME_THETA = None  # filled lazily: the motor angles at home
 

@@ -151,7 +151,7 @@ def test_scan_variants_run_a_whole_sequence() -> None:
 
 
 def test_constants_are_shared_by_both_forms() -> None:
-    from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
+    from haptic_codegen.modeling.pantograph.parameters import PARAMETER_NAMES, PARAMETER_SETS
 
     assert generated_python.PARAMETER_NAMES == native.PARAMETER_NAMES == PARAMETER_NAMES
     assert len(PARAMETER_NAMES) == 18 and PARAMETER_NAMES[-1] == "I_motor"

@@ -14,8 +14,8 @@ import pytest
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated import pantograph as generated_python
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
-from haptic_codegen.modeling import pantograph_layouts
-from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES
+from haptic_codegen.modeling.pantograph import layouts as pantograph_layouts
+from haptic_codegen.modeling.pantograph.parameters import PARAMETER_NAMES
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig, initial_state
 
 EMITTED = {layout.name: layout for layout in (

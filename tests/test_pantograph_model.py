@@ -213,7 +213,7 @@ def test_paper_task_inertia_underestimates_the_exact_one(
     reading of TABLE II (the spec's figure) and 15.8-48.0 % with the default reading; in the
     best direction the paper's M_n is up to 46 % too large with the default reading.
     """
-    from haptic_codegen.modeling.pantograph_parameters import PARAMETER_SETS
+    from haptic_codegen.modeling.pantograph.parameters import PARAMETER_SETS
 
     p = PARAMETER_SETS[name].as_vector()
     worst = np.array([worst_direction_underestimate(t, p) for t in workspace_grid(60, 40)])

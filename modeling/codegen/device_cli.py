@@ -130,7 +130,7 @@ def codegen_main(arguments: argparse.Namespace) -> int:
 
 def check_main(arguments: argparse.Namespace) -> int:
     """Run the consistency suite; print one line per check; 1 if any fails."""
-    from haptic_codegen.modeling import consistency
+    from haptic_codegen.modeling.devices import consistency
 
     target = Path(arguments.target)
     try:

@@ -6,7 +6,7 @@ One tick at period T takes the measured joint coordinates theta (n,), the contro
 F_ref (m,) and the device parameters, and returns the motor currents, the next state, the
 operator-force estimate F_hat_h and the inertia force F_inertia, as one SX graph that
 ``make codegen`` exports as a single fused C function. The Pantograph's tick
-(:mod:`haptic_codegen.modeling.pantograph_control`) is the instance n = m = 2; a user device
+(:mod:`haptic_codegen.modeling.pantograph.control`) is the instance n = m = 2; a user device
 gets its ticks from :mod:`haptic_codegen.modeling.dobc.device`.
 
 What the tick needs of a device (:class:`DobcModel`), as SX functions of theta (and

@@ -5,7 +5,7 @@
 :func:`step_by_step_tick`
 implements the same steps with separate generated calls (J, M_n, C_n, dM_n/dt) and numpy;
 the tests require both to agree to 1e-12. The step list is in
-:mod:`haptic_codegen.modeling.pantograph_control`.
+:mod:`haptic_codegen.modeling.pantograph.control`.
 """
 
 from __future__ import annotations
@@ -176,7 +176,7 @@ def step_by_step_tick(theta: np.ndarray, state: np.ndarray, force_reference: np.
         parameters: Pantograph parameter vector, (18,).
 
     Returns:
-        The tick's outputs (steps 1-5 of :mod:`haptic_codegen.modeling.pantograph_control`).
+        The tick's outputs (steps 1-5 of :mod:`haptic_codegen.modeling.pantograph.control`).
     """
     period, gain = config.period_s, config.observer_gain_radps
     previous = STATE.unpack(state)

@@ -18,15 +18,15 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.pantograph import PantographSymbols
-from haptic_codegen.modeling.pantograph_control import (
+from haptic_codegen.modeling.pantograph.control import (
     STATE_LAYOUT,
     STATE_SIZE,
     build_control_tick,
     flush_tiny,
 )
-from haptic_codegen.modeling.pantograph_layouts import LOOP_HARDWARE, LOOP_STATE
-from haptic_codegen.modeling.pantograph_plant import build_plant_step
+from haptic_codegen.modeling.pantograph.layouts import LOOP_HARDWARE, LOOP_STATE
+from haptic_codegen.modeling.pantograph.model import PantographSymbols
+from haptic_codegen.modeling.pantograph.plant import build_plant_step
 
 __all__ = ["HARDWARE_NAMES", "LOOP_STATE_SIZE", "PLANT_SUBSTEPS", "LoopSymbols",
            "build_closed_loop_tick", "closed_loop"]

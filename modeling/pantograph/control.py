@@ -35,8 +35,8 @@ from haptic_codegen.modeling.dobc.tick import (
     build_dobc_tick,
     flush_tiny,
 )
-from haptic_codegen.modeling.pantograph import PantographSymbols
-from haptic_codegen.modeling.pantograph_layouts import CONTROL_GAINS, CONTROL_STATE
+from haptic_codegen.modeling.pantograph.layouts import CONTROL_GAINS, CONTROL_STATE
+from haptic_codegen.modeling.pantograph.model import PantographSymbols
 
 __all__ = [
     "GAIN_NAMES",
@@ -69,7 +69,8 @@ def dobc_model(model: PantographSymbols) -> DobcModel:
     """The Pantograph as a DOBC device: J = dE/dtheta, M_n, C_n and dM_n/dt on theta (2,).
 
     Args:
-        model: The Pantograph model of :func:`haptic_codegen.modeling.pantograph.build_pantograph`.
+        model: The Pantograph model of
+        :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
 
     Returns:
         The task-space model, system ``pantograph``, no gravity, shared K_t and I_max.
@@ -89,7 +90,8 @@ def build_control_tick(
     """One Pantograph control tick as an SX graph (``dobc.build_dobc_tick`` with n = m = 2).
 
     Args:
-        model: The Pantograph model of :func:`haptic_codegen.modeling.pantograph.build_pantograph`.
+        model: The Pantograph model of
+        :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
         law: Control law.
         observer: Disturbance observer.
 

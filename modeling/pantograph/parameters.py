@@ -18,7 +18,7 @@ from typing import Literal
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ParameterError
-from haptic_codegen.modeling.pantograph_layouts import PARAMETERS
+from haptic_codegen.modeling.pantograph.layouts import PARAMETERS
 
 __all__ = [
     "PARAMETER_NAMES",

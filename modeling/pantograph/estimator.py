@@ -6,7 +6,7 @@ The EKF of :mod:`haptic_codegen.modeling.dobc.estimator` on the Pantograph's tas
 * ``estimator_tick_<law>_<force_model>``: one fused estimator-and-law tick;
 * ``estimator_initial_state_<force_model>``: the state at rest at measured angles;
 * ``closed_loop_estimator_<force_model>``: the closed loop of
-  :mod:`haptic_codegen.modeling.pantograph_loop` (encoders, guard, DAC, amplifier, RK4 plant
+  :mod:`haptic_codegen.modeling.pantograph.loop` (encoders, guard, DAC, amplifier, RK4 plant
   and hand) around the ``inertia`` estimator tick, with a C ``_scan``.
 """
 
@@ -27,10 +27,10 @@ from haptic_codegen.modeling.dobc.estimator import (
     estimator_state_layout,
     initial_estimator_state,
 )
-from haptic_codegen.modeling.pantograph import PantographSymbols
-from haptic_codegen.modeling.pantograph_control import dobc_model
-from haptic_codegen.modeling.pantograph_layouts import PLANT_STATE
-from haptic_codegen.modeling.pantograph_loop import LoopSymbols, closed_loop
+from haptic_codegen.modeling.pantograph.control import dobc_model
+from haptic_codegen.modeling.pantograph.layouts import PLANT_STATE
+from haptic_codegen.modeling.pantograph.loop import LoopSymbols, closed_loop
+from haptic_codegen.modeling.pantograph.model import PantographSymbols
 from haptic_codegen.modeling.registry import ExportedFunction, Port
 
 __all__ = ["estimator_functions", "estimator_layouts", "estimator_loop_state_layout"]
@@ -134,7 +134,7 @@ def estimator_functions(model: PantographSymbols, export: Callable[..., Exported
             f"closed_loop_estimator_{force_model}",
             "One fault-free closed-loop tick around the EKF estimator tick (law 'inertia').",
             "docs/models.md#estimator and docs/hardware.md#pantograph; "
-            "haptic_codegen.modeling.pantograph_estimator",
+            "haptic_codegen.modeling.pantograph.estimator",
             loop_inputs(loop, loop_size), loop_outputs(loop, loop_size), hint,
             scan_inputs=("force_reference", "hand_reference"),
         ))

@@ -4,7 +4,7 @@ Kinematics from the circle intersection (paper P eq. 5, generalised to l2 != l3)
 the exact closed-chain Euler-Lagrange dynamics reduced onto the motor angles, and the
 task-space inertia M_n and Coriolis matrix C_n, all as CasADi SX graphs of the motor angles
 theta = [theta1, theta5] [rad], their rates, and the (18,) parameter vector p of
-:mod:`haptic_codegen.modeling.pantograph_parameters`.
+:mod:`haptic_codegen.modeling.pantograph.parameters`.
 
 Frame: origin at motor 1 (joint 1), motor 2 at (-l5, 0), x right, y up; every position and
 force here is in this base frame. Assembly mode: elbows out, E above the base.
@@ -23,7 +23,7 @@ from haptic_codegen.modeling.mechanics.lagrange import (
     reduce_closed_chain,
     time_derivative,
 )
-from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES
+from haptic_codegen.modeling.pantograph.parameters import PARAMETER_NAMES
 
 __all__ = ["PantographSymbols", "build_pantograph"]
 

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.pantograph import PantographSymbols
-from haptic_codegen.modeling.pantograph_layouts import PLANT_ENVIRONMENT
+from haptic_codegen.modeling.pantograph.layouts import PLANT_ENVIRONMENT
+from haptic_codegen.modeling.pantograph.model import PantographSymbols
 
 __all__ = ["ENVIRONMENT_NAMES", "PlantSymbols", "build_plant_step"]
 
@@ -62,7 +62,8 @@ def build_plant_step(model: PantographSymbols) -> PlantSymbols:
     """One RK4 step of the coupled device-hand system (module docstring).
 
     Args:
-        model: The Pantograph model of :func:`haptic_codegen.modeling.pantograph.build_pantograph`.
+        model: The Pantograph model of
+        :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
 
     Returns:
         The step's symbols and expressions.

@@ -10,8 +10,7 @@ from functools import partial
 import casadi as ca
 
 from haptic_codegen.modeling.dobc.estimator import ESTIMATOR_LAWS, FORCE_MODELS
-from haptic_codegen.modeling.pantograph import build_pantograph, inverse_kinematics_expression
-from haptic_codegen.modeling.pantograph_control import (
+from haptic_codegen.modeling.pantograph.control import (
     GAIN_NAMES,
     LAWS,
     OBSERVERS,
@@ -20,8 +19,8 @@ from haptic_codegen.modeling.pantograph_control import (
     ObserverName,
     build_control_tick,
 )
-from haptic_codegen.modeling.pantograph_estimator import estimator_functions, estimator_layouts
-from haptic_codegen.modeling.pantograph_layouts import (
+from haptic_codegen.modeling.pantograph.estimator import estimator_functions, estimator_layouts
+from haptic_codegen.modeling.pantograph.layouts import (
     CONTROL_GAINS,
     CONTROL_STATE,
     LOOP_HARDWARE,
@@ -30,15 +29,16 @@ from haptic_codegen.modeling.pantograph_layouts import (
     PLANT_ENVIRONMENT,
     PLANT_STATE,
 )
-from haptic_codegen.modeling.pantograph_loop import (
+from haptic_codegen.modeling.pantograph.loop import (
     HARDWARE_NAMES,
     LOOP_STATE_SIZE,
     PLANT_SUBSTEPS,
     LoopSymbols,
     build_closed_loop_tick,
 )
-from haptic_codegen.modeling.pantograph_parameters import PARAMETER_NAMES, PARAMETER_SETS
-from haptic_codegen.modeling.pantograph_plant import ENVIRONMENT_NAMES, build_plant_step
+from haptic_codegen.modeling.pantograph.model import build_pantograph, inverse_kinematics_expression
+from haptic_codegen.modeling.pantograph.parameters import PARAMETER_NAMES, PARAMETER_SETS
+from haptic_codegen.modeling.pantograph.plant import ENVIRONMENT_NAMES, build_plant_step
 from haptic_codegen.modeling.registry import (
     ExportedFunction,
     Port,
@@ -80,7 +80,7 @@ def _control_ticks(model: object, export: object) -> tuple[ExportedFunction, ...
             quantity,
             f"One fused DOBC control tick: law '{law}', observer '{observer}'.",
             "docs/models.md#dobc; paper P eqs. 18-24 corrected; "
-            "haptic_codegen.modeling.pantograph_control",
+            "haptic_codegen.modeling.pantograph.control",
             ((Port("theta", (2,), "rad", "measured motor angles"), tick.theta),
              (Port("state", (STATE_SIZE,), "SI", "controller state, STATE_LAYOUT"), tick.state),
              (Port("force_reference", (2,), "N", "F_ref, base frame"), tick.force_reference),
@@ -234,7 +234,7 @@ def pantograph_export() -> SystemExport:
     functions += (export(
         "plant_step", "One RK4 step of the simulated device and the operator's hand.",
         "docs/models.md#dynamics, docs/hardware.md#pantograph; "
-        "haptic_codegen.modeling.pantograph_plant",
+        "haptic_codegen.modeling.pantograph.plant",
         ((Port("state", (8,), "rad, rad/s, m, m/s", "[theta, thetadot, hand pos, hand vel]"),
           plant.state),
          (Port("motor_torque", (2,), "N m", "held over the step"), plant.motor_torque),
@@ -254,7 +254,7 @@ def pantograph_export() -> SystemExport:
         "closed_loop_tick",
         "One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.",
         "docs/models.md#dobc and docs/hardware.md#pantograph and #safety; "
-        "haptic_codegen.modeling.pantograph_loop (default law and observer)",
+        "haptic_codegen.modeling.pantograph.loop (default law and observer)",
         _loop_inputs(loop, LOOP_STATE_SIZE), _loop_outputs(loop, LOOP_STATE_SIZE),
         _SINGULAR, scan_inputs=("force_reference", "hand_reference"),
     ),)
