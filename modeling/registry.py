@@ -306,7 +306,7 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
 #: Modules whose import registers a system (each ends with a ``@register_system`` builder).
 EXPORT_MODULES: tuple[str, ...] = (
     "haptic_codegen.modeling.pantograph.export",
-    "haptic_codegen.modeling.lwr4_export",
+    "haptic_codegen.modeling.lwr4.export",
     "haptic_codegen.modeling.team_export",
     "haptic_codegen.modeling.team_loop_export",
     "haptic_codegen.modeling.team_plant_export",

@@ -37,7 +37,7 @@ from functools import cache
 
 import casadi as ca
 
-from haptic_codegen.modeling.lwr4 import (
+from haptic_codegen.modeling.lwr4.model import (
     DEFAULT_INERTIAL_PARAMETERS,
     DH,
     POSITION_LIMITS,

@@ -3,7 +3,7 @@
 See docs/models.md#team-plant. One semi-implicit Euler step of length dt of
 
 * each arm i: M(q_i) qddot_i + c(q_i, qdot_i) + g(q_i) = tau_i + J_i^T h_i, with the
-  generated LWR 4+ dynamics (:mod:`haptic_codegen.modeling.lwr4`) at its base pose (a
+  generated LWR 4+ dynamics (:mod:`haptic_codegen.modeling.lwr4.model`) at its base pose (a
   position and a yaw about world z), h_i the wrench the box applies at the flange (world);
 * the box: Newton's equation in the world and Euler's in the box frame,
   I_b wdot_b = tau_b - w_b x I_b w_b, its orientation advanced by the exponential map
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH
+from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
 from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
 from haptic_codegen.modeling.team_plant_layouts import (

@@ -15,7 +15,7 @@ from haptic_codegen.modeling.devices.model import (
     device_from_lagrangian,
     device_from_tree,
 )
-from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH
+from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
 from haptic_codegen.modeling.mechanics.rigid_body import Body, RigidBodyTree, TipFrame
 from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
 from haptic_codegen.modeling.sympy_reference.rigid_body import derive_lagrangian

@@ -17,7 +17,7 @@ from haptic_codegen.generated.exceptions import (
     ParameterError,
 )
 from haptic_codegen.generated.native import lwr4
-from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH, POSITION_LIMITS
+from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH, POSITION_LIMITS
 from haptic_codegen.modeling.mechanics.serial_arm import lagrangian_model, rnea_mass_matrix
 from haptic_codegen.modeling.registry import system
 from haptic_codegen.modeling.sympy_reference import serial_arm as reference

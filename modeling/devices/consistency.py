@@ -100,7 +100,7 @@ def load_package(folder: Path) -> tuple[DeviceModel, list[ModuleType]]:
 def _lwr4() -> tuple[DeviceModel, list[ModuleType]]:
     """The LWR 4+ as a device from its DH table, against its generated modules."""
     from haptic_codegen.modeling.devices.model import device_from_dh
-    from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH
+    from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
 
     model = device_from_dh("lwr4", DH.a, DH.d, DH.alpha, DEFAULT_INERTIAL_PARAMETERS)
     return model, [importlib.import_module("haptic_codegen.generated.lwr4"),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from haptic_codegen.modeling.lwr4 import (
+from haptic_codegen.modeling.lwr4.model import (
     DEFAULT_INERTIAL_PARAMETERS,
     DH,
     INERTIAL_PARAMETER_NAMES,
