@@ -307,11 +307,11 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
 EXPORT_MODULES: tuple[str, ...] = (
     "haptic_codegen.modeling.pantograph.export",
     "haptic_codegen.modeling.lwr4.export",
-    "haptic_codegen.modeling.team_export",
-    "haptic_codegen.modeling.team_loop_export",
-    "haptic_codegen.modeling.team_plant_export",
-    "haptic_codegen.modeling.thimble_export",
-    "haptic_codegen.modeling.feedback_export",
+    "haptic_codegen.modeling.team.export",
+    "haptic_codegen.modeling.team.loop.export",
+    "haptic_codegen.modeling.team.plant.export",
+    "haptic_codegen.modeling.team.thimble.export",
+    "haptic_codegen.modeling.team.feedback.export",
 )
 
 

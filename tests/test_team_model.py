@@ -23,8 +23,8 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.generated.native import team as native
 from haptic_codegen.modeling.registry import system
-from haptic_codegen.modeling.team import cooperative_projection, relative_jacobian
-from haptic_codegen.modeling.team_symbols import build_team
+from haptic_codegen.modeling.team.model import cooperative_projection, relative_jacobian
+from haptic_codegen.modeling.team.symbols import build_team
 
 TEAM = system("team")
 SAMPLES = 20
@@ -96,7 +96,7 @@ INERTIAS = {"block_diagonal": lwr_like_inertia, "general": general_inertia}
 
 @cache
 def team_functions(robots: int) -> dict[str, ca.Function]:
-    """CasADi Functions of haptic_codegen.modeling.team for any N (N = 4 is not exported)."""
+    """CasADi Functions of haptic_codegen.modeling.team.model for any N (N = 4 is not exported)."""
     team = build_team(robots)
     m, coop, pair = team.inertia, list(team.cooperative_offsets), list(team.pair_offsets)
 
@@ -456,7 +456,7 @@ def test_symbolic_builders_reject_wrong_counts_and_shapes() -> None:
     with pytest.raises(ConfigurationError, match=r"'offsets\[1\]' = \(2, 1\)"):
         cooperative_projection([ca.SX.sym("r", 3), ca.SX.sym("s", 2)])
     team = build_team(2)
-    from haptic_codegen.modeling.team import relative_projection
+    from haptic_codegen.modeling.team.model import relative_projection
 
     with pytest.raises(ConfigurationError, match=r"'inertia' = \(6, 6\)"):
         relative_projection(ca.SX.sym("M", 6, 6), team.relative_jacobian)

@@ -24,7 +24,7 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.generated.native import thimble as native
 from haptic_codegen.modeling.registry import system
-from haptic_codegen.modeling.thimble import (
+from haptic_codegen.modeling.team.thimble.kinematics import (
     ATTACHMENT_ANGLES,
     DISPLACEMENT_RANGE,
     TILT_MAX,

@@ -1,7 +1,7 @@
 """The feedback mapping of paper T eqs. 21-24 as one generated call (docs/models.md#operator).
 
 ``make codegen`` exports the mapping for two fingertips and N = 2, 3 robots as the system
-``feedback`` (modeling/feedback.py): ``n{N}_mapping`` (thimble frames given) and
+``feedback`` (modeling/team/feedback/mapping.py): ``n{N}_mapping`` (thimble frames given) and
 ``n{N}_mapping_default_frames`` (frames from the finger direction). Every setting of
 :class:`~haptic_codegen.runtime.team.feedback_mapping.FeedbackMappingConfig` is a number of
 its settings vector, so one compiled function serves every configuration.

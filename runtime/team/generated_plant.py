@@ -53,7 +53,7 @@ def _layouts(robots: int) -> tuple[Layout, Layout]:
     if robots not in ROBOT_COUNTS:
         raise ConfigurationError("arms", robots, f"a team of {ROBOT_COUNTS} arms (the sizes with "
                                  "a generated plant step; add N to "
-                                 "modeling/team_plant_export.py and run make codegen)")
+                                 "modeling/team/plant/export.py and run make codegen)")
     return (getattr(layouts, f"TEAM_PLANT_N{robots}_STATE"),
             getattr(layouts, f"TEAM_PLANT_N{robots}_PARAMETERS"))
 

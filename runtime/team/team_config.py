@@ -147,7 +147,7 @@ class TeamSimulationConfig:
             raise ConfigurationError("arms", len(self.arms),
                                      f"N in {tuple(team.ROBOT_COUNTS)} arms (the generated team "
                                      "functions are exported for these N; add N to "
-                                     "modeling/team_export.py for another team)")
+                                     "modeling/team/export.py for another team)")
 
     @property
     def substeps(self) -> int:

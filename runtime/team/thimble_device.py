@@ -63,7 +63,8 @@ from haptic_codegen.runtime.team.wireless_link import WirelessLink, finite_time
 
 __all__ = ["ThimbleDevice", "ThimbleDeviceConfig", "ThimbleState"]
 
-#: Default geometry (r_base, r_platform, h0) [m], ASSUMED in :mod:`haptic_codegen.modeling.thimble`.
+#: Default geometry (r_base, r_platform, h0) [m], ASSUMED in
+# :mod:`haptic_codegen.modeling.team.thimble.kinematics`.
 _DEFAULT_GEOMETRY: tuple[float, float, float] = (
     float(thimble.DEFAULT_PARAMETERS[0]), float(thimble.DEFAULT_PARAMETERS[1]),
     float(thimble.DEFAULT_PARAMETERS[2]))

@@ -8,7 +8,7 @@ from __future__ import annotations
 from functools import partial
 
 from haptic_codegen.modeling.registry import Port, SystemExport, exported, register_system
-from haptic_codegen.modeling.thimble import (
+from haptic_codegen.modeling.team.thimble.kinematics import (
     DISPLACEMENT_RANGE,
     NEWTON_STEPS,
     PARAMETER_NAMES,

@@ -1,19 +1,20 @@
 """Registration of the feedback mapping (paper T eqs. 21-24) in the codegen choke point.
 
-See docs/models.md#operator and :mod:`haptic_codegen.modeling.feedback`. Four functions:
+See docs/models.md#operator and :mod:`haptic_codegen.modeling.team.feedback.mapping`. Four
+functions:
 ``n{N}_mapping`` (thimble frames given) and ``n{N}_mapping_default_frames`` (frames built
 from the finger direction) for N = 2 and 3 robots, two fingertips each.
 """
 
 from __future__ import annotations
 
-from haptic_codegen.modeling.feedback import (
+from haptic_codegen.modeling.registry import Port, SystemExport, exported, register_system
+from haptic_codegen.modeling.team.feedback.mapping import (
     FEEDBACK_CODES,
     FINGERS,
     SETTING_NAMES,
     build_feedback,
 )
-from haptic_codegen.modeling.registry import Port, SystemExport, exported, register_system
 
 __all__ = ["ROBOT_COUNTS", "feedback_export"]
 

@@ -31,7 +31,7 @@ import casadi as ca
 from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
 from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
-from haptic_codegen.modeling.team_plant_layouts import (
+from haptic_codegen.modeling.team.plant.layouts import (
     JOINTS,
     PAD_POINTS,
     parameter_layout,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from haptic_codegen.generated._layout import Field, Layout
 from haptic_codegen.modeling.lwr4.model import DH
-from haptic_codegen.modeling.team import check_robot_count
+from haptic_codegen.modeling.team.model import check_robot_count
 
 __all__ = ["IMPEDANCE_STATE", "JOINTS", "controller_state_layout", "gains_layout"]
 

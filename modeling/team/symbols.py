@@ -1,4 +1,4 @@
-"""An N-robot team as symbols: every subtask quantity of :mod:`.team` built for one N.
+"""An N-robot team as symbols: every subtask quantity of :mod:`.model` built for one N.
 
 See docs/conventions.md#team (paper T eqs. 7 and 10-14). :func:`build_team` creates the SX
 inputs (flange offsets, inertia, twists, wrenches) of a team of N >= 2 robots and the
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from haptic_codegen.modeling.team import (
+from haptic_codegen.modeling.team.model import (
     check_robot_count,
     cooperative_inertia,
     cooperative_jacobian,

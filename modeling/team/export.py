@@ -2,7 +2,8 @@
 
 See docs/conventions.md#team.
 
-The system ``team`` carries every quantity of :mod:`haptic_codegen.modeling.team` for N = 2 and N =
+The system ``team`` carries every quantity of :mod:`haptic_codegen.modeling.team.model` for N = 2
+and N =
 3 robots,
 named ``n{N}_{quantity}`` (``team.n2_relative_jacobian``, ``team.n3_subtask_projection``, ...).
 Argument order: the inertia M first, then the offsets, then rates or wrenches. Functions of
@@ -22,12 +23,12 @@ from haptic_codegen.modeling.registry import (
     exported,
     register_system,
 )
-from haptic_codegen.modeling.team_symbols import TeamSymbols, build_team
+from haptic_codegen.modeling.team.symbols import TeamSymbols, build_team
 
 __all__ = ["ROBOT_COUNTS", "team_export"]
 
 #: Team sizes N exported (docs/architecture.md#interface); other sizes are built with
-#: :func:`haptic_codegen.modeling.team_symbols.build_team`.
+#: :func:`haptic_codegen.modeling.team.symbols.build_team`.
 ROBOT_COUNTS: tuple[int, ...] = (2, 3)
 
 _INERTIA_UNIT = "kg | kg m | kg m^2"

@@ -2,7 +2,7 @@
 
 See docs/models.md#team-loop. For N = 2 and N = 3 (``n2_*``, ``n3_*``):
 
-* ``n{N}_controller_tick``: the control tick of :mod:`haptic_codegen.modeling.team_loop`;
+* ``n{N}_controller_tick``: the control tick of :mod:`haptic_codegen.modeling.team.loop.tick`;
 * ``n{N}_closed_loop_tick``: the tick and the team plant (arms, box, pads, table) over one
   period, with a C ``_scan`` over the per-tick noise and commands (a fault-free run in one
   call).
@@ -21,7 +21,7 @@ from haptic_codegen.modeling.registry import (
     exported,
     register_system,
 )
-from haptic_codegen.modeling.team_loop import (
+from haptic_codegen.modeling.team.loop.tick import (
     JOINTS,
     PLANT_SUBSTEPS,
     TickSymbols,
@@ -30,8 +30,8 @@ from haptic_codegen.modeling.team_loop import (
     controller_state_layout,
     gains_layout,
 )
-from haptic_codegen.modeling.team_plant_layouts import parameter_layout as plant_parameter_layout
-from haptic_codegen.modeling.team_plant_layouts import state_layout as plant_state_layout
+from haptic_codegen.modeling.team.plant.layouts import parameter_layout as plant_parameter_layout
+from haptic_codegen.modeling.team.plant.layouts import state_layout as plant_state_layout
 
 __all__ = ["ROBOT_COUNTS", "team_loop_export"]
 
@@ -42,7 +42,7 @@ _HINT = ("a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 
          "TeamSimulation.tick(generated=False) shows which step")
 _REFERENCE = ("paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, "
               "resolved-rate IK, joint servo, wrench estimation); "
-              "haptic_codegen.modeling.team_loop")
+              "haptic_codegen.modeling.team.loop.tick")
 export = partial(exported, "team_loop")
 
 
@@ -103,7 +103,7 @@ def _functions(robots: int) -> tuple[ExportedFunction, ...]:
     closed_loop_tick = export(
         f"n{n}_closed_loop_tick",
         f"Control tick and {PLANT_SUBSTEPS} plant steps of {n} LWR 4+ arms, box, pads, table.",
-        _REFERENCE + "; the plant of haptic_codegen.modeling.team_plant",
+        _REFERENCE + "; the plant of haptic_codegen.modeling.team.plant.step",
         ((Port("state", (plant_state.size + joints + size,), "SI",
                f"[plant (layout {plant_state.name}), tau (7N), controller (layout "
                f"team_loop.n{n}_controller_state)]"), loop.state),

@@ -20,7 +20,7 @@ See docs/models.md#team-loop.
    :func:`servo_torque` (clipped to the torque limits).
 
 :func:`build_closed_loop_tick` appends the team plant (arms, box, pads, table: semi-implicit
-Euler substeps of :mod:`haptic_codegen.modeling.team_plant`) so that a C ``_scan`` runs a
+Euler substeps of :mod:`haptic_codegen.modeling.team.plant.step`) so that a C ``_scan`` runs a
 whole fault-free run in one call.
 
 The branches of the numpy path are ``if_else`` here, with the same thresholds: the
@@ -45,7 +45,9 @@ from haptic_codegen.modeling.lwr4.model import (
 )
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
 from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
-from haptic_codegen.modeling.team import (
+from haptic_codegen.modeling.team.loop.layouts import IMPEDANCE_STATE as _IMPEDANCE
+from haptic_codegen.modeling.team.loop.layouts import JOINTS, controller_state_layout, gains_layout
+from haptic_codegen.modeling.team.model import (
     check_robot_count,
     relative_jacobian,
     relative_offsets,
@@ -54,11 +56,9 @@ from haptic_codegen.modeling.team import (
     subtask_projection_inverse,
     subtask_wrenches,
 )
-from haptic_codegen.modeling.team_loop_layouts import IMPEDANCE_STATE as _IMPEDANCE
-from haptic_codegen.modeling.team_loop_layouts import JOINTS, controller_state_layout, gains_layout
-from haptic_codegen.modeling.team_plant import team_plant_step
-from haptic_codegen.modeling.team_plant_layouts import parameter_layout as plant_parameter_layout
-from haptic_codegen.modeling.team_plant_layouts import state_layout as plant_state_layout
+from haptic_codegen.modeling.team.plant.layouts import parameter_layout as plant_parameter_layout
+from haptic_codegen.modeling.team.plant.layouts import state_layout as plant_state_layout
+from haptic_codegen.modeling.team.plant.step import team_plant_step
 
 __all__ = ["JOINTS", "PLANT_SUBSTEPS", "LoopSymbols", "TickSymbols", "build_closed_loop_tick",
            "build_controller_tick", "controller_state_layout", "gains_layout",
@@ -341,7 +341,7 @@ def build_controller_tick(robots: int) -> TickSymbols:
 
 @cache
 def _plant_function(robots: int) -> ca.Function:
-    """One step of the team plant (haptic_codegen.modeling.team_plant) as a Function."""
+    """One step of the team plant (haptic_codegen.modeling.team.plant.step) as a Function."""
     plant = team_plant_step(robots)
     return ca.Function("plant", [plant.state, plant.joint_torques, plant.step, plant.parameters],
                        [plant.next_state, plant.pad_normal_forces, plant.pad_slipping,
@@ -375,7 +375,7 @@ def build_closed_loop_tick(robots: int) -> LoopSymbols:
     """Controller tick and the team plant over one period (module docstring).
 
     The plant of ``TeamSimulation._plant``: PLANT_SUBSTEPS steps of
-    :func:`haptic_codegen.modeling.team_plant.team_plant_step` (arms, box, pads, table;
+    :func:`haptic_codegen.modeling.team.plant.step.team_plant_step` (arms, box, pads, table;
     the box and table switched by the plant parameters), h = dt / PLANT_SUBSTEPS, the new
     torques held over the period; the plant's slip latch is cleared at the start of the
     period, so that it reports the period's pad slip.

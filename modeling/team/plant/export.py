@@ -1,6 +1,7 @@
 """Registration of the team plant step (docs/models.md#team-plant) in the codegen choke point.
 
-The system ``team_plant`` carries :func:`haptic_codegen.modeling.team_plant.team_plant_step` for
+The system ``team_plant`` carries :func:`haptic_codegen.modeling.team.plant.step.team_plant_step`
+for
 N = 2 and N = 3 arms as ``n{N}_step`` with a C ``n{N}_step_repeat`` (the substeps of one
 control period in one call), and the layouts of its state and parameter vectors
 (``TEAM_PLANT_N2_STATE``, ``TEAM_PLANT_N2_PARAMETERS``, ... in
@@ -16,8 +17,8 @@ from haptic_codegen.modeling.registry import (
     exported,
     register_system,
 )
-from haptic_codegen.modeling.team_plant import GRAVITY_MPS2, team_plant_step
-from haptic_codegen.modeling.team_plant_layouts import JOINTS, parameter_layout, state_layout
+from haptic_codegen.modeling.team.plant.layouts import JOINTS, parameter_layout, state_layout
+from haptic_codegen.modeling.team.plant.step import GRAVITY_MPS2, team_plant_step
 
 __all__ = ["ROBOT_COUNTS", "team_plant_export"]
 
@@ -37,7 +38,7 @@ def _step(robots: int) -> ExportedFunction:
         "team_plant", f"n{n}_step",
         f"One semi-implicit Euler step of {n} LWR 4+ arms, the box, its pads and the table.",
         "paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; "
-        "haptic_codegen.modeling.team_plant",
+        "haptic_codegen.modeling.team.plant.step",
         ((Port("state", (states.size,), "SI", f"layout {states.name}"), plant.state),
          (Port("joint_torques", (JOINTS * n,), "N m",
                "tau_1, ..., tau_N stacked, held over the step"), plant.joint_torques),

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
-from haptic_codegen.modeling.team import check_robot_count, subtask_wrenches
+from haptic_codegen.modeling.team.model import check_robot_count, subtask_wrenches
 
 __all__ = ["FEEDBACK_CODES", "FINGERS", "OUTPUT_NAMES", "SETTING_NAMES", "FeedbackGraph",
            "build_feedback"]
@@ -52,7 +52,7 @@ SETTING_NAMES: tuple[str, ...] = (
 )
 
 
-#: Output names, in order (shapes: see modeling/feedback_export.py).
+#: Output names, in order (shapes: see modeling/team/feedback/export.py).
 OUTPUT_NAMES: tuple[str, ...] = (
     "cooperative_wrench", "relative_wrench", "relative_force", "grip_force",
     "internal_magnitude", "finger_forces", "thimble_forces", "external_forces",

@@ -1,7 +1,7 @@
 """The named layouts of the robot team's plant step: its state and its parameters.
 
 See docs/models.md#team-plant. The one definition of what each entry of the flat vectors of
-:func:`haptic_codegen.modeling.team_plant.team_plant_step` means, for N robots:
+:func:`haptic_codegen.modeling.team.plant.step.team_plant_step` means, for N robots:
 ``make codegen`` writes them to ``haptic_codegen.generated.layouts`` as
 ``TEAM_PLANT_N2_STATE``, ``TEAM_PLANT_N2_PARAMETERS`` (and ``N3``), and the runtime packs and
 unpacks by name.
