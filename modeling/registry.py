@@ -1,10 +1,16 @@
 """The one code-generation choke point: every exported function is registered here.
 
-A system (``pantograph``, later the arms and the robot team) contributes a
-:class:`SystemExport`: its exported functions, each with named inputs and outputs, shapes,
-units, the equation it implements and a domain hint, plus the constants the generated modules
-carry (parameter names, default parameters). ``make codegen`` walks :func:`systems` and writes
-the three forms of each function (CasADi, generated C, generated Python) from this one place.
+A system (``pantograph``, ``lwr4``, the robot team's ``team``, ``team_loop``, ``team_plant``,
+``thimble``, ``feedback``) contributes a :class:`SystemExport`: its exported functions, each
+with named inputs and outputs, shapes, units, the equation it implements and a domain hint, plus
+the constants the generated modules carry (parameter names, default parameters). ``make
+codegen`` walks :func:`systems` and writes the three forms of each function (CasADi, generated
+C, generated Python) from this one place.
+
+Discovery: a system lives in a subpackage of ``haptic_codegen.modeling`` whose module
+``export`` (``modeling/<package>/export.py``, at any depth) registers its builder with
+:func:`register_system`. :func:`export_modules` finds those modules on disk; nothing lists the
+systems by hand, and a new system package is picked up by adding its ``export.py``.
 
 Naming: the CasADi/C name of a function is ``{system}_{quantity}``; the generated Python
 modules and the native loader expose it as ``quantity`` in the module ``system``.
@@ -14,8 +20,9 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import pkgutil
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -32,6 +39,7 @@ __all__ = [
     "Port",
     "SystemExport",
     "casadi_functions",
+    "export_modules",
     "exported",
     "register_system",
     "system",
@@ -303,18 +311,31 @@ def casadi_functions(name: str) -> dict[str, ca.Function]:
     return {f.quantity: f.casadi_function() for f in system(name).functions}
 
 
-#: Modules whose import registers a system (each ends with a ``@register_system`` builder).
-EXPORT_MODULES: tuple[str, ...] = (
-    "haptic_codegen.modeling.pantograph.export",
-    "haptic_codegen.modeling.lwr4.export",
-    "haptic_codegen.modeling.team.export",
-    "haptic_codegen.modeling.team.loop.export",
-    "haptic_codegen.modeling.team.plant.export",
-    "haptic_codegen.modeling.team.thimble.export",
-    "haptic_codegen.modeling.team.feedback.export",
-)
+#: The name of the module of a system package whose import registers the system.
+EXPORT_MODULE = "export"
+
+
+def _walk(folder: Path, prefix: str) -> Iterator[str]:
+    """The export modules under one package folder, depth first (nothing is imported)."""
+    for info in pkgutil.iter_modules([str(folder)], prefix):
+        short = info.name.rpartition(".")[2]
+        if info.ispkg:
+            yield from _walk(folder / short, f"{info.name}.")
+        elif short == EXPORT_MODULE:
+            yield info.name
+
+
+@cache
+def export_modules() -> tuple[str, ...]:
+    """Every module ``haptic_codegen.modeling.<...>.export``, found on disk, sorted.
+
+    Each registers one system when imported (a ``@register_system`` builder); the registry
+    imports them all before it answers :func:`system` or :func:`systems`.
+    """
+    package = __name__.rpartition(".")[0]
+    return tuple(sorted(_walk(Path(__file__).resolve().parent, f"{package}.")))
 
 
 def _import_exports() -> None:
-    for module in EXPORT_MODULES:
+    for module in export_modules():
         importlib.import_module(module)
