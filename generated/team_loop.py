@@ -40,7 +40,7 @@ PLANT_SUBSTEPS.setflags(write=False)
 def n2_controller_tick(state: np.ndarray, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, noise: np.ndarray, cooperative_command: np.ndarray, relative_command: np.ndarray, gains: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The fused 1 kHz control tick of 2 LWR 4+ arms.
 
-    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop.
+    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick.
 
     Args:
         state: layout team_loop.n2_controller_state, shape (76,) [SI].
@@ -17607,7 +17607,7 @@ def n2_controller_tick(state: np.ndarray, q: np.ndarray, qdot: np.ndarray, tau: 
 def n2_closed_loop_tick(state: np.ndarray, noise: np.ndarray, cooperative_command: np.ndarray, relative_command: np.ndarray, gains: np.ndarray, plant_parameters: np.ndarray) -> tuple[np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Control tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table.
 
-    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop; the plant of haptic_codegen.modeling.team_plant.
+    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step.
 
     Args:
         state: [plant (layout team_plant.n2_state), tau (7N), controller (layout team_loop.n2_controller_state)], shape (187,) [SI].
@@ -47376,7 +47376,7 @@ def n2_closed_loop_tick_scan(count: int, state: np.ndarray, noise: np.ndarray, c
 def n3_controller_tick(state: np.ndarray, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, noise: np.ndarray, cooperative_command: np.ndarray, relative_command: np.ndarray, gains: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The fused 1 kHz control tick of 3 LWR 4+ arms.
 
-    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop.
+    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick.
 
     Args:
         state: layout team_loop.n3_controller_state, shape (114,) [SI].
@@ -78763,7 +78763,7 @@ def n3_controller_tick(state: np.ndarray, q: np.ndarray, qdot: np.ndarray, tau: 
 def n3_closed_loop_tick(state: np.ndarray, noise: np.ndarray, cooperative_command: np.ndarray, relative_command: np.ndarray, gains: np.ndarray, plant_parameters: np.ndarray) -> tuple[np.ndarray, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Control tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table.
 
-    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop; the plant of haptic_codegen.modeling.team_plant.
+    Implements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step.
 
     Args:
         state: [plant (layout team_plant.n3_state), tau (7N), controller (layout team_loop.n3_controller_state)], shape (258,) [SI].

@@ -38,7 +38,7 @@ GRAVITY_MPS2.setflags(write=False)
 def n2_step(state: np.ndarray, joint_torques: np.ndarray, step: float, parameters: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, float]:
     """One semi-implicit Euler step of 2 LWR 4+ arms, the box, its pads and the table.
 
-    Implements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team_plant.
+    Implements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step.
 
     Args:
         state: layout team_plant.n2_state, shape (97,) [SI].
@@ -8595,7 +8595,7 @@ def n2_step_repeat(count: int, state: np.ndarray, joint_torques: np.ndarray, ste
 def n3_step(state: np.ndarray, joint_torques: np.ndarray, step: float, parameters: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, float]:
     """One semi-implicit Euler step of 3 LWR 4+ arms, the box, its pads and the table.
 
-    Implements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team_plant.
+    Implements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step.
 
     Args:
         state: layout team_plant.n3_state, shape (123,) [SI].

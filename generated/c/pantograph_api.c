@@ -257,7 +257,7 @@ int hc_pantograph_task_inertia_paper(const double *theta, const double *p, doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -286,7 +286,7 @@ int hc_pantograph_control_tick(const double *theta, const double *state, const d
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_none_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -315,7 +315,7 @@ int hc_pantograph_control_tick_none_printed(const double *theta, const double *s
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_none_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -344,7 +344,7 @@ int hc_pantograph_control_tick_none_corrected(const double *theta, const double 
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'none', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'none', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_none_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -373,7 +373,7 @@ int hc_pantograph_control_tick_none_momentum(const double *theta, const double *
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_coriolis_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -402,7 +402,7 @@ int hc_pantograph_control_tick_coriolis_printed(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -431,7 +431,7 @@ int hc_pantograph_control_tick_coriolis_corrected(const double *theta, const dou
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'coriolis', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -460,7 +460,7 @@ int hc_pantograph_control_tick_coriolis_momentum(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_literal_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -489,7 +489,7 @@ int hc_pantograph_control_tick_literal_printed(const double *theta, const double
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_literal_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -518,7 +518,7 @@ int hc_pantograph_control_tick_literal_corrected(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'literal', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'literal', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_literal_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -547,7 +547,7 @@ int hc_pantograph_control_tick_literal_momentum(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'printed'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_inertia_printed(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -576,7 +576,7 @@ int hc_pantograph_control_tick_inertia_printed(const double *theta, const double
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'corrected'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_inertia_corrected(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -605,7 +605,7 @@ int hc_pantograph_control_tick_inertia_corrected(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph_control) */
+/* One fused DOBC control tick: law 'inertia', observer 'momentum'. (docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control) */
 int hc_pantograph_control_tick_inertia_momentum(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -634,7 +634,7 @@ int hc_pantograph_control_tick_inertia_momentum(const double *theta, const doubl
   return HC_STATUS_OK;
 }
 
-/* One RK4 step of the simulated device and the operator's hand. (docs/models.md#dynamics, docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph_plant) */
+/* One RK4 step of the simulated device and the operator's hand. (docs/models.md#dynamics, docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.plant) */
 int hc_pantograph_plant_step(const double *state, const double *motor_torque, const double *hand_reference, const double *environment, const double *step, const double *p, double *next_state_out, double *hand_force_out, double *sensor_force_out) {
   const casadi_real *arg[6];
   casadi_real *res[3];
@@ -662,7 +662,7 @@ int hc_pantograph_plant_step(const double *state, const double *motor_torque, co
   return HC_STATUS_OK;
 }
 
-/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph_loop (default law and observer)) */
+/* One fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant. (docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph.loop (default law and observer)) */
 int hc_pantograph_closed_loop_tick(const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
   const casadi_real *arg[7];
   casadi_real *res[7];
@@ -696,7 +696,7 @@ int hc_pantograph_closed_loop_tick(const double *state, const double *force_refe
   return HC_STATUS_OK;
 }
 
-/* One fused EKF state-and-force estimator tick: law 'none', force model 'random_walk'. (docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
+/* One fused EKF state-and-force estimator tick: law 'none', force model 'random_walk'. (docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
 int hc_pantograph_estimator_tick_none_random_walk(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -725,7 +725,7 @@ int hc_pantograph_estimator_tick_none_random_walk(const double *theta, const dou
   return HC_STATUS_OK;
 }
 
-/* One fused EKF state-and-force estimator tick: law 'inertia', force model 'random_walk'. (docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
+/* One fused EKF state-and-force estimator tick: law 'inertia', force model 'random_walk'. (docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
 int hc_pantograph_estimator_tick_inertia_random_walk(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -754,7 +754,7 @@ int hc_pantograph_estimator_tick_inertia_random_walk(const double *theta, const 
   return HC_STATUS_OK;
 }
 
-/* The estimator state at rest at the measured motor angles. (docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator.initial_estimator_state) */
+/* The estimator state at rest at the measured motor angles. (docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator.initial_estimator_state) */
 int hc_pantograph_estimator_initial_state_random_walk(const double *theta, const double *gains, double *state_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -772,7 +772,7 @@ int hc_pantograph_estimator_initial_state_random_walk(const double *theta, const
   return HC_STATUS_OK;
 }
 
-/* One fault-free closed-loop tick around the EKF estimator tick (law 'inertia'). (docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph_estimator) */
+/* One fault-free closed-loop tick around the EKF estimator tick (law 'inertia'). (docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.estimator) */
 int hc_pantograph_closed_loop_estimator_random_walk(const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
   const casadi_real *arg[7];
   casadi_real *res[7];
@@ -806,7 +806,7 @@ int hc_pantograph_closed_loop_estimator_random_walk(const double *state, const d
   return HC_STATUS_OK;
 }
 
-/* One fused EKF state-and-force estimator tick: law 'none', force model 'integrated'. (docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
+/* One fused EKF state-and-force estimator tick: law 'none', force model 'integrated'. (docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
 int hc_pantograph_estimator_tick_none_integrated(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -835,7 +835,7 @@ int hc_pantograph_estimator_tick_none_integrated(const double *theta, const doub
   return HC_STATUS_OK;
 }
 
-/* One fused EKF state-and-force estimator tick: law 'inertia', force model 'integrated'. (docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
+/* One fused EKF state-and-force estimator tick: law 'inertia', force model 'integrated'. (docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc)) */
 int hc_pantograph_estimator_tick_inertia_integrated(const double *theta, const double *state, const double *force_reference, const double *gains, const double *p, double *currents_out, double *next_state_out, double *force_estimate_out, double *inertia_force_out, double *motor_force_out, double *saturation_scale_out) {
   const casadi_real *arg[5];
   casadi_real *res[6];
@@ -864,7 +864,7 @@ int hc_pantograph_estimator_tick_inertia_integrated(const double *theta, const d
   return HC_STATUS_OK;
 }
 
-/* The estimator state at rest at the measured motor angles. (docs/models.md#estimator; haptic_codegen.modeling.dobc_estimator.initial_estimator_state) */
+/* The estimator state at rest at the measured motor angles. (docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator.initial_estimator_state) */
 int hc_pantograph_estimator_initial_state_integrated(const double *theta, const double *gains, double *state_out) {
   const casadi_real *arg[2];
   casadi_real *res[1];
@@ -882,7 +882,7 @@ int hc_pantograph_estimator_initial_state_integrated(const double *theta, const 
   return HC_STATUS_OK;
 }
 
-/* One fault-free closed-loop tick around the EKF estimator tick (law 'inertia'). (docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph_estimator) */
+/* One fault-free closed-loop tick around the EKF estimator tick (law 'inertia'). (docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.estimator) */
 int hc_pantograph_closed_loop_estimator_integrated(const double *state, const double *force_reference, const double *hand_reference, const double *environment, const double *gains, const double *hardware, const double *p, double *next_state_out, double *felt_force_out, double *force_estimate_out, double *inertia_force_out, double *currents_out, double *position_out, double *flags_out) {
   const casadi_real *arg[7];
   casadi_real *res[7];

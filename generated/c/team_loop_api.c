@@ -15,7 +15,7 @@ static int hc_all_finite(const double *values, long count) {
 
 const char *hc_team_loop_stamp(void) { return "6878d2b0e7792a070347e9ab812999a1"; }
 
-/* The fused 1 kHz control tick of 2 LWR 4+ arms. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop) */
+/* The fused 1 kHz control tick of 2 LWR 4+ arms. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick) */
 int hc_team_loop_n2_controller_tick(const double *state, const double *q, const double *qdot, const double *tau, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, double *next_state_out, double *torques_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[8];
   casadi_real *res[13];
@@ -57,7 +57,7 @@ int hc_team_loop_n2_controller_tick(const double *state, const double *q, const 
   return HC_STATUS_OK;
 }
 
-/* Control tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop; the plant of haptic_codegen.modeling.team_plant) */
+/* Control tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step) */
 int hc_team_loop_n2_closed_loop_tick(const double *state, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, const double *plant_parameters, double *next_state_out, double *max_joint_speed_out, double *contact_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[6];
   casadi_real *res[14];
@@ -96,7 +96,7 @@ int hc_team_loop_n2_closed_loop_tick(const double *state, const double *noise, c
   return HC_STATUS_OK;
 }
 
-/* The fused 1 kHz control tick of 3 LWR 4+ arms. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop) */
+/* The fused 1 kHz control tick of 3 LWR 4+ arms. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick) */
 int hc_team_loop_n3_controller_tick(const double *state, const double *q, const double *qdot, const double *tau, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, double *next_state_out, double *torques_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[8];
   casadi_real *res[13];
@@ -138,7 +138,7 @@ int hc_team_loop_n3_controller_tick(const double *state, const double *q, const 
   return HC_STATUS_OK;
 }
 
-/* Control tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team_loop; the plant of haptic_codegen.modeling.team_plant) */
+/* Control tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step) */
 int hc_team_loop_n3_closed_loop_tick(const double *state, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, const double *plant_parameters, double *next_state_out, double *max_joint_speed_out, double *contact_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[6];
   casadi_real *res[14];
