@@ -23,7 +23,7 @@ from bench.timing import per_call_ns
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated.native import team_plant
 from haptic_codegen.runtime.team.generated_plant import GeneratedPlant
-from haptic_codegen.runtime.team.grasped_object import BoxConfig, ContactConfig, TableConfig
+from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig, ContactConfig, TableConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulation, TeamSimulationConfig
 
 __all__ = ["measure"]

@@ -94,7 +94,7 @@ def held_box_run(box_mass_kg: float = 1.0) -> dict[str, np.ndarray]:
         box_mass_kg: Mass of the box [kg] (1 kg in paper T section V-A); the perturbation
             test changes it.
     """
-    from haptic_codegen.runtime.team.grasped_object import BoxConfig
+    from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig
     from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 
     config = TeamSimulationConfig(duration_s=0.3, command=_team_command,

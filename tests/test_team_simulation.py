@@ -17,16 +17,7 @@ from haptic_codegen.generated.exceptions import ConfigurationError, DomainError,
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.log import load
 from haptic_codegen.runtime.team import experiments
-from haptic_codegen.runtime.team.arm_plant import spd_solve
 from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
-from haptic_codegen.runtime.team.grasped_object import (
-    GRAVITY_MPS2,
-    GRIP_FRICTION_COEFFICIENT,
-    BoxConfig,
-    ContactConfig,
-    GraspedObject,
-    TableConfig,
-)
 from haptic_codegen.runtime.team.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
@@ -37,6 +28,15 @@ from haptic_codegen.runtime.team.impedance import (
     second_order_step_response,
 )
 from haptic_codegen.runtime.team.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.plant.arm import spd_solve
+from haptic_codegen.runtime.team.plant.grasped_object import (
+    GRAVITY_MPS2,
+    GRIP_FRICTION_COEFFICIENT,
+    BoxConfig,
+    ContactConfig,
+    GraspedObject,
+    TableConfig,
+)
 from haptic_codegen.runtime.team.resolved_rate_ik import IKConfig
 from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate

@@ -4,7 +4,7 @@ See docs/models.md#arms.
 
 An :class:`Arm` is four parts, each in its own module:
 
-* the plant (:mod:`~haptic_codegen.runtime.team.arm_plant`): the generated rigid-body model
+* the plant (:mod:`~haptic_codegen.runtime.team.plant.arm`): the generated rigid-body model
   at its base pose, kinematics and forward dynamics in world components;
 * the joint servo (:mod:`~haptic_codegen.runtime.team.joint_servo`): the KUKA's position
   mode as a joint PD with gravity compensation (paper T section V-A);
@@ -30,8 +30,8 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.generated.native import lwr4
-from haptic_codegen.runtime.team.arm_plant import ArmPlant
 from haptic_codegen.runtime.team.joint_servo import JointServo, ServoConfig
+from haptic_codegen.runtime.team.plant.arm import ArmPlant
 from haptic_codegen.runtime.team.resolved_rate_ik import IKConfig, ResolvedRateIK
 from haptic_codegen.runtime.team.wrench_estimator import WrenchEstimator
 

@@ -39,7 +39,7 @@ from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.arms import pad_rotation
-from haptic_codegen.runtime.team.grasped_object import (
+from haptic_codegen.runtime.team.plant.grasped_object import (
     SLIP_ONSET_GRIP_N,
     BoxConfig,
     ContactConfig,

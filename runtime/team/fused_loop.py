@@ -33,7 +33,7 @@ from haptic_codegen.runtime.team.generated_loop import (
     controller_state,
     layouts_of,
 )
-from haptic_codegen.runtime.team.grasped_object import BoxConfig, ContactConfig, ContactReport
+from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig, ContactConfig, ContactReport
 from haptic_codegen.runtime.team.tick_result import TickResult
 
 __all__ = ["FusedLoop", "plant_parameters", "plant_state", "scan_closed_loop",

@@ -28,14 +28,14 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.team.arms import Arm
-from haptic_codegen.runtime.team.grasped_object import (
+from haptic_codegen.runtime.team.impedance import SubtaskImpedance
+from haptic_codegen.runtime.team.plant.grasped_object import (
     BoxConfig,
     ContactConfig,
     ContactReport,
     GraspedObject,
     TableConfig,
 )
-from haptic_codegen.runtime.team.impedance import SubtaskImpedance
 from haptic_codegen.runtime.team.tick_result import TickResult
 
 __all__ = ["ControlOutputs", "GeneratedController", "TeamState", "controller_gains",

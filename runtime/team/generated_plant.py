@@ -7,8 +7,8 @@ period with ``team_plant.n{N}_step_repeat`` (:mod:`haptic_codegen.generated.nati
 ``substeps`` semi-implicit Euler steps of the plant step in one call, the joint torques held
 over the period. It is the same graph as the numpy object loop of
 :class:`~haptic_codegen.runtime.team.simulation.TeamSimulation` (its ``_plant`` with
-:class:`~haptic_codegen.runtime.team.grasped_object.GraspedObject` and
-:class:`~haptic_codegen.runtime.team.arm_plant.ArmPlant`), which stays the reference: the tests
+:class:`~haptic_codegen.runtime.team.plant.grasped_object.GraspedObject` and
+:class:`~haptic_codegen.runtime.team.plant.arm.ArmPlant`), which stays the reference: the tests
 compare the two per step and over 2 s of closed loop.
 
 The state lives in the runtime's objects (the joint vectors of the simulation, the box's
@@ -28,7 +28,7 @@ from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_plant
 from haptic_codegen.runtime.team.arms import ArmConfig
-from haptic_codegen.runtime.team.grasped_object import (
+from haptic_codegen.runtime.team.plant.grasped_object import (
     BoxConfig,
     ContactConfig,
     ContactReport,

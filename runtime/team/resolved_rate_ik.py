@@ -20,7 +20,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.core.validation import require_above
-from haptic_codegen.runtime.team.arm_plant import ArmPlant, spd_solve
+from haptic_codegen.runtime.team.plant.arm import ArmPlant, spd_solve
 from haptic_codegen.runtime.team.rotations import rotation_vector
 
 __all__ = ["IKConfig", "ResolvedRateIK"]

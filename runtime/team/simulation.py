@@ -58,14 +58,14 @@ from haptic_codegen.runtime.team.arms import Arm, pad_rotation
 from haptic_codegen.runtime.team.fused_loop import FusedLoop
 from haptic_codegen.runtime.team.generated_loop import GeneratedController
 from haptic_codegen.runtime.team.generated_plant import GeneratedPlant
-from haptic_codegen.runtime.team.grasped_object import (
+from haptic_codegen.runtime.team.impedance import (
+    SubtaskImpedance,
+)
+from haptic_codegen.runtime.team.plant.grasped_object import (
     GRAVITY_MPS2,
     BoxConfig,
     ContactReport,
     GraspedObject,
-)
-from haptic_codegen.runtime.team.impedance import (
-    SubtaskImpedance,
 )
 from haptic_codegen.runtime.team.rotations import rotation_from_vector
 from haptic_codegen.runtime.team.team_config import (

@@ -23,12 +23,12 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.team.arms import ArmConfig, facing_pair
-from haptic_codegen.runtime.team.grasped_object import BoxConfig, ContactConfig, TableConfig
 from haptic_codegen.runtime.team.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
     ImpedanceGains,
 )
+from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig, ContactConfig, TableConfig
 
 __all__ = ["FAULTS", "CommandProfile", "SafeStopError", "TeamSimulationConfig", "hold_still"]
 

@@ -33,7 +33,7 @@ from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.arms import TRIO_BOX_SIZE_M, carrying_trio
-from haptic_codegen.runtime.team.grasped_object import BoxConfig
+from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig
 from haptic_codegen.runtime.team.simulation import (
     CommandProfile,
     TeamSimulationConfig,

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.runtime.team.grasped_object import ContactReport
+from haptic_codegen.runtime.team.plant.grasped_object import ContactReport
 
 __all__ = ["TickResult"]
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from haptic_codegen.generated.native import lwr4
-from haptic_codegen.runtime.team.arm_plant import ArmPlant
+from haptic_codegen.runtime.team.plant.arm import ArmPlant
 
 __all__ = ["WrenchEstimator"]
 
