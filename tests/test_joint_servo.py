@@ -9,8 +9,8 @@ import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import lwr4
-from haptic_codegen.runtime.team.arms import HOME_JOINT_POSITIONS_RAD, facing_pair
-from haptic_codegen.runtime.team.joint_servo import JointServo, ServoConfig
+from haptic_codegen.runtime.team.control.arms import HOME_JOINT_POSITIONS_RAD, facing_pair
+from haptic_codegen.runtime.team.control.joint_servo import JointServo, ServoConfig
 from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,

@@ -14,8 +14,8 @@ import pytest
 
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.fault_campaign import team as campaign
-from haptic_codegen.runtime.team.arms import facing_pair
-from haptic_codegen.runtime.team.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.control.arms import facing_pair
+from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 
 

@@ -13,7 +13,7 @@ from helpers import assert_forms_agree
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_plant
-from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair
+from haptic_codegen.runtime.team.control.arms import Arm, ArmConfig, facing_pair
 from haptic_codegen.runtime.team.generated_plant import GeneratedPlant, plant_parameters
 from haptic_codegen.runtime.team.plant.grasped_object import (
     GRAVITY_MPS2,

@@ -17,8 +17,8 @@ from haptic_codegen.generated.exceptions import ConfigurationError, DomainError,
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.log import load
 from haptic_codegen.runtime.team import experiments
-from haptic_codegen.runtime.team.arms import Arm, ArmConfig, facing_pair, pad_rotation
-from haptic_codegen.runtime.team.impedance import (
+from haptic_codegen.runtime.team.control.arms import Arm, ArmConfig, facing_pair, pad_rotation
+from haptic_codegen.runtime.team.control.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
     ImpedanceGains,
@@ -27,7 +27,8 @@ from haptic_codegen.runtime.team.impedance import (
     quaternion_from_rotation_vector,
     second_order_step_response,
 )
-from haptic_codegen.runtime.team.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.control.resolved_rate_ik import IKConfig
 from haptic_codegen.runtime.team.plant.arm import spd_solve
 from haptic_codegen.runtime.team.plant.grasped_object import (
     GRAVITY_MPS2,
@@ -37,7 +38,6 @@ from haptic_codegen.runtime.team.plant.grasped_object import (
     GraspedObject,
     TableConfig,
 )
-from haptic_codegen.runtime.team.resolved_rate_ik import IKConfig
 from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 

@@ -29,8 +29,8 @@ from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team import experiments, pick_and_place, three_arm
-from haptic_codegen.runtime.team.arms import facing_pair
-from haptic_codegen.runtime.team.joint_servo import SERVO_LAWS, ServoConfig
+from haptic_codegen.runtime.team.control.arms import facing_pair
+from haptic_codegen.runtime.team.control.joint_servo import SERVO_LAWS, ServoConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 
 __all__ = ["DEFAULT_DURATIONS_S", "EXPERIMENTS", "add_arguments", "base_config", "main",

@@ -38,7 +38,7 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.team.arms import pad_rotation
+from haptic_codegen.runtime.team.control.arms import pad_rotation
 from haptic_codegen.runtime.team.plant.grasped_object import (
     SLIP_ONSET_GRIP_N,
     BoxConfig,

@@ -24,7 +24,8 @@ with the
 
 The team has N = 2 or 3 robots (the generated ``n2_*`` and ``n3_*`` team functions, the
 grasp of each arm in its :class:`ArmConfig`: :func:`facing_pair` by default,
-:func:`~haptic_codegen.runtime.team.arms.carrying_trio` for three); the arms, the box and the
+:func:`~haptic_codegen.runtime.team.control.arms.carrying_trio` for three); the arms, the box and
+the
 impedances are written per arm, pad and subtask, with one relative impedance per consecutive
 pair (i, i+1) in the frame of robot i's reference flange. For N = 2 every operation is the
 one of the two-arm code it generalises (tests/test_team_regression.py holds it bit for bit).
@@ -54,13 +55,13 @@ from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.faults import SampleStream
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.team.arms import Arm, pad_rotation
+from haptic_codegen.runtime.team.control.arms import Arm, pad_rotation
+from haptic_codegen.runtime.team.control.impedance import (
+    SubtaskImpedance,
+)
 from haptic_codegen.runtime.team.fused_loop import FusedLoop
 from haptic_codegen.runtime.team.generated_loop import GeneratedController
 from haptic_codegen.runtime.team.generated_plant import GeneratedPlant
-from haptic_codegen.runtime.team.impedance import (
-    SubtaskImpedance,
-)
 from haptic_codegen.runtime.team.plant.grasped_object import (
     GRAVITY_MPS2,
     BoxConfig,

@@ -22,8 +22,8 @@ import numpy as np
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.faults import FaultSchedule
-from haptic_codegen.runtime.team.arms import ArmConfig, facing_pair
-from haptic_codegen.runtime.team.impedance import (
+from haptic_codegen.runtime.team.control.arms import ArmConfig, facing_pair
+from haptic_codegen.runtime.team.control.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
     ImpedanceGains,

@@ -4,7 +4,7 @@ See docs/experiments.md#three-arm-carry.
 
 Paper T's team framework is written for N robots (section III; the subtask projections of
 paper T eqs. 11-14 for any N) but its experiments use two. Here the team of
-:func:`~haptic_codegen.runtime.team.arms.carrying_trio` holds the 0.3 m box (1.5 kg) with
+:func:`~haptic_codegen.runtime.team.control.arms.carrying_trio` holds the 0.3 m box (1.5 kg) with
 24 N on robot 2's pad and 12 N on each of robots 1 and 3, and the cooperative command moves
 it, with the same impedances (TABLE I) and the same servo as experiments (i)-(iii):
 
@@ -32,7 +32,7 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.team.arms import TRIO_BOX_SIZE_M, carrying_trio
+from haptic_codegen.runtime.team.control.arms import TRIO_BOX_SIZE_M, carrying_trio
 from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig
 from haptic_codegen.runtime.team.simulation import (
     CommandProfile,

@@ -100,7 +100,7 @@ def impedance_step(state: ca.SX, wrench: ca.SX, translation: ca.SX, rotation: ca
                    kappa: ca.SX) -> tuple[ca.SX, ca.SX]:
     """One period of a subtask's error dynamics (paper T eq. 15, exact zero-order hold).
 
-    The map of ``haptic_codegen.runtime.team.impedance.SubtaskImpedance.step``: the
+    The map of ``haptic_codegen.runtime.team.control.impedance.SubtaskImpedance.step``: the
     translation is linear; the orientation's quaternion torque 2 E^T kappa eps departs from
     kappa phi by kappa (1 - sin(theta) / theta) phi, held over the period.
 
@@ -135,7 +135,7 @@ def servo_torque(q: ca.SX, qdot: ca.SX, q_ref: ca.SX, qdot_ref: ca.SX, gravity: 
     """The joint servo law, clipped to the torque limits: the one place of its structure.
 
     tau = K_p (q_ref - q) + K_d (qdot_ref - qdot) + g(q), the law of
-    ``haptic_codegen.runtime.team.joint_servo.JointServo.torque`` (paper T section V-A's
+    ``haptic_codegen.runtime.team.control.joint_servo.JointServo.torque`` (paper T section V-A's
     position mode, approximated; docs/models.md#arms).
 
     Args:

@@ -6,11 +6,11 @@ An :class:`Arm` is four parts, each in its own module:
 
 * the plant (:mod:`~haptic_codegen.runtime.team.plant.arm`): the generated rigid-body model
   at its base pose, kinematics and forward dynamics in world components;
-* the joint servo (:mod:`~haptic_codegen.runtime.team.joint_servo`): the KUKA's position
+* the joint servo (:mod:`~haptic_codegen.runtime.team.control.joint_servo`): the KUKA's position
   mode as a joint PD with gravity compensation (paper T section V-A);
-* the wrench estimator (:mod:`~haptic_codegen.runtime.team.wrench_estimator`): the flange
+* the wrench estimator (:mod:`~haptic_codegen.runtime.team.control.wrench_estimator`): the flange
   wrench from the joint-torque sensors (paper T section V-A);
-* the resolved-rate IK (:mod:`~haptic_codegen.runtime.team.resolved_rate_ik`) of the
+* the resolved-rate IK (:mod:`~haptic_codegen.runtime.team.control.resolved_rate_ik`) of the
   reference joint vector.
 
 :func:`facing_pair` builds the default layout: two arms facing each other across the table,
@@ -30,10 +30,10 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.generated.native import lwr4
-from haptic_codegen.runtime.team.joint_servo import JointServo, ServoConfig
+from haptic_codegen.runtime.team.control.joint_servo import JointServo, ServoConfig
+from haptic_codegen.runtime.team.control.resolved_rate_ik import IKConfig, ResolvedRateIK
+from haptic_codegen.runtime.team.control.wrench_estimator import WrenchEstimator
 from haptic_codegen.runtime.team.plant.arm import ArmPlant
-from haptic_codegen.runtime.team.resolved_rate_ik import IKConfig, ResolvedRateIK
-from haptic_codegen.runtime.team.wrench_estimator import WrenchEstimator
 
 __all__ = [
     "BASE_DISTANCE_M",
