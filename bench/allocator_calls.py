@@ -2,7 +2,7 @@
 
 See docs/models.md#allocator.
 
-Rows: the generated C backend (the default, runtime/team/allocator_native.py), OSQP through
+Rows: the generated C backend (the default, runtime/team/haptics/qp_native.py), OSQP through
 its Python API, and qpsolvers. Problem: 2 thimbles (6 variables, 10 constraint rows),
 default weights (1, 10), f_max 6 N, tilt 30 deg. Two workloads:
 
@@ -36,8 +36,12 @@ import numpy as np
 import qpsolvers
 from scipy.spatial.transform import Rotation
 
-from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig, limit_violation
-from haptic_codegen.runtime.team.allocator_backends import OSQPBackend
+from haptic_codegen.runtime.team.haptics.allocator import (
+    Allocator,
+    AllocatorConfig,
+    limit_violation,
+)
+from haptic_codegen.runtime.team.haptics.qp_backends import OSQPBackend
 
 __all__ = ["measure"]
 

@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from haptic_codegen.runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.haptics.feedback_mapping import (
     FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,

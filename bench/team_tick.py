@@ -25,15 +25,15 @@ import numpy as np
 from bench.timing import per_call_ns
 from haptic_codegen.generated.native import team_loop
 from haptic_codegen.runtime.team import experiments
-from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
-from haptic_codegen.runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.fused_loop import FusedLoop
+from haptic_codegen.runtime.team.generated_loop import controller_state
+from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig
+from haptic_codegen.runtime.team.haptics.feedback_mapping import (
     FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,
     thimble_rotations,
 )
-from haptic_codegen.runtime.team.fused_loop import FusedLoop
-from haptic_codegen.runtime.team.generated_loop import controller_state
 from haptic_codegen.runtime.team.simulation import (
     TeamSimulation,
     TeamSimulationConfig,

@@ -22,7 +22,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.team.allocator import (
+from haptic_codegen.runtime.team.haptics.allocator import (
     Allocation,
     Allocator,
     AllocatorConfig,

@@ -28,9 +28,13 @@ from test_allocator import (
 from haptic_codegen.generated.exceptions import ConfigurationError, StaleBuildError
 from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT
 from haptic_codegen.modeling.codegen.thimble_qp import thimble_qp_files
-from haptic_codegen.runtime.team import allocator_native
-from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig, limit_violation
-from haptic_codegen.runtime.team.allocator_native import NativeQPBackend
+from haptic_codegen.runtime.team.haptics import qp_native as allocator_native
+from haptic_codegen.runtime.team.haptics.allocator import (
+    Allocator,
+    AllocatorConfig,
+    limit_violation,
+)
+from haptic_codegen.runtime.team.haptics.qp_native import NativeQPBackend
 
 pytest.importorskip("daqp")
 ACCURACY_N = 1e-9

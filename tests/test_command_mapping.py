@@ -23,14 +23,14 @@ from haptic_codegen.runtime.team.command_mapping import (
     CommandMappingConfig,
     TeamCommand,
 )
-from haptic_codegen.runtime.team.mocap import HoldThenStop, MocapConfig, MotionCapture
-from haptic_codegen.runtime.team.virtual_object import (
+from haptic_codegen.runtime.team.haptics.virtual_object import (
     configuration_angular_velocity,
     minimum_enclosing_sphere,
     normals_from_positions,
     relative_translation_directions,
     virtual_object_twist,
 )
+from haptic_codegen.runtime.team.mocap import HoldThenStop, MocapConfig, MotionCapture
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # robot 1 on +y, robot 2 on -y

@@ -14,7 +14,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.haptics.feedback_mapping import (
     SCALE_HAND,
     FeedbackMapping,
     FeedbackMappingConfig,

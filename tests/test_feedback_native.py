@@ -20,7 +20,7 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.haptics.feedback_mapping import (
     FeedbackCommand,
     FeedbackMapping,
     FeedbackMappingConfig,
@@ -125,7 +125,7 @@ def test_generated_python_and_native_equal_casadi(quantity: str) -> None:
     from haptic_codegen.generated import feedback as python_form
     from haptic_codegen.generated.native import feedback as native_form
     from haptic_codegen.modeling.registry import casadi_functions
-    from haptic_codegen.runtime.team.feedback_native import settings_vector
+    from haptic_codegen.runtime.team.haptics.feedback_native import settings_vector
 
     reference = casadi_functions("feedback")[quantity]
     robots = int(quantity[1])

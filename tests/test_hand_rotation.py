@@ -12,7 +12,8 @@ import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.team.command_mapping import CommandMapping, CommandMappingConfig
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.virtual_object import virtual_object_twist
 from haptic_codegen.runtime.team.mocap import (
     HAND_ORIENTATION_NOISE_STD_RAD,
     HandPose,
@@ -24,7 +25,6 @@ from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase
 from haptic_codegen.runtime.team.pick_and_place import pick_and_place
 from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
 from haptic_codegen.runtime.team.teleoperation import REFERENCE_SUBJECT
-from haptic_codegen.runtime.team.virtual_object import virtual_object_twist
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])

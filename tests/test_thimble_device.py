@@ -17,20 +17,20 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.generated.native import thimble
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackMapping
-from haptic_codegen.runtime.team.fsr import ForceSensingResistor, FsrConfig
-from haptic_codegen.runtime.team.thimble_device import (
-    ThimbleDevice,
-    ThimbleDeviceConfig,
-    ThimbleState,
-)
-from haptic_codegen.runtime.team.thimble_pose import (
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackMapping
+from haptic_codegen.runtime.team.haptics.fsr import ForceSensingResistor, FsrConfig
+from haptic_codegen.runtime.team.haptics.platform_pose import (
     TILT_MAX,
     platform_push_direction,
     pose_from_push_direction,
     saturate_pose,
 )
-from haptic_codegen.runtime.team.wireless_link import LinkConfig, WirelessLink
+from haptic_codegen.runtime.team.haptics.thimble import (
+    ThimbleDevice,
+    ThimbleDeviceConfig,
+    ThimbleState,
+)
+from haptic_codegen.runtime.team.haptics.wireless_link import LinkConfig, WirelessLink
 
 STEP_S = 0.001  # [s] device simulation step (1 kHz)
 LOSSLESS = LinkConfig(loss_probability=0.0)

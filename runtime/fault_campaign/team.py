@@ -16,10 +16,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig, limit_violation
-from haptic_codegen.runtime.team.allocator_backends import BackendResult, QPBackend
 from haptic_codegen.runtime.team.control.arms import facing_pair
 from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.haptics.allocator import (
+    Allocator,
+    AllocatorConfig,
+    limit_violation,
+)
+from haptic_codegen.runtime.team.haptics.qp_backends import BackendResult, QPBackend
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 from haptic_codegen.runtime.team.teleoperation import LoopConfig, run_loop
 

@@ -43,7 +43,7 @@ import numpy as np
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.mocap import HoldConfig, MocapConfig
 from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, SubjectParameters
 from haptic_codegen.runtime.team.teleoperation import LoopConfig

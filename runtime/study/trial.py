@@ -34,7 +34,7 @@ import math
 
 from haptic_codegen.runtime.study.measures import trial_measures
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 from haptic_codegen.runtime.team.study_trial import TrialSeries, study_trial
 

@@ -2,7 +2,7 @@
 
 The operator "grasps" a virtual object (paper T section IV-A, Fig. 3): the minimum enclosing
 sphere of the tracked fingertips p_i^h (docs/models.md#operator), centre c_vo, radius r_vo;
-its geometry is :mod:`~haptic_codegen.runtime.team.virtual_object`. Per fresh motion-capture
+its geometry is :mod:`~haptic_codegen.runtime.team.haptics.virtual_object`. Per fresh motion-capture
 frame (period dt = the difference of the capture timestamps):
 
 * centre velocity cdot_vo = (c_vo,k - c_vo,k-1) / dt [m/s];
@@ -69,14 +69,14 @@ from haptic_codegen.generated.exceptions import (
 )
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.team.mocap import HeldFrame
-from haptic_codegen.runtime.team.rotations import rotation_vector
-from haptic_codegen.runtime.team.virtual_object import (
+from haptic_codegen.runtime.team.haptics.virtual_object import (
     configuration_angular_velocity,
     minimum_enclosing_sphere,
     point_array,
     relative_translation_directions,
 )
+from haptic_codegen.runtime.team.mocap import HeldFrame
+from haptic_codegen.runtime.team.rotations import rotation_vector
 
 __all__ = ["CommandMapping", "CommandMappingConfig", "TeamCommand"]
 

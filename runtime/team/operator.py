@@ -83,7 +83,7 @@ from enum import IntEnum
 import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.team.feedback_mapping import SCALE_HAND, FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_mapping import SCALE_HAND, FeedbackType
 from haptic_codegen.runtime.team.mocap import HandPose
 
 __all__ = ["Operator", "OperatorConfig", "Phase", "SubjectParameters", "minimum_jerk"]

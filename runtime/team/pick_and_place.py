@@ -31,7 +31,7 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.mocap import MocapConfig
 from haptic_codegen.runtime.team.operator import OperatorConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig

@@ -15,7 +15,7 @@ rates, :func:`run_loop` runs six named steps, each returning a typed result to t
    held references) -> a :class:`~haptic_codegen.runtime.team.tick_result.TickResult`;
 4. feedback (:meth:`Teleoperation.feedback`, at the link's 100 Hz: one packet slot per
    10 ms, computing it at 1 kHz would only be discarded by the link): the tick's wrenches ->
-   :class:`~haptic_codegen.runtime.team.thimble_feedback.ThimbleFeedback` (paper T eqs.
+   :class:`~haptic_codegen.runtime.team.haptics.feedback_chain.ThimbleFeedback` (paper T eqs.
    21-24, the group's type; the study renders the relative part only, section V-C; QP
    allocator; platform poses over the links) -> a :class:`HapticState`;
 5. thimbles (:meth:`Teleoperation.thimbles`): the devices step (servos, pad) -> the force
@@ -38,14 +38,18 @@ import numpy as np
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.team.allocator import Allocator, AllocatorConfig
 from haptic_codegen.runtime.team.command_mapping import CommandMapping, CommandMappingConfig
-from haptic_codegen.runtime.team.feedback_mapping import (
+from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig
+from haptic_codegen.runtime.team.haptics.feedback_chain import ThimbleFeedback
+from haptic_codegen.runtime.team.haptics.feedback_mapping import (
     FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,
     InternalShare,
 )
+from haptic_codegen.runtime.team.haptics.thimble import ThimbleDevice
+from haptic_codegen.runtime.team.haptics.virtual_object import normals_from_positions
+from haptic_codegen.runtime.team.haptics.wireless_link import LinkConfig, WirelessLink
 from haptic_codegen.runtime.team.mocap import (
     HeldFrame,
     HoldConfig,
@@ -60,11 +64,7 @@ from haptic_codegen.runtime.team.simulation import (
     TeamSimulationConfig,
 )
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
-from haptic_codegen.runtime.team.thimble_device import ThimbleDevice
-from haptic_codegen.runtime.team.thimble_feedback import ThimbleFeedback
 from haptic_codegen.runtime.team.tick_result import TickResult
-from haptic_codegen.runtime.team.virtual_object import normals_from_positions
-from haptic_codegen.runtime.team.wireless_link import LinkConfig, WirelessLink
 
 __all__ = ["REFERENCE_SUBJECT", "CommandState", "HapticState", "LoopConfig", "LoopResult",
            "OperatorSample", "Progress", "Teleoperation", "run_loop"]

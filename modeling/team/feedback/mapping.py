@@ -1,6 +1,6 @@
 """Feedback mapping of paper T eqs. 21-24 for two fingertips, as one CasADi graph.
 
-The symbolic twin of ``haptic_codegen.runtime.team.feedback_mapping`` (its docstring states
+The symbolic twin of ``haptic_codegen.runtime.team.haptics.feedback_mapping`` (its docstring states
 the mapping and its conventions; docs/models.md#operator): robot wrenches -> subtask
 wrenches (paper T eq. 14), grip force |f_r| (the relative force of largest norm, eq. 23's
 argmax), external part (paper T eq. 22 with s_h, the pseudo-inverse of the master grasp

@@ -29,9 +29,9 @@ a strictly convex QP (Hessian 2 (w_d I + lambda G^T G), w_d > 0). When F* is wit
 limits the minimiser is F* itself (the closed-form mapping); when limits bind it trades
 distance for net-wrench fidelity, e.g. moving an internal (grip) force that is clipped on
 one finger onto the other. The QP is solved by default in C, on OSQP's generated embedded
-solver (:mod:`haptic_codegen.runtime.team.allocator_native`, two thimbles), or by OSQP through
+solver (:mod:`haptic_codegen.runtime.team.haptics.qp_native`, two thimbles), or by OSQP through
 its own Python API (set up once, q and P updated per tick, warm-started;
-:mod:`haptic_codegen.runtime.team.allocator_backends`) or through qpsolvers; on a failed
+:mod:`haptic_codegen.runtime.team.haptics.qp_backends`) or through qpsolvers; on a failed
 solve the allocator falls back to :func:`scaled_fallback`, always within the limits, and
 counts it (docs/hardware.md#safety).
 """
@@ -51,7 +51,12 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.team.allocator_backends import (
+from haptic_codegen.runtime.team.haptics.force_limits import (
+    limit_violation,
+    naive_clipping,
+    scaled_fallback,
+)
+from haptic_codegen.runtime.team.haptics.qp_backends import (
     SOLVED,
     AllocatorError,
     OSQPBackend,
@@ -59,12 +64,7 @@ from haptic_codegen.runtime.team.allocator_backends import (
     QPSolversBackend,
     thimble_constraints,
 )
-from haptic_codegen.runtime.team.allocator_native import NATIVE_THIMBLES, NativeQPBackend
-from haptic_codegen.runtime.team.force_limits import (
-    limit_violation,
-    naive_clipping,
-    scaled_fallback,
-)
+from haptic_codegen.runtime.team.haptics.qp_native import NATIVE_THIMBLES, NativeQPBackend
 
 __all__ = [
     "Allocation",
@@ -101,7 +101,7 @@ class AllocatorConfig:
             part in N m, unscaled).
         backend: ``"auto"`` (default: ``"native"`` for 2 thimbles, else ``"osqp"``),
             ``"native"`` (the whole solve in C on OSQP's generated embedded solver,
-            :mod:`~haptic_codegen.runtime.team.allocator_native`; 2 thimbles only),
+            :mod:`~haptic_codegen.runtime.team.haptics.qp_native`; 2 thimbles only),
             ``"osqp"`` (OSQP's own Python API) or ``"qpsolvers:<name>"`` with a name in
             :data:`qpsolvers.available_solvers` (e.g. daqp, quadprog, osqp).
         eps_abs: OSQP absolute tolerance. Default 1e-9: with 1e-7 the solutions whose
@@ -215,7 +215,7 @@ class Allocator:
     Attributes:
         config: The settings.
         backend: The QP backend
-            (:class:`~haptic_codegen.runtime.team.allocator_backends.QPBackend`).
+            (:class:`~haptic_codegen.runtime.team.haptics.qp_backends.QPBackend`).
         solves: Calls of :meth:`solve`.
         fallbacks: Solves that used :func:`scaled_fallback`.
         closed_form: Solves answered by F* itself (within the limits, no solver call).

@@ -3,7 +3,8 @@
 ``make codegen`` exports the two-thimble allocation QP with OSQP's own code generator into
 ``generated/thimble_qp/`` (modeling/codegen/thimble_qp.py); setup.py compiles it with a CPython
 extension, ``haptic_codegen.generated.native._thimble_qp``, that does one whole
-:meth:`~haptic_codegen.runtime.team.allocator.Allocator.solve` in C: the argument checks, the
+:meth:`~haptic_codegen.runtime.team.haptics.allocator.Allocator.solve` in C: the argument checks,
+the
 geometry's Hessian P = 2 (w_d I + lambda G^T G) (sent to OSQP and refactorised only when the
 geometry changes), the closed-form shortcut, the warm-started ADMM, a polishing step (the
 equality-constrained QP on ADMM's active set, solved exactly: OSQP's polishing is not part of

@@ -3,9 +3,10 @@
 ``make codegen`` exports the mapping for two fingertips and N = 2, 3 robots as the system
 ``feedback`` (modeling/team/feedback/mapping.py): ``n{N}_mapping`` (thimble frames given) and
 ``n{N}_mapping_default_frames`` (frames from the finger direction). Every setting of
-:class:`~haptic_codegen.runtime.team.feedback_mapping.FeedbackMappingConfig` is a number of
+:class:`~haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMappingConfig` is a number of
 its settings vector, so one compiled function serves every configuration.
-:meth:`FeedbackMapping.update <haptic_codegen.runtime.team.feedback_mapping.FeedbackMapping.update>`
+:meth:`FeedbackMapping.update
+<haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMapping.update>`
 calls :class:`GeneratedMapping` for two fingertips; the numpy path
 (``FeedbackMapping.update_reference``) stays the reference (equal to 1e-12, tests).
 """
@@ -40,7 +41,8 @@ def settings_vector(config: Any) -> np.ndarray:
     """The generated function's settings (``feedback.SETTING_NAMES``) of a mapping config.
 
     Args:
-        config: A :class:`~haptic_codegen.runtime.team.feedback_mapping.FeedbackMappingConfig`.
+        config: A
+            :class:`~haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMappingConfig`.
 
     Returns:
         (13,) float64, in the order of ``feedback.SETTING_NAMES`` (units there).

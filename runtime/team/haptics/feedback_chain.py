@@ -7,9 +7,9 @@ Per feedback update (the links' 100 Hz, paper T section V-A):
 1. the per-robot wrenches h = P_s^-T [h_c; h_r] (paper T eq. 14 inverted), rebuilt from the
    tick's subtask wrenches with the team inertia and the flange positions after the tick (the
    tick's own values are one period older: a difference of one plant step's motion);
-2. :class:`~haptic_codegen.runtime.team.feedback_mapping.FeedbackMapping` (paper T eqs.
+2. :class:`~haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMapping` (paper T eqs.
    21-24): the desired thimble forces of the group's feedback type;
-3. :class:`~haptic_codegen.runtime.team.allocator.Allocator` (QP, docs/models.md#allocator):
+3. :class:`~haptic_codegen.runtime.team.haptics.allocator.Allocator` (QP, docs/models.md#allocator):
    the forces each thimble can render;
 4. per thimble: a pushing force (F_z > 0) becomes the platform pose that tilts along it with
    the displacement k_t F_z (paper T eq. 24), saturated to the device's range, sent over the
@@ -21,10 +21,13 @@ from __future__ import annotations
 import numpy as np
 
 from haptic_codegen.generated.native import team
-from haptic_codegen.runtime.team.allocator import Allocator
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackMapping
-from haptic_codegen.runtime.team.thimble_device import ThimbleDevice
-from haptic_codegen.runtime.team.thimble_pose import pose_from_push_direction, saturate_pose
+from haptic_codegen.runtime.team.haptics.allocator import Allocator
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackMapping
+from haptic_codegen.runtime.team.haptics.platform_pose import (
+    pose_from_push_direction,
+    saturate_pose,
+)
+from haptic_codegen.runtime.team.haptics.thimble import ThimbleDevice
 from haptic_codegen.runtime.team.tick_result import TickResult
 
 __all__ = ["ThimbleFeedback"]

@@ -36,7 +36,8 @@ c_vo), r_i,vo = p_i^h - c_vo:
   the external part is added to DF, CF and BF unless ``include_external`` is False (the
   paper's user study rendered the relative force only).
 * paper T eq. 24, thimble frame {t} of finger i (z into the pad, see
-  :mod:`haptic_codegen.runtime.team.thimble_pose`; rotations world <- {t} given, or built by
+  :mod:`haptic_codegen.runtime.team.haptics.platform_pose`; rotations world <- {t} given, or built
+  by
   :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
     TiltMapping.TOTAL_FORCE (default, docs/models.md#operator): the platform's push direction
     along the TOTAL finger force, tilt clamped to +-30 deg keeping its azimuth, displacement
@@ -54,7 +55,7 @@ c_vo), r_i,vo = p_i^h - c_vo:
 The desired forces F_i (M_f, 3) in {t} are the input of the QP allocator
 (docs/models.md#allocator); the poses (roll, pitch, displacement) are the closed-form command
 of each thimble. For two fingertips :meth:`FeedbackMapping.update` is one generated call
-(:mod:`~haptic_codegen.runtime.team.feedback_native`); the numpy path is its reference.
+(:mod:`~haptic_codegen.runtime.team.haptics.feedback_native`); the numpy path is its reference.
 
 ASSUMPTIONS: the wrench sign convention above, p_c = the centroid of the end effectors, and the
 default thimble frames (x_t along ``along_finger``).
@@ -79,14 +80,14 @@ from haptic_codegen.generated.exceptions import (
 from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.team.feedback_native import GeneratedMapping
-from haptic_codegen.runtime.team.thimble_pose import (
+from haptic_codegen.runtime.team.haptics.feedback_native import GeneratedMapping
+from haptic_codegen.runtime.team.haptics.platform_pose import (
     DISPLACEMENT_RANGE,
     TILT_MAX,
     pose_from_push_direction,
     saturate_pose,
 )
-from haptic_codegen.runtime.team.virtual_object import minimum_enclosing_sphere
+from haptic_codegen.runtime.team.haptics.virtual_object import minimum_enclosing_sphere
 
 __all__ = [
     "SCALE_HAND",
@@ -343,7 +344,8 @@ class FeedbackMapping:
         """Compute the thimble forces and poses of one tick (paper T eqs. 14, 21-24).
 
         Two fingertips with the ``"generated"`` backend (the default): one call of the
-        generated ``feedback.n{N}_mapping`` (:mod:`~haptic_codegen.runtime.team.feedback_native`);
+        generated ``feedback.n{N}_mapping``
+        (:mod:`~haptic_codegen.runtime.team.haptics.feedback_native`);
         otherwise, and as its reference, :meth:`update_reference`. Arguments, result and
         errors are those of :meth:`update_reference`.
         """

@@ -6,11 +6,12 @@ Paper T section V-A (Fig. 6): three motors pull three cables attached to the ver
 platform under the finger pad, giving roll, pitch and displacement; an FSR 400 measures the
 pad contact force; a Raspberry Pi links the devices wirelessly at 0.1 kHz.
 
-Frames and the platform pose: :mod:`~haptic_codegen.runtime.team.thimble_pose`.
+Frames and the platform pose: :mod:`~haptic_codegen.runtime.team.haptics.platform_pose`.
 
 Model of :class:`ThimbleDevice` (each piece configurable):
 
-* link: commands travel over a :class:`~haptic_codegen.runtime.team.wireless_link.WirelessLink`
+* link: commands travel over a
+:class:`~haptic_codegen.runtime.team.haptics.wireless_link.WirelessLink`
   (100 Hz slots, latency, jitter, seeded Bernoulli packet loss, scheduled outages); the
   device keeps the newest packet;
 * safety (docs/hardware.md#safety): when no packet arrived for ``link_timeout_s`` (100 ms),
@@ -23,9 +24,9 @@ Model of :class:`ThimbleDevice` (each piece configurable):
 * pad: a spring of compliance k_t = 2 mm/N (paper T eq. 24, its [33]): normal contact force
   F_n = max(d - contact_offset, 0) / k_t; the rendered force in {t} is F_n u_t / u_t,z (the
   force along the platform normal whose normal part is F_n), so that the default mapping of
-  :mod:`haptic_codegen.runtime.team.feedback_mapping` (tilt along the force, d = k_t F_z)
+  :mod:`haptic_codegen.runtime.team.haptics.feedback_mapping` (tilt along the force, d = k_t F_z)
   renders the desired force exactly when nothing saturates;
-* FSR 400 (:class:`~haptic_codegen.runtime.team.fsr.ForceSensingResistor`): open below
+* FSR 400 (:class:`~haptic_codegen.runtime.team.haptics.fsr.ForceSensingResistor`): open below
   ~0.2 N, conductance proportional to F^0.9 above (R ~ F^-0.9), +-10 % hysteresis between
   loading and unloading.
 
@@ -52,14 +53,14 @@ from haptic_codegen.generated.exceptions import (
 from haptic_codegen.generated.native import thimble
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.team.fsr import ForceSensingResistor, FsrReading
-from haptic_codegen.runtime.team.thimble_pose import (
+from haptic_codegen.runtime.team.haptics.fsr import ForceSensingResistor, FsrReading
+from haptic_codegen.runtime.team.haptics.platform_pose import (
     DISPLACEMENT_RANGE,
     TILT_MAX,
     platform_push_direction,
     saturate_pose,
 )
-from haptic_codegen.runtime.team.wireless_link import WirelessLink, finite_time
+from haptic_codegen.runtime.team.haptics.wireless_link import WirelessLink, finite_time
 
 __all__ = ["ThimbleDevice", "ThimbleDeviceConfig", "ThimbleState"]
 
