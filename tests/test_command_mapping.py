@@ -18,11 +18,6 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.team.command_mapping import (
-    CommandMapping,
-    CommandMappingConfig,
-    TeamCommand,
-)
 from haptic_codegen.runtime.team.haptics.virtual_object import (
     configuration_angular_velocity,
     minimum_enclosing_sphere,
@@ -30,7 +25,12 @@ from haptic_codegen.runtime.team.haptics.virtual_object import (
     relative_translation_directions,
     virtual_object_twist,
 )
-from haptic_codegen.runtime.team.mocap import HoldThenStop, MocapConfig, MotionCapture
+from haptic_codegen.runtime.team.operator.command_mapping import (
+    CommandMapping,
+    CommandMappingConfig,
+    TeamCommand,
+)
+from haptic_codegen.runtime.team.operator.mocap import HoldThenStop, MocapConfig, MotionCapture
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # robot 1 on +y, robot 2 on -y

@@ -11,17 +11,20 @@ import numpy as np
 import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
-from haptic_codegen.runtime.team.command_mapping import CommandMapping, CommandMappingConfig
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.haptics.virtual_object import virtual_object_twist
-from haptic_codegen.runtime.team.mocap import (
+from haptic_codegen.runtime.team.operator.command_mapping import (
+    CommandMapping,
+    CommandMappingConfig,
+)
+from haptic_codegen.runtime.team.operator.human import Operator, OperatorConfig, Phase
+from haptic_codegen.runtime.team.operator.mocap import (
     HAND_ORIENTATION_NOISE_STD_RAD,
     HandPose,
     HoldThenStop,
     MocapConfig,
     MotionCapture,
 )
-from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase
 from haptic_codegen.runtime.team.pick_and_place import pick_and_place
 from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
 from haptic_codegen.runtime.team.teleoperation import REFERENCE_SUBJECT

@@ -16,7 +16,7 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.team.mocap import (
+from haptic_codegen.runtime.team.operator.mocap import (
     HoldConfig,
     HoldThenStop,
     MocapConfig,

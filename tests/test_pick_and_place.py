@@ -17,7 +17,7 @@ from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
-from haptic_codegen.runtime.team.operator import Operator, Phase
+from haptic_codegen.runtime.team.operator.human import Operator, Phase
 from haptic_codegen.runtime.team.pick_and_place import pick_and_place
 from haptic_codegen.runtime.team.study_trial import study_trial
 from haptic_codegen.runtime.team.teleoperation import REFERENCE_SUBJECT

@@ -3,7 +3,7 @@
 A physical trial (:mod:`haptic_codegen.runtime.study.trial`) costs 10-25 s of wall time here;
 the calibration and the power analysis need tens of thousands. This module replaces the
 physics, not the operator: every simulated trial still builds the
-:class:`~haptic_codegen.runtime.team.operator.Operator` of its subject, group, trial index and
+:class:`~haptic_codegen.runtime.team.operator.human.Operator` of its subject, group, trial index and
 seed (cheap), and maps the operator's own quantities to the five measures of paper T eqs.
 25-28 by a linear model fitted on a bank of physical trials:
 
@@ -44,8 +44,8 @@ from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
-from haptic_codegen.runtime.team.mocap import HoldConfig, MocapConfig
-from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, SubjectParameters
+from haptic_codegen.runtime.team.operator.human import Operator, OperatorConfig, SubjectParameters
+from haptic_codegen.runtime.team.operator.mocap import HoldConfig, MocapConfig
 from haptic_codegen.runtime.team.teleoperation import LoopConfig
 
 __all__ = ["FEATURE_NAMES", "OUTPUTS", "MeasureModel", "TrialFeatures", "fit_measure_model",
@@ -128,7 +128,8 @@ def lost_tracking_probability(occlusion_rate_hz: float, duration_s: float,
 
     Onsets per marker are Poisson at ``occlusion_rate_hz`` (plus the system's own dropout
     rate); a dropout lasts a geometric number of frames (end probability period / mean
-    duration per frame, :class:`~haptic_codegen.runtime.team.mocap.MotionCapture`); the policy
+    duration per frame, :class:`~haptic_codegen.runtime.team.operator.mocap.MotionCapture`); the
+    policy
     stops once the held value is older than the timeout, i.e. after m = ceil((timeout -
     latency) / period) lost frames: P(long) = (1 - period / mean)^(m - 1).
 

@@ -32,8 +32,8 @@ from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
-from haptic_codegen.runtime.team.mocap import MocapConfig
-from haptic_codegen.runtime.team.operator import OperatorConfig
+from haptic_codegen.runtime.team.operator.human import OperatorConfig
+from haptic_codegen.runtime.team.operator.mocap import MocapConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 from haptic_codegen.runtime.team.teleoperation import LoopConfig, Progress, run_loop
 

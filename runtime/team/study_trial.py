@@ -16,7 +16,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
-from haptic_codegen.runtime.team.operator import SubjectParameters
+from haptic_codegen.runtime.team.operator.human import SubjectParameters
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 from haptic_codegen.runtime.team.teleoperation import LoopConfig, run_loop
 

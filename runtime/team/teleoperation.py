@@ -6,7 +6,7 @@ Per control tick of the team (1 kHz, paper T section V-A), with the operator sid
 rates, :func:`run_loop` runs six named steps, each returning a typed result to the next:
 
 1. operator (:meth:`Teleoperation.sense`): the true fingertips
-   (:mod:`haptic_codegen.runtime.team.operator`, reacting to the force felt on the index
+   (:mod:`haptic_codegen.runtime.team.operator.human`, reacting to the force felt on the index
    pad) -> MotionCapture (100 Hz, latency, noise, dropouts) -> HoldThenStop
    (docs/hardware.md#safety): an :class:`OperatorSample`;
 2. command (:meth:`Teleoperation.command`): CommandMapping (paper T eqs. 16-20: v_c^d, v_r^d,
@@ -38,7 +38,6 @@ import numpy as np
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.team.command_mapping import CommandMapping, CommandMappingConfig
 from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig
 from haptic_codegen.runtime.team.haptics.feedback_chain import ThimbleFeedback
 from haptic_codegen.runtime.team.haptics.feedback_mapping import (
@@ -50,14 +49,23 @@ from haptic_codegen.runtime.team.haptics.feedback_mapping import (
 from haptic_codegen.runtime.team.haptics.thimble import ThimbleDevice
 from haptic_codegen.runtime.team.haptics.virtual_object import normals_from_positions
 from haptic_codegen.runtime.team.haptics.wireless_link import LinkConfig, WirelessLink
-from haptic_codegen.runtime.team.mocap import (
+from haptic_codegen.runtime.team.operator.command_mapping import (
+    CommandMapping,
+    CommandMappingConfig,
+)
+from haptic_codegen.runtime.team.operator.human import (
+    Operator,
+    OperatorConfig,
+    Phase,
+    SubjectParameters,
+)
+from haptic_codegen.runtime.team.operator.mocap import (
     HeldFrame,
     HoldConfig,
     HoldThenStop,
     MocapConfig,
     MotionCapture,
 )
-from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, Phase, SubjectParameters
 from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,

@@ -3,7 +3,8 @@
 See docs/experiments.md#paper-t.
 
 The operator wears two thimbles (thumb, index) tracked by the motion capture and commands the
-team through the virtual object (:mod:`haptic_codegen.runtime.team.command_mapping`): the centre of
+team through the virtual object (:mod:`haptic_codegen.runtime.team.operator.command_mapping`): the
+centre of
 the
 fingertips moves the box (v_c^d), the aperture A = |p_index - p_thumb| closes and opens the
 grasp (v_r^d; d/dt(p_1 - p_2) = s_r dA/dt along the grip axis). :class:`Operator` produces
@@ -84,7 +85,7 @@ import numpy as np
 
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.team.haptics.feedback_mapping import SCALE_HAND, FeedbackType
-from haptic_codegen.runtime.team.mocap import HandPose
+from haptic_codegen.runtime.team.operator.mocap import HandPose
 
 __all__ = ["Operator", "OperatorConfig", "Phase", "SubjectParameters", "minimum_jerk"]
 
