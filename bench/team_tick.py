@@ -24,7 +24,7 @@ import numpy as np
 
 from bench.timing import per_call_ns
 from haptic_codegen.generated.native import team_loop
-from haptic_codegen.runtime.team import experiments
+from haptic_codegen.runtime.team.experiments import autonomous
 from haptic_codegen.runtime.team.fused_loop import FusedLoop
 from haptic_codegen.runtime.team.generated_loop import controller_state
 from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig
@@ -62,7 +62,7 @@ def _generated(ticks: int) -> dict[str, float]:
                  np.concatenate(simulation.qdot), np.concatenate(simulation.tau),
                  np.zeros(14), np.zeros(6), np.zeros(6), controller.gains)
     kernel_ns = per_call_ns(team_loop.n2_controller_tick, arguments, number=200)
-    held = experiments._held(None, 1.0, hold_still, 0.0)
+    held = autonomous._held(None, 1.0, hold_still, 0.0)
     loop = FusedLoop(TeamSimulation(replace(held, settle_s=0.0)))
     fused_ns = per_call_ns(team_loop.n2_closed_loop_tick,
                            (loop.state, np.zeros(14), np.zeros(6), np.zeros(6), loop.gains,

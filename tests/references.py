@@ -113,7 +113,7 @@ PICK_AND_PLACE_COLUMNS = ("coop_velocity", "coop_velocity_desired",
 
 def pick_and_place_run() -> dict[str, np.ndarray]:
     """Experiment (iv) of paper T with DF feedback, the default two-arm team, every 10th row."""
-    from haptic_codegen.runtime.team.pick_and_place import pick_and_place
+    from haptic_codegen.runtime.team.experiments.pick_and_place import pick_and_place
 
     log = pick_and_place(feedback="DF").logs["pick_and_place"]
     stored = {name: np.asarray(log[name])[::10] for name in PICK_AND_PLACE_COLUMNS}

@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
+from haptic_codegen.runtime.team.experiments.pick_and_place import pick_and_place
+from haptic_codegen.runtime.team.experiments.teleoperation import REFERENCE_SUBJECT
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.haptics.virtual_object import virtual_object_twist
 from haptic_codegen.runtime.team.operator.command_mapping import (
@@ -25,9 +27,7 @@ from haptic_codegen.runtime.team.operator.mocap import (
     MocapConfig,
     MotionCapture,
 )
-from haptic_codegen.runtime.team.pick_and_place import pick_and_place
 from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
-from haptic_codegen.runtime.team.teleoperation import REFERENCE_SUBJECT
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])

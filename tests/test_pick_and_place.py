@@ -16,11 +16,11 @@ import pytest
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE, record_from_series, run_trial
+from haptic_codegen.runtime.team.experiments.pick_and_place import pick_and_place
+from haptic_codegen.runtime.team.experiments.study_trial import study_trial
+from haptic_codegen.runtime.team.experiments.teleoperation import REFERENCE_SUBJECT
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator.human import Operator, Phase
-from haptic_codegen.runtime.team.pick_and_place import pick_and_place
-from haptic_codegen.runtime.team.study_trial import study_trial
-from haptic_codegen.runtime.team.teleoperation import REFERENCE_SUBJECT
 
 
 def _spec(group: str, subject: int = 0, trial: int = 0) -> TrialSpec:

@@ -16,7 +16,7 @@ from haptic_codegen.generated import layouts
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
 from haptic_codegen.modeling.registry import casadi_functions
-from haptic_codegen.runtime.team import experiments
+from haptic_codegen.runtime.team.experiments import autonomous
 from haptic_codegen.runtime.team.fused_loop import FusedLoop, scan_closed_loop, step_closed_loop
 from haptic_codegen.runtime.team.generated_loop import (
     controller_gains,
@@ -44,7 +44,7 @@ def _motion(time: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _held_config() -> TeamSimulationConfig:
     """The box held at the experiments' grip, moved and turned by :func:`_motion`."""
-    base = experiments._held(None, 1.0, _motion, 0.0)
+    base = autonomous._held(None, 1.0, _motion, 0.0)
     return replace(base, settle_s=0.0)
 
 

@@ -16,7 +16,6 @@ import pytest
 from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, InputShapeError
 from haptic_codegen.generated.native import lwr4
 from haptic_codegen.runtime.core.log import load
-from haptic_codegen.runtime.team import experiments
 from haptic_codegen.runtime.team.control.arms import Arm, ArmConfig, facing_pair, pad_rotation
 from haptic_codegen.runtime.team.control.impedance import (
     COOPERATIVE_GAINS,
@@ -29,6 +28,7 @@ from haptic_codegen.runtime.team.control.impedance import (
 )
 from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
 from haptic_codegen.runtime.team.control.resolved_rate_ik import IKConfig
+from haptic_codegen.runtime.team.experiments import autonomous
 from haptic_codegen.runtime.team.plant.arm import spd_solve
 from haptic_codegen.runtime.team.plant.grasped_object import (
     GRAVITY_MPS2,
@@ -223,7 +223,7 @@ def test_fast_held_descent_is_not_a_drop() -> None:
 
 
 def test_slip_onset_near_9_newton_and_20_newton_lifts_safely() -> None:
-    result = experiments.slip_test(release_rate_n_per_s=5.0, step_s=1e-3)
+    result = autonomous.slip_test(release_rate_n_per_s=5.0, step_s=1e-3)
     assert result.summary["slip_onset_grip_N"] == pytest.approx(9.0, abs=1.0)
     assert result.summary["lift_pads_slipped"] is False, "20 N holds the 1 kg box"
     assert result.summary["object_drops"] == 1, "the released box's fall is detected"
@@ -325,7 +325,7 @@ def test_plant_step_convergence() -> None:
     (lambda: IKConfig(pose_gain_per_s=-1.0), "pose_gain_per_s"),
     (lambda: ArmConfig(home_joint_positions_rad=(4.0,) * 7), "home_joint_positions_rad"),
     (lambda: SubtaskImpedance(COOPERATIVE_GAINS, 0.0), "period_s"),
-    (lambda: experiments.relative_approach(manipulation_s=-1.0), "manipulation_s"),
+    (lambda: autonomous.relative_approach(manipulation_s=-1.0), "manipulation_s"),
 ])
 def test_bad_configuration_is_rejected_naming_the_field(build: object, match: str) -> None:
     with pytest.raises(ConfigurationError, match=match):
@@ -358,8 +358,8 @@ def test_cli_writes_summary_logs_and_figures(tmp_path: Path) -> None:
 
 
 def test_cooperative_translation_summary_has_the_paper_keys(tmp_path: Path) -> None:
-    result = experiments.cooperative_translation(duration_s=0.2)
+    result = autonomous.cooperative_translation(duration_s=0.2)
     errors = np.asarray(result.summary["coop_velocity_error_mean_mps"], dtype=float)
     assert errors.shape == (3,) and np.all(np.isfinite(errors))
-    assert [p.name for p in experiments.save_figures(result, tmp_path)] == [
+    assert [p.name for p in autonomous.save_figures(result, tmp_path)] == [
         "coop_translation.png"]

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
-from haptic_codegen.runtime.team import three_arm
 from haptic_codegen.runtime.team.control.arms import TRIO_BOX_SIZE_M, ArmConfig, carrying_trio
 from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.experiments import three_arm
 from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig
 from haptic_codegen.runtime.team.simulation import (
     TeamSimulation,

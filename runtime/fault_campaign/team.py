@@ -18,6 +18,7 @@ import numpy as np
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
 from haptic_codegen.runtime.team.control.arms import facing_pair
 from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig, run_loop
 from haptic_codegen.runtime.team.haptics.allocator import (
     Allocator,
     AllocatorConfig,
@@ -25,7 +26,6 @@ from haptic_codegen.runtime.team.haptics.allocator import (
 )
 from haptic_codegen.runtime.team.haptics.qp_backends import BackendResult, QPBackend
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
-from haptic_codegen.runtime.team.teleoperation import LoopConfig, run_loop
 
 __all__ = ["TeamCase", "run_case", "team_cases"]
 

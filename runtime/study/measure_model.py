@@ -43,10 +43,10 @@ import numpy as np
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE
+from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator.human import Operator, OperatorConfig, SubjectParameters
 from haptic_codegen.runtime.team.operator.mocap import HoldConfig, MocapConfig
-from haptic_codegen.runtime.team.teleoperation import LoopConfig
 
 __all__ = ["FEATURE_NAMES", "OUTPUTS", "MeasureModel", "TrialFeatures", "fit_measure_model",
            "lost_tracking_probability", "match_specs", "trial_features"]
@@ -60,7 +60,7 @@ USED: tuple[tuple[str, ...], ...] = (
     ("target_grip_n", "closing_speed_m_s"), ("target_grip_n", "closing_speed_m_s"),
     ("grip_times_speed_n_m_s", "closing_speed_m_s"), ("target_grip_n", "closing_speed_m_s"),
     ("manipulation_time_s", "lift_times_time_m_s"), ("manipulation_time_s",))
-_COLLAPSE = 1.1  # the study's collapse margin (haptic_codegen.runtime.team.study_trial)
+_COLLAPSE = 1.1  # the study's collapse margin (haptic_codegen.runtime.team.experiments.study_trial)
 _LOOP = LoopConfig(feedback=FeedbackType.NF, parameters=SubjectParameters(0.25, 1.0, 1e-3,
                                                                            0.08, 0.1))
 

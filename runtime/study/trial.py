@@ -2,7 +2,8 @@
 
 :func:`run_trial` maps a :class:`~haptic_codegen.runtime.study.runner.TrialSpec` to a
 :class:`~haptic_codegen.runtime.study.runner.TrialRecord`: it runs
-:func:`haptic_codegen.runtime.team.study_trial.study_trial` for the group's feedback type
+:func:`haptic_codegen.runtime.team.experiments.study_trial.study_trial` for the group's feedback
+type
 with the subject's parameters and the trial's seed, computes the measures of paper T eqs. 25-28
 (:func:`haptic_codegen.runtime.study.measures.trial_measures`,
 the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
@@ -34,9 +35,9 @@ import math
 
 from haptic_codegen.runtime.study.measures import trial_measures
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
+from haptic_codegen.runtime.team.experiments.study_trial import TrialSeries, study_trial
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
-from haptic_codegen.runtime.team.study_trial import TrialSeries, study_trial
 
 __all__ = ["TRIAL_BASE", "TRIAL_SETTINGS", "exclusion", "record_from_series", "run_trial"]
 
@@ -67,7 +68,8 @@ def record_from_series(spec: TrialSpec, series: TrialSeries) -> TrialRecord:
 
     Args:
         spec: The trial's key and parameters.
-        series: Its series (:func:`haptic_codegen.runtime.team.study_trial.study_trial`).
+        series: Its series
+        (:func:`haptic_codegen.runtime.team.experiments.study_trial.study_trial`).
 
     Returns:
         The record; NaN measures where a window was not reached.

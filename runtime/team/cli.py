@@ -28,18 +28,18 @@ from haptic_codegen.runtime.core import options, results
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.team import experiments, pick_and_place, three_arm
 from haptic_codegen.runtime.team.control.arms import facing_pair
 from haptic_codegen.runtime.team.control.joint_servo import SERVO_LAWS, ServoConfig
+from haptic_codegen.runtime.team.experiments import autonomous, pick_and_place, three_arm
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 
 __all__ = ["DEFAULT_DURATIONS_S", "EXPERIMENTS", "add_arguments", "base_config", "main",
            "run_experiment", "write_result"]
 
 EXPERIMENTS: dict[str, Callable[..., ExperimentResult]] = {
-    "coop-translation": experiments.cooperative_translation,
-    "coop-rotation": experiments.cooperative_rotation,
-    "relative-approach": experiments.relative_approach,
+    "coop-translation": autonomous.cooperative_translation,
+    "coop-rotation": autonomous.cooperative_rotation,
+    "relative-approach": autonomous.relative_approach,
     "pick-and-place": pick_and_place.pick_and_place,
     "three-arm-carry": three_arm.three_arm_carry,
 }
@@ -143,7 +143,7 @@ def run_experiment(name: str, base: TeamSimulationConfig | None = None,
     duration = DEFAULT_DURATIONS_S[name] if duration_s is None else duration_s
     bar = ProgressBar(name, enabled=None if show_progress else False)
     if name == "relative-approach":
-        result = experiments.relative_approach(base, manipulation_s=duration, progress=bar)
+        result = autonomous.relative_approach(base, manipulation_s=duration, progress=bar)
     elif name == "pick-and-place":
         result = pick_and_place.pick_and_place(base, feedback=feedback, progress=bar,
                                                place_yaw_rad=place_yaw_rad)
@@ -158,7 +158,7 @@ def _figures(result: ExperimentResult, out: Path) -> list[Path]:
         return pick_and_place.save_figures(result, out)
     if result.name == "three-arm-carry":
         return three_arm.save_figure_three_arm(result, out)
-    return experiments.save_figures(result, out)
+    return autonomous.save_figures(result, out)
 
 
 def write_result(result: ExperimentResult, out: Path,

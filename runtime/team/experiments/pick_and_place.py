@@ -2,9 +2,10 @@
 
 See docs/experiments.md#paper-t.
 
-The reference operator (:data:`~haptic_codegen.runtime.team.teleoperation.REFERENCE_SUBJECT`)
+The reference operator
+(:data:`~haptic_codegen.runtime.team.experiments.teleoperation.REFERENCE_SUBJECT`)
 picks the box up, carries it and puts it down through the teleoperation loop of
-:mod:`haptic_codegen.runtime.team.teleoperation`, with a chosen feedback type.
+:mod:`haptic_codegen.runtime.team.experiments.teleoperation`, with a chosen feedback type.
 :func:`pick_and_place` runs it and summarises it (paper: mean |v_c - v_c^d| = [2.54, 9.94,
 11]e-4 m/s); :func:`save_figures` draws it in the style of paper T Figs. 10-11.
 
@@ -31,11 +32,11 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
+from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig, Progress, run_loop
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator.human import OperatorConfig
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
-from haptic_codegen.runtime.team.teleoperation import LoopConfig, Progress, run_loop
 
 __all__ = ["PAPER_COOP_VELOCITY_ERROR_MPS", "pick_and_place", "save_figures"]
 

@@ -2,7 +2,8 @@
 
 See docs/experiments.md#paper-t.
 
-:func:`study_trial` runs the loop of :mod:`haptic_codegen.runtime.team.teleoperation` for one
+:func:`study_trial` runs the loop of :mod:`haptic_codegen.runtime.team.experiments.teleoperation`
+for one
 subject, feedback group and trial, and returns the uniformly sampled series the study's
 measures (paper T eqs. 25-28) and exclusions need (:mod:`haptic_codegen.runtime.study.trial`).
 """
@@ -15,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from haptic_codegen.runtime.core.faults import FaultSchedule
+from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig, run_loop
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator.human import SubjectParameters
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
-from haptic_codegen.runtime.team.teleoperation import LoopConfig, run_loop
 
 __all__ = ["TrialSeries", "study_trial"]
 
@@ -63,7 +64,7 @@ def study_trial(parameters: SubjectParameters, feedback: FeedbackType, trial: in
                 ) -> TrialSeries:
     """One trial of the user study: the teleoperation loop, its series and exclusions.
 
-    The loop is :func:`~haptic_codegen.runtime.team.teleoperation.run_loop`.
+    The loop is :func:`~haptic_codegen.runtime.team.experiments.teleoperation.run_loop`.
 
     Args:
         parameters: The subject.
