@@ -30,7 +30,8 @@ from haptic_codegen.runtime.team.operator.command_mapping import (
     CommandMappingConfig,
     TeamCommand,
 )
-from haptic_codegen.runtime.team.operator.mocap import HoldThenStop, MocapConfig, MotionCapture
+from haptic_codegen.runtime.team.operator.dropout import HoldThenStop
+from haptic_codegen.runtime.team.operator.mocap import MocapConfig, MotionCapture
 
 PERIOD_S = 0.01  # [s] 100 Hz frames
 NORMALS = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])  # robot 1 on +y, robot 2 on -y

@@ -19,11 +19,11 @@ from haptic_codegen.runtime.team.operator.command_mapping import (
     CommandMapping,
     CommandMappingConfig,
 )
+from haptic_codegen.runtime.team.operator.dropout import HoldThenStop
 from haptic_codegen.runtime.team.operator.human import Operator, OperatorConfig, Phase
 from haptic_codegen.runtime.team.operator.mocap import (
     HAND_ORIENTATION_NOISE_STD_RAD,
     HandPose,
-    HoldThenStop,
     MocapConfig,
     MotionCapture,
 )

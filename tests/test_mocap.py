@@ -16,13 +16,8 @@ from haptic_codegen.generated.exceptions import (
     NonFiniteInputError,
 )
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.team.operator.mocap import (
-    HoldConfig,
-    HoldThenStop,
-    MocapConfig,
-    MocapFrame,
-    MotionCapture,
-)
+from haptic_codegen.runtime.team.operator.dropout import HoldConfig, HoldThenStop
+from haptic_codegen.runtime.team.operator.mocap import MocapConfig, MocapFrame, MotionCapture
 
 STEP_S = 0.001  # [s] simulation step driving the motion capture (1 kHz)
 

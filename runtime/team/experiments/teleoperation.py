@@ -53,19 +53,14 @@ from haptic_codegen.runtime.team.operator.command_mapping import (
     CommandMapping,
     CommandMappingConfig,
 )
+from haptic_codegen.runtime.team.operator.dropout import HeldFrame, HoldConfig, HoldThenStop
 from haptic_codegen.runtime.team.operator.human import (
     Operator,
     OperatorConfig,
     Phase,
     SubjectParameters,
 )
-from haptic_codegen.runtime.team.operator.mocap import (
-    HeldFrame,
-    HoldConfig,
-    HoldThenStop,
-    MocapConfig,
-    MotionCapture,
-)
+from haptic_codegen.runtime.team.operator.mocap import MocapConfig, MotionCapture
 from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,

@@ -46,7 +46,7 @@ rate limited: the change of the block between two frames has a norm <= limit dt 
 preserving). A held frame (a marker lost, docs/hardware.md#safety) commands a zero hand velocity
 (the held
 positions do not move), which the filter and the rate limit ramp down; a stop (the hold
-timeout of :class:`~haptic_codegen.runtime.team.operator.mocap.HoldThenStop`) sets both twists to
+timeout of :class:`~haptic_codegen.runtime.team.operator.dropout.HoldThenStop`) sets both twists to
 zero at
 once and
 restarts the differentiation on the next fresh frame.
@@ -76,7 +76,7 @@ from haptic_codegen.runtime.team.haptics.virtual_object import (
     point_array,
     relative_translation_directions,
 )
-from haptic_codegen.runtime.team.operator.mocap import HeldFrame
+from haptic_codegen.runtime.team.operator.dropout import HeldFrame
 from haptic_codegen.runtime.team.rotations import rotation_vector
 
 __all__ = ["CommandMapping", "CommandMappingConfig", "TeamCommand"]
