@@ -2,8 +2,7 @@
 files (issue 11 item 5): FK, J, M, bias and gravity at 100 random configurations.
 
 Our side is the CasADi Function of the SX model (RNEA/CRBA of ``modeling.mechanics.rigid_body``);
-the
-C of these large robots is not compiled here (CI time); the generated forms are checked
+the C of these large robots is not compiled here (CI time); the generated forms are checked
 against CasADi by the consistency suite on the small devices.
 """
 

@@ -18,8 +18,7 @@ Reason: they give O(n) and O(n^2) graphs, where the Euler-Lagrange route (Hessia
 Christoffel symbols) builds O(n^3) graphs that compile to slower C (for the LWR: 2.0k SX
 instructions for M by RNEA columns, fewer by CRBA). The Euler-Lagrange route of
 ``haptic_codegen.modeling.mechanics.lagrange`` is kept as :func:`lagrangian_model`, and M by RNEA
-columns as
-:func:`rnea_mass_matrix`; both cross-check the exported forms in the tests.
+columns as :func:`rnea_mass_matrix`; both cross-check the exported forms in the tests.
 
 References:
     [Siciliano2009] B. Siciliano et al., Robotics: Modelling, Planning and Control, 2009,

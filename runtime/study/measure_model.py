@@ -130,8 +130,7 @@ def lost_tracking_probability(occlusion_rate_hz: float, duration_s: float,
     Onsets per marker are Poisson at ``occlusion_rate_hz`` (plus the system's own dropout
     rate); a dropout lasts a geometric number of frames (end probability period / mean
     duration per frame, :class:`~haptic_codegen.runtime.team.operator.mocap.MotionCapture`); the
-    policy
-    stops once the held value is older than the timeout, i.e. after m = ceil((timeout -
+    policy stops once the held value is older than the timeout, i.e. after m = ceil((timeout -
     latency) / period) lost frames: P(long) = (1 - period / mean)^(m - 1).
 
     Args:

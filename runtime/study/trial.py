@@ -3,8 +3,7 @@
 :func:`run_trial` maps a :class:`~haptic_codegen.runtime.study.runner.TrialSpec` to a
 :class:`~haptic_codegen.runtime.study.runner.TrialRecord`: it runs
 :func:`haptic_codegen.runtime.team.experiments.study_trial.study_trial` for the group's feedback
-type
-with the subject's parameters and the trial's seed, computes the measures of paper T eqs. 25-28
+type with the subject's parameters and the trial's seed, computes the measures of paper T eqs. 25-28
 (:func:`haptic_codegen.runtime.study.measures.trial_measures`,
 the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
 analysis"), in this order of precedence:

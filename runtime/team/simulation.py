@@ -25,8 +25,7 @@ with the
 The team has N = 2 or 3 robots (the generated ``n2_*`` and ``n3_*`` team functions, the
 grasp of each arm in its :class:`ArmConfig`: :func:`facing_pair` by default,
 :func:`~haptic_codegen.runtime.team.control.arms.carrying_trio` for three); the arms, the box and
-the
-impedances are written per arm, pad and subtask, with one relative impedance per consecutive
+the impedances are written per arm, pad and subtask, with one relative impedance per consecutive
 pair (i, i+1) in the frame of robot i's reference flange. For N = 2 every operation is the
 one of the two-arm code it generalises (tests/test_team_regression.py holds it bit for bit).
 

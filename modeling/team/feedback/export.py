@@ -1,8 +1,7 @@
 """Registration of the feedback mapping (paper T eqs. 21-24) in the codegen choke point.
 
 See docs/models.md#operator and :mod:`haptic_codegen.modeling.team.feedback.mapping`. Four
-functions:
-``n{N}_mapping`` (thimble frames given) and ``n{N}_mapping_default_frames`` (frames built
+functions: ``n{N}_mapping`` (thimble frames given) and ``n{N}_mapping_default_frames`` (frames built
 from the finger direction) for N = 2 and 3 robots, two fingertips each.
 """
 

@@ -1,8 +1,7 @@
 """Registration of the team plant step (docs/models.md#team-plant) in the codegen choke point.
 
 The system ``team_plant`` carries :func:`haptic_codegen.modeling.team.plant.step.team_plant_step`
-for
-N = 2 and N = 3 arms as ``n{N}_step`` with a C ``n{N}_step_repeat`` (the substeps of one
+for N = 2 and N = 3 arms as ``n{N}_step`` with a C ``n{N}_step_repeat`` (the substeps of one
 control period in one call), and the layouts of its state and parameter vectors
 (``TEAM_PLANT_N2_STATE``, ``TEAM_PLANT_N2_PARAMETERS``, ... in
 ``haptic_codegen.generated.layouts``).

@@ -37,8 +37,7 @@ c_vo), r_i,vo = p_i^h - c_vo:
   paper's user study rendered the relative force only).
 * paper T eq. 24, thimble frame {t} of finger i (z into the pad, see
   :mod:`haptic_codegen.runtime.team.haptics.platform_pose`; rotations world <- {t} given, or built
-  by
-  :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
+  by :func:`thimble_rotations`), desired force F_i = R_i^T f_i:
     TiltMapping.TOTAL_FORCE (default, docs/models.md#operator): the platform's push direction
     along the TOTAL finger force, tilt clamped to +-30 deg keeping its azimuth, displacement
     d = k_t F_i,z (the normal component), clipped to the stroke; F_i,z <= 0 (a pull the

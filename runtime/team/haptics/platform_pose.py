@@ -4,8 +4,7 @@ See docs/models.md#operator.
 
 Frames. The kinematics (``haptic_codegen.generated.native.thimble``,
 :mod:`haptic_codegen.modeling.team.thimble.kinematics`) use the base frame {b}: z from the base
-(nail side)
-through the finger towards the platform, x along the finger; pose x = (roll, pitch,
+(nail side) through the finger towards the platform, x along the finger; pose x = (roll, pitch,
 displacement), platform orientation R = R_y(pitch) R_x(roll), displacement > 0 pulls the
 platform into the pad. Forces are given in the thimble frame {t} of docs/models.md#allocator
 (at the FSR, point H of paper T Fig. 6), z pushing INTO the pad: {t} is {b} turned by pi

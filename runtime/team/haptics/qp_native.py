@@ -4,8 +4,7 @@
 ``generated/thimble_qp/`` (modeling/codegen/thimble_qp.py); setup.py compiles it with a CPython
 extension, ``haptic_codegen.generated.native._thimble_qp``, that does one whole
 :meth:`~haptic_codegen.runtime.team.haptics.allocator.Allocator.solve` in C: the argument checks,
-the
-geometry's Hessian P = 2 (w_d I + lambda G^T G) (sent to OSQP and refactorised only when the
+the geometry's Hessian P = 2 (w_d I + lambda G^T G) (sent to OSQP and refactorised only when the
 geometry changes), the closed-form shortcut, the warm-started ADMM, a polishing step (the
 equality-constrained QP on ADMM's active set, solved exactly: OSQP's polishing is not part of
 its embedded code), the limit check and the scaled fallback.

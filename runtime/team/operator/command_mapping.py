@@ -47,8 +47,7 @@ preserving). A held frame (a marker lost, docs/hardware.md#safety) commands a ze
 (the held
 positions do not move), which the filter and the rate limit ramp down; a stop (the hold
 timeout of :class:`~haptic_codegen.runtime.team.operator.dropout.HoldThenStop`) sets both twists to
-zero at
-once and
+zero at once and
 restarts the differentiation on the next fresh frame.
 
 ASSUMPTIONS (the paper gives no values): the filter cut-off, the dead bands and the rate

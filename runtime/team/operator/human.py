@@ -3,12 +3,10 @@
 See docs/experiments.md#paper-t.
 
 The operator wears two thimbles (thumb, index) tracked by the motion capture and commands the
-team through the virtual object (:mod:`haptic_codegen.runtime.team.operator.command_mapping`): the
-centre of
-the
-fingertips moves the box (v_c^d), the aperture A = |p_index - p_thumb| closes and opens the
-grasp (v_r^d; d/dt(p_1 - p_2) = s_r dA/dt along the grip axis). :class:`Operator` produces
-the TRUE fingertip positions over time, phase by phase (:class:`Phase`):
+team through the virtual object (:mod:`haptic_codegen.runtime.team.operator.command_mapping`):
+the centre of the fingertips moves the box (v_c^d), the aperture A = |p_index - p_thumb| closes
+and opens the grasp (v_r^d; d/dt(p_1 - p_2) = s_r dA/dt along the grip axis). :class:`Operator`
+produces the TRUE fingertip positions over time, phase by phase (:class:`Phase`):
 
 1. REACH: the hand moves (minimum jerk) from its rest to the virtual object, the fingers
    open to the trial's initial aperture A_0; the teleoperation engages at its end;
