@@ -20,13 +20,14 @@ from haptic_codegen.runtime.team.operator.command_mapping import (
     CommandMappingConfig,
 )
 from haptic_codegen.runtime.team.operator.dropout import HoldThenStop
-from haptic_codegen.runtime.team.operator.human import Operator, OperatorConfig, Phase
+from haptic_codegen.runtime.team.operator.human import Operator, Phase
 from haptic_codegen.runtime.team.operator.mocap import (
     HAND_ORIENTATION_NOISE_STD_RAD,
     HandPose,
     MocapConfig,
     MotionCapture,
 )
+from haptic_codegen.runtime.team.operator.subject import OperatorConfig
 from haptic_codegen.runtime.team.rotations import rotation_from_vector, rotation_vector
 
 PERIOD_S = 0.01  # [s] 100 Hz frames

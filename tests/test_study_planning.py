@@ -38,8 +38,8 @@ from haptic_codegen.runtime.study.trial import TRIAL_BASE, exclusion
 from haptic_codegen.runtime.team.experiments.study_trial import study_trial
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator.dropout import HoldThenStop
-from haptic_codegen.runtime.team.operator.human import SubjectParameters
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig, MotionCapture
+from haptic_codegen.runtime.team.operator.subject import SubjectParameters
 
 #: A subject of the reference kind (docs/models.md#operator), varied per test.
 BASE_SUBJECT = SubjectParameters(reaction_time_s=0.25, grip_gain=1.0, motor_noise_m=1.5e-3,

@@ -46,8 +46,9 @@ from haptic_codegen.runtime.study.trial import TRIAL_BASE
 from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig
 from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
 from haptic_codegen.runtime.team.operator.dropout import HoldConfig
-from haptic_codegen.runtime.team.operator.human import Operator, OperatorConfig, SubjectParameters
+from haptic_codegen.runtime.team.operator.human import Operator
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig
+from haptic_codegen.runtime.team.operator.subject import OperatorConfig, SubjectParameters
 
 __all__ = ["FEATURE_NAMES", "OUTPUTS", "MeasureModel", "TrialFeatures", "fit_measure_model",
            "lost_tracking_probability", "match_specs", "trial_features"]

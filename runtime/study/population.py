@@ -1,9 +1,10 @@
 """The population of simulated operators of paper T's study (docs/models.md#operator).
 
-Every subject parameter of :class:`~haptic_codegen.runtime.team.operator.human.SubjectParameters` is
-drawn from a stated distribution (:class:`Population`); the grip model is the grip-load
-coupling with an adapting safety margin of :mod:`haptic_codegen.runtime.team.operator.human`. The
-distributions are ASSUMPTIONS grounded in the motor-control literature where it gives a number
+Every subject parameter of
+:class:`~haptic_codegen.runtime.team.operator.subject.SubjectParameters` is drawn from a
+stated distribution (:class:`Population`); the grip model is the grip-load coupling with an
+adapting safety margin of :mod:`haptic_codegen.runtime.team.operator.human`. The distributions
+are ASSUMPTIONS grounded in the motor-control literature where it gives a number
 (reaction times to a tactile cue 0.2-0.3 s; safety margins of precision grip 10-100 % of the
 slip force, Westling and Johansson 1984), except the three fields that
 :mod:`haptic_codegen.runtime.study.calibration` fits to paper T (``margin_final_median``,
@@ -21,7 +22,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from haptic_codegen.runtime.core.errors import ConfigurationError
-from haptic_codegen.runtime.team.operator.human import SubjectParameters
+from haptic_codegen.runtime.team.operator.subject import SubjectParameters
 
 __all__ = ["DEFAULT_POPULATION", "Population", "draw_subject"]
 

@@ -35,7 +35,7 @@ from haptic_codegen.runtime.campaign.spec import CampaignSpec, Job
 from haptic_codegen.runtime.campaign.store import ResultStore, Schema, read_results
 from haptic_codegen.runtime.study.measures import MEASURE_NAMES
 from haptic_codegen.runtime.study.population import DEFAULT_POPULATION, Population, draw_subject
-from haptic_codegen.runtime.team.operator.human import SubjectParameters
+from haptic_codegen.runtime.team.operator.subject import SubjectParameters
 
 __all__ = [
     "GROUPS",

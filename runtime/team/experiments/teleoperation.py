@@ -54,13 +54,9 @@ from haptic_codegen.runtime.team.operator.command_mapping import (
     CommandMappingConfig,
 )
 from haptic_codegen.runtime.team.operator.dropout import HeldFrame, HoldConfig, HoldThenStop
-from haptic_codegen.runtime.team.operator.human import (
-    Operator,
-    OperatorConfig,
-    Phase,
-    SubjectParameters,
-)
+from haptic_codegen.runtime.team.operator.human import Operator, Phase
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig, MotionCapture
+from haptic_codegen.runtime.team.operator.subject import OperatorConfig, SubjectParameters
 from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,
