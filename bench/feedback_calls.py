@@ -16,13 +16,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from haptic_codegen.runtime.team.haptics.feedback_mapping import (
-    FeedbackMapping,
+from haptic_codegen.runtime.team.haptics.feedback_config import (
     FeedbackMappingConfig,
     FeedbackType,
     TiltMapping,
-    thimble_rotations,
 )
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackMapping, thimble_rotations
 
 __all__ = ["measure"]
 

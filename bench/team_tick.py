@@ -28,12 +28,8 @@ from haptic_codegen.runtime.team.experiments import autonomous
 from haptic_codegen.runtime.team.fused_loop import FusedLoop
 from haptic_codegen.runtime.team.generated_loop import controller_state
 from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig
-from haptic_codegen.runtime.team.haptics.feedback_mapping import (
-    FeedbackMapping,
-    FeedbackMappingConfig,
-    FeedbackType,
-    thimble_rotations,
-)
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackMappingConfig, FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackMapping, thimble_rotations
 from haptic_codegen.runtime.team.simulation import (
     TeamSimulation,
     TeamSimulationConfig,

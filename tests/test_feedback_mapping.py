@@ -14,13 +14,15 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.team.haptics.feedback_mapping import (
+from haptic_codegen.runtime.team.haptics.feedback_config import (
     SCALE_HAND,
-    FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,
     InternalShare,
     TiltMapping,
+)
+from haptic_codegen.runtime.team.haptics.feedback_mapping import (
+    FeedbackMapping,
     literal_tilt_angles,
     thimble_rotations,
 )

@@ -20,14 +20,14 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.team.haptics.feedback_mapping import (
+from haptic_codegen.runtime.team.haptics.feedback_config import (
     FeedbackCommand,
-    FeedbackMapping,
     FeedbackMappingConfig,
     FeedbackType,
     InternalShare,
     TiltMapping,
 )
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackMapping
 
 AXES = list(itertools.product(FeedbackType, TiltMapping, InternalShare, ("wrench", "force")))
 #: One fixed seed per setting (its index in AXES): the same scenes in every process and on

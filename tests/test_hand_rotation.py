@@ -13,7 +13,7 @@ import pytest
 from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.team.experiments.pick_and_place import pick_and_place
 from haptic_codegen.runtime.team.experiments.teleoperation import REFERENCE_SUBJECT
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.haptics.virtual_object import virtual_object_twist
 from haptic_codegen.runtime.team.operator.command_mapping import (
     CommandMapping,

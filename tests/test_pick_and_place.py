@@ -19,7 +19,7 @@ from haptic_codegen.runtime.study.trial import TRIAL_BASE, record_from_series, r
 from haptic_codegen.runtime.team.experiments.pick_and_place import pick_and_place
 from haptic_codegen.runtime.team.experiments.study_trial import study_trial
 from haptic_codegen.runtime.team.experiments.teleoperation import REFERENCE_SUBJECT
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.operator.human import Operator, Phase
 
 

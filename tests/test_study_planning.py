@@ -36,7 +36,7 @@ from haptic_codegen.runtime.study.power import (
 from haptic_codegen.runtime.study.runner import GROUPS, StudyConfig, TrialRecord
 from haptic_codegen.runtime.study.trial import TRIAL_BASE, exclusion
 from haptic_codegen.runtime.team.experiments.study_trial import study_trial
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.operator.dropout import HoldThenStop
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig, MotionCapture
 from haptic_codegen.runtime.team.operator.subject import SubjectParameters

@@ -44,7 +44,7 @@ from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE
 from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.operator.dropout import HoldConfig
 from haptic_codegen.runtime.team.operator.human import Operator
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig

@@ -35,7 +35,7 @@ import math
 from haptic_codegen.runtime.study.measures import trial_measures
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
 from haptic_codegen.runtime.team.experiments.study_trial import TrialSeries, study_trial
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 
 __all__ = ["TRIAL_BASE", "TRIAL_SETTINGS", "exclusion", "record_from_series", "run_trial"]

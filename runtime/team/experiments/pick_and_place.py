@@ -33,7 +33,7 @@ from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig, Progress, run_loop
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.operator.mocap import MocapConfig
 from haptic_codegen.runtime.team.operator.subject import OperatorConfig
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig

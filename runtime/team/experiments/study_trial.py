@@ -17,7 +17,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig, run_loop
-from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.operator.subject import SubjectParameters
 from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 

@@ -40,12 +40,12 @@ from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig
 from haptic_codegen.runtime.team.haptics.feedback_chain import ThimbleFeedback
-from haptic_codegen.runtime.team.haptics.feedback_mapping import (
-    FeedbackMapping,
+from haptic_codegen.runtime.team.haptics.feedback_config import (
     FeedbackMappingConfig,
     FeedbackType,
     InternalShare,
 )
+from haptic_codegen.runtime.team.haptics.feedback_mapping import FeedbackMapping
 from haptic_codegen.runtime.team.haptics.thimble import ThimbleDevice
 from haptic_codegen.runtime.team.haptics.virtual_object import normals_from_positions
 from haptic_codegen.runtime.team.haptics.wireless_link import LinkConfig, WirelessLink

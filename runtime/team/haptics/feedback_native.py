@@ -3,7 +3,7 @@
 ``make codegen`` exports the mapping for two fingertips and N = 2, 3 robots as the system
 ``feedback`` (modeling/team/feedback/mapping.py): ``n{N}_mapping`` (thimble frames given) and
 ``n{N}_mapping_default_frames`` (frames from the finger direction). Every setting of
-:class:`~haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMappingConfig` is a number of
+:class:`~haptic_codegen.runtime.team.haptics.feedback_config.FeedbackMappingConfig` is a number of
 its settings vector, so one compiled function serves every configuration.
 :meth:`FeedbackMapping.update
 <haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMapping.update>`
@@ -42,7 +42,7 @@ def settings_vector(config: Any) -> np.ndarray:
 
     Args:
         config: A
-            :class:`~haptic_codegen.runtime.team.haptics.feedback_mapping.FeedbackMappingConfig`.
+            :class:`~haptic_codegen.runtime.team.haptics.feedback_config.FeedbackMappingConfig`.
 
     Returns:
         (13,) float64, in the order of ``feedback.SETTING_NAMES`` (units there).

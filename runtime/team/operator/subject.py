@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.runtime.team.haptics.feedback_mapping import SCALE_HAND, FeedbackType
+from haptic_codegen.runtime.team.haptics.feedback_config import SCALE_HAND, FeedbackType
 
 __all__ = ["OperatorConfig", "SubjectParameters"]
 
