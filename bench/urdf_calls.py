@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from bench.timing import per_call_ns
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 
 __all__ = ["measure"]
 

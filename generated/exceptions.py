@@ -3,7 +3,7 @@
 It lives in ``generated`` because this is the one package that every other part imports
 without importing CasADi: the generated Python, the native loader, ``modeling`` and
 ``runtime`` all raise these. Every message names the value, what was expected and how to
-fix it. ``haptic_codegen.runtime.exceptions`` re-exports them and adds the runtime's own.
+fix it. ``haptic_codegen.runtime.core.errors`` re-exports them and adds the runtime's own.
 """
 
 from __future__ import annotations

@@ -2,7 +2,10 @@
 
 The base classes live in :mod:`haptic_codegen.generated.exceptions` (the one module every part
 imports without CasADi); this module re-exports them and adds the errors only the runtime
-raises. Every message names the value, what was expected and how to fix it.
+raises. One import path per class: runtime code (and bench/) imports every error from here,
+never from ``generated.exceptions`` (tests/test_architecture.py checks it); the modelling side
+and the generated code import them from ``generated.exceptions``. Every message names the
+value, what was expected and how to fix it.
 """
 
 from haptic_codegen.generated.exceptions import (

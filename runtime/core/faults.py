@@ -26,7 +26,7 @@ from typing import Generic, TypeVar, cast
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, NonFiniteInputError
+from haptic_codegen.runtime.core.errors import ConfigurationError, NonFiniteInputError
 
 __all__ = ["Fault", "FaultKind", "FaultSchedule", "Sample", "SampleStream"]
 

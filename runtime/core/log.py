@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import InputShapeError
+from haptic_codegen.runtime.core.errors import InputShapeError
 
 __all__ = ["RunLog", "load"]
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import InputShapeError, NonFiniteInputError
+from haptic_codegen.runtime.core.errors import InputShapeError, NonFiniteInputError
 
 __all__ = ["finite", "vector2"]
 

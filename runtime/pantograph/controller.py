@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_GAINS as GAINS
 from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_STATE as STATE
 from haptic_codegen.generated.layouts import PantographLaw as LawName
 from haptic_codegen.generated.layouts import PantographObserver as ObserverName
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.core.errors import ConfigurationError
 
 __all__ = [
     "LAWS",

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.layouts import PANTOGRAPH_ESTIMATOR_GAINS as GAINS
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.fast_loop import FAST_PLANT_SUBSTEPS, _hardware
 from haptic_codegen.runtime.pantograph.safety import FAULT_NAMES

@@ -16,10 +16,10 @@ import math
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_HARDWARE as LOOP_HARDWARE
 from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_STATE as LOOP_STATE
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult

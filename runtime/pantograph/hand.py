@@ -17,7 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
+from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.pantograph.checks import vector2
 

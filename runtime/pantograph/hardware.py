@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
     ConfigurationError,
 )
 from haptic_codegen.runtime.core.faults import FaultSchedule, Sample, SampleStream

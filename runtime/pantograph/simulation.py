@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, DomainError
 from haptic_codegen.generated.layouts import PANTOGRAPH_CONTROL_STATE as CONTROL_STATE
 from haptic_codegen.generated.layouts import PANTOGRAPH_PARAMETERS as PARAMETERS
 from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_ENVIRONMENT as PLANT_ENVIRONMENT
 from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_STATE as PLANT_STATE
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state

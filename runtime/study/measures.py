@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from haptic_codegen.generated.exceptions import ArgumentRangeError
+from haptic_codegen.runtime.core.errors import ArgumentRangeError
 from haptic_codegen.runtime.study.filtering import (
     CUTOFF_HZ,
     FILTER_ORDER,

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.runtime.campaign import cli as campaign_cli
 from haptic_codegen.runtime.campaign.errors import CampaignError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.calibration import calibrate, predict
 from haptic_codegen.runtime.study.measure_model import (
     MeasureModel,

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import trapezoid
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     InputShapeError,
     NonFiniteInputError,

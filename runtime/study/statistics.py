@@ -20,13 +20,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import stats
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     DomainError,
     InputShapeError,
     NonFiniteInputError,
+    StudyDesignError,
 )
-from haptic_codegen.runtime.core.errors import StudyDesignError
 
 __all__ = [
     "FEEDBACK_GROUPS",

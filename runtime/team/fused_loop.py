@@ -21,9 +21,9 @@ import numpy as np
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
-from haptic_codegen.generated.exceptions import InputShapeError
 from haptic_codegen.generated.native import team_loop, team_plant
 from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import InputShapeError
 from haptic_codegen.runtime.team.generated_loop import (
     JOINTS,
     ControlOutputs,

@@ -24,9 +24,9 @@ import numpy as np
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
 from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.team.control.arms import Arm
 from haptic_codegen.runtime.team.control.impedance import SubtaskImpedance
 from haptic_codegen.runtime.team.plant.grasped_object import (

@@ -25,8 +25,8 @@ import numpy as np
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_plant
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.team.control.arms import ArmConfig
 from haptic_codegen.runtime.team.plant.grasped_object import (
     BoxConfig,

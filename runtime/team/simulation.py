@@ -45,13 +45,13 @@ from types import MappingProxyType
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import (
     DomainError,
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.generated.native import team
-from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.faults import SampleStream
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.control.arms import Arm, pad_rotation

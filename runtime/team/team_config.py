@@ -19,8 +19,8 @@ from typing import Literal
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.team.control.arms import ArmConfig, facing_pair
 from haptic_codegen.runtime.team.control.impedance import (

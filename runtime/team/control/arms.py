@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.generated.native import lwr4
+from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.team.control.joint_servo import JointServo, ServoConfig
 from haptic_codegen.runtime.team.control.resolved_rate_ik import IKConfig, ResolvedRateIK
 from haptic_codegen.runtime.team.control.wrench_estimator import WrenchEstimator

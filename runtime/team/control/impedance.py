@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
+from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.team.rotations import skew
 
 __all__ = [

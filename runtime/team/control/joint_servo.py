@@ -46,8 +46,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import lwr4
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.validation import require_above
 
 __all__ = ["LWR_JOINT_STIFFNESS_NM_PER_RAD", "SERVO_LAWS", "JointServo", "ServoConfig"]

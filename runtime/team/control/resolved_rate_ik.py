@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.validation import require_above
 from haptic_codegen.runtime.team.plant.arm import ArmPlant, spd_solve
 from haptic_codegen.runtime.team.rotations import rotation_vector

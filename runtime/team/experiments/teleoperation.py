@@ -35,7 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, DomainError, NonFiniteInputError
+from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.haptics.allocator import Allocator, AllocatorConfig

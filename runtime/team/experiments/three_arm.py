@@ -28,8 +28,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import lwr4
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.team.control.arms import TRIO_BOX_SIZE_M, carrying_trio

@@ -45,7 +45,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,

@@ -17,12 +17,12 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.generated.native import team
+from haptic_codegen.runtime.core.errors import (
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.generated.native import team
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.haptics.platform_pose import (
     DISPLACEMENT_RANGE,

@@ -66,11 +66,11 @@ import math
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     InputShapeError,
 )
-from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.team.haptics.feedback_config import (
     _SUBTASK_WRENCHES,
     FeedbackCommand,

@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.generated.native import feedback
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     DomainError,
     InputShapeError,
 )
-from haptic_codegen.generated.native import feedback
 
 __all__ = ["GeneratedMapping", "settings_vector"]
 

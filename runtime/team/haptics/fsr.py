@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from haptic_codegen.generated.exceptions import NonFiniteInputError
+from haptic_codegen.runtime.core.errors import NonFiniteInputError
 from haptic_codegen.runtime.core.validation import require
 
 __all__ = ["ForceSensingResistor", "FsrConfig", "FsrReading"]

@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
+    AllocatorError,
     ArgumentRangeError,
     InputShapeError,
     NativeLibraryError,
     NonFiniteInputError,
     StaleBuildError,
 )
-from haptic_codegen.runtime.core.errors import AllocatorError
 
 __all__ = ["NATIVE_THIMBLES", "NativeQPBackend", "load_thimble_qp"]
 

@@ -45,13 +45,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.generated.native import thimble
+from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import (
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.generated.native import thimble
-from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.haptics.fsr import ForceSensingResistor, FsrReading
 from haptic_codegen.runtime.team.haptics.platform_pose import (

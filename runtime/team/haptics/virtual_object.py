@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     InputShapeError,
     NonFiniteInputError,

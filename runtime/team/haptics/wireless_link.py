@@ -16,7 +16,7 @@ from typing import Generic, TypeVar
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError, NonFiniteInputError
+from haptic_codegen.runtime.core.errors import ConfigurationError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import FaultKind, FaultSchedule
 from haptic_codegen.runtime.core.validation import require
 

@@ -61,13 +61,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import (
     ArgumentRangeError,
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.validation import require
 from haptic_codegen.runtime.team.haptics.virtual_object import (
     configuration_angular_velocity,

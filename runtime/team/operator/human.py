@@ -80,7 +80,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
 from haptic_codegen.runtime.team.operator.mocap import HandPose
 from haptic_codegen.runtime.team.operator.subject import OperatorConfig, SubjectParameters

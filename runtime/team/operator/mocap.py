@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import (
+from haptic_codegen.runtime.core.errors import (
     ConfigurationError,
     InputShapeError,
     NonFiniteInputError,

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.team.haptics.feedback_config import SCALE_HAND, FeedbackType
 
 __all__ = ["OperatorConfig", "SubjectParameters"]

@@ -20,8 +20,8 @@ import math
 import numpy as np
 from scipy.linalg import lapack
 
-from haptic_codegen.generated.exceptions import DomainError
 from haptic_codegen.generated.native import lwr4
+from haptic_codegen.runtime.core.errors import DomainError
 
 __all__ = ["ArmPlant", "spd_solve"]
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.validation import require_above
 from haptic_codegen.runtime.team.rotations import rotation_from_vector
 
