@@ -27,7 +27,7 @@ from test_allocator import (
 
 from haptic_codegen.generated.exceptions import ConfigurationError, StaleBuildError
 from haptic_codegen.modeling.codegen.driver import DEFAULT_OUTPUT
-from haptic_codegen.modeling.codegen.thimble_qp import thimble_qp_files
+from haptic_codegen.modeling.codegen.thimble_qp.files import thimble_qp_files
 from haptic_codegen.runtime.team.haptics import qp_native as allocator_native
 from haptic_codegen.runtime.team.haptics.allocator import (
     Allocator,

@@ -25,7 +25,7 @@ from haptic_codegen.modeling.codegen.native_emitter import (
     emit_native_module,
 )
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
-from haptic_codegen.modeling.codegen.thimble_qp import thimble_qp_files
+from haptic_codegen.modeling.codegen.thimble_qp.files import thimble_qp_files
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
 
 __all__ = ["CASADI_VERSION", "documentation_files", "generate", "generated_files", "main"]

@@ -1,8 +1,8 @@
 """The allocator's C backend: OSQP's generated embedded solver (docs/models.md#allocator).
 
 ``make codegen`` exports the two-thimble allocation QP with OSQP's own code generator into
-``generated/thimble_qp/`` (modeling/codegen/thimble_qp.py); setup.py compiles it with a CPython
-extension, ``haptic_codegen.generated.native._thimble_qp``, that does one whole
+``generated/thimble_qp/`` (modeling/codegen/thimble_qp/files.py); setup.py compiles it with a
+CPython extension, ``haptic_codegen.generated.native._thimble_qp``, that does one whole
 :meth:`~haptic_codegen.runtime.team.haptics.allocator.Allocator.solve` in C: the argument checks,
 the geometry's Hessian P = 2 (w_d I + lambda G^T G) (sent to OSQP and refactorised only when the
 geometry changes), the closed-form shortcut, the warm-started ADMM, a polishing step (the
