@@ -1,0 +1,157 @@
+"""Template of ``generated/exceptions.py``: the exception hierarchy of every part.
+
+``make codegen`` writes it (with a GENERATED header); ``make check-generated`` checks it;
+a user device package gets a copy with its imports pointed at the package.
+"""
+
+from __future__ import annotations
+
+__all__ = ["EXCEPTIONS"]
+
+EXCEPTIONS = r'''"""The package's one exception hierarchy (hand-written; not produced by ``make codegen``).
+
+It lives in ``generated`` because this is the one package that every other part imports
+without importing CasADi: the generated Python, the native loader, ``modeling`` and
+``runtime`` all raise these. Every message names the value, what was expected and how to
+fix it. ``haptic_codegen.runtime.core.errors`` re-exports them and adds the runtime's own.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ArgumentRangeError",
+    "CodegenError",
+    "ConfigurationError",
+    "DomainError",
+    "HapticCodegenError",
+    "InputShapeError",
+    "InputTypeError",
+    "NativeLibraryError",
+    "NonFiniteInputError",
+    "ParameterError",
+    "StaleBuildError",
+]
+
+
+#: A shape as an error message shows it: dimensions, a dimension given by name or rule (e.g.
+#: ``"n"``, ``"ticks >= 1"``), or the shapes of the arrays of a composite argument.
+_Shape = tuple[int | str | tuple[int, ...], ...]
+
+
+class HapticCodegenError(Exception):
+    """Base class of every error raised by haptic-codegen."""
+
+
+class InputShapeError(HapticCodegenError, ValueError):
+    """An argument has the wrong shape or cannot be read as a float64 array.
+
+    Attributes:
+        argument: Name of the offending argument.
+        shape: The shape that was received.
+        expected: The shape that was expected.
+    """
+
+    def __init__(
+        self, function: str, argument: str, shape: _Shape, expected: _Shape
+    ) -> None:
+        self.argument, self.shape, self.expected = argument, shape, expected
+        super().__init__(
+            f"{function}: argument '{argument}' has shape {shape}, expected {expected}; "
+            f"pass a float64 array of shape {expected}"
+        )
+
+
+class InputTypeError(InputShapeError, TypeError):
+    """An argument is not made of real numbers (bool, complex, string, None, object).
+
+    Attributes:
+        argument: Name of the offending argument.
+        value: The value received.
+        expected: The shape that was expected.
+    """
+
+    def __init__(self, function: str, argument: str, value: object, found: str,
+                 expected: tuple[int, ...]) -> None:
+        self.argument, self.value, self.expected = argument, value, expected
+        self.shape = ()
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        HapticCodegenError.__init__(
+            self,
+            f"{function}: argument '{argument}' = {shown} ({type(value).__name__}, {found}) is "
+            f"not real numbers; pass a float64 array of shape {expected} (booleans, complex "
+            f"numbers, strings and None are refused: convert explicitly, e.g. "
+            f"np.asarray(x, dtype=float), if that is what you mean)"
+        )
+
+
+class ParameterError(InputShapeError):
+    """A parameter vector has the wrong length (a special case of a wrong shape)."""
+
+
+class ArgumentRangeError(HapticCodegenError, ValueError):
+    """A scalar argument is outside its allowed range.
+
+    Attributes:
+        argument: Name of the offending argument.
+        value: Its value.
+    """
+
+    def __init__(self, function: str, argument: str, value: object, expected: str) -> None:
+        self.argument, self.value = argument, value
+        super().__init__(f"{function}: argument '{argument}' = {value!r}, expected {expected}")
+
+
+class NonFiniteInputError(HapticCodegenError, ValueError):
+    """An argument holds NaN or infinity.
+
+    Attributes:
+        argument: Name of the offending argument.
+    """
+
+    def __init__(self, function: str, argument: str, value: object) -> None:
+        self.argument = argument
+        super().__init__(
+            f"{function}: argument '{argument}' = {value} holds NaN or inf; expected finite "
+            f"values (check the sensor or the upstream computation that produced it)"
+        )
+
+
+class DomainError(HapticCodegenError, ValueError):
+    """The inputs are finite but outside the model's domain (the result would be NaN or inf).
+
+    Attributes:
+        arguments: The inputs, by name.
+    """
+
+    def __init__(self, function: str, arguments: dict[str, object], hint: str) -> None:
+        self.arguments = arguments
+        shown = ", ".join(f"{name}={value}" for name, value in arguments.items())
+        super().__init__(f"{function}: no finite result for {shown}: {hint}")
+
+
+class ConfigurationError(HapticCodegenError, ValueError):
+    """A configuration value is out of its physical range.
+
+    Attributes:
+        field: Name of the offending field.
+        value: Its value.
+        expected: What the field accepts.
+    """
+
+    def __init__(self, field: str, value: object, expected: str) -> None:
+        self.field, self.value, self.expected = field, value, expected
+        super().__init__(f"configuration field '{field}' = {value}: expected {expected}")
+
+
+class NativeLibraryError(HapticCodegenError, RuntimeError):
+    """The compiled library of the generated C is missing or cannot be loaded."""
+
+
+class StaleBuildError(NativeLibraryError):
+    """The compiled library was built from other generated sources than the manifest's."""
+
+
+class CodegenError(HapticCodegenError, RuntimeError):
+    """The code generator met a graph it cannot export."""
+'''
