@@ -20,9 +20,6 @@ from haptic_codegen.modeling.codegen.driver import (
 
 __all__ = ["main", "stale_files"]
 
-_HAND_WRITTEN = {"__init__.py", "exceptions.py", "_arguments.py", "_layout.py", "_support.py"}
-
-
 def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
     """Relative paths whose committed text differs from a fresh generation."""
     problems: list[str] = []
@@ -47,7 +44,7 @@ def stale_files(committed: Path = DEFAULT_OUTPUT) -> list[str]:
                       *(path for path in committed.glob("thimble_qp/**/*") if path.is_file())]
         for path in sorted(candidates):
             relative = path.relative_to(committed)
-            if path.name not in _HAND_WRITTEN and relative not in fresh:
+            if relative not in fresh:
                 problems.append(f"{relative}: no longer generated (delete it)")
     if committed == DEFAULT_OUTPUT:
         for path, text in documentation_files().items():

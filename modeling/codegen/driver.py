@@ -25,6 +25,7 @@ from haptic_codegen.modeling.codegen.native_emitter import (
     emit_native_module,
 )
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
+from haptic_codegen.modeling.codegen.support import support_files
 from haptic_codegen.modeling.codegen.thimble_qp.files import thimble_qp_files
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS, SystemExport, systems
 
@@ -82,6 +83,8 @@ def generated_files(output: Path) -> dict[Path, str]:
         for name, text in compiled.items():
             files[output / name] = text
     files.update(thimble_qp_files(output))  # OSQP's generated allocator QP
+    for relative, text in support_files().items():  # exceptions, layouts, loader, packages
+        files[output / relative] = text
     files[output / "layouts.py"] = emit_layouts_module(systems())
     files[output / "MANIFEST.json"] = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
     return files

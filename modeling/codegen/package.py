@@ -15,7 +15,8 @@ With ``dobc=True`` (CLI ``--dobc``) the package also has the fused DOBC control 
 :mod:`haptic_codegen.modeling.dobc.device` (docs/models.md#dobc).
 
 Support code: the package carries copies of ``haptic_codegen.generated.exceptions``,
-``._arguments`` and ``.native._support``, with their imports pointed at ``<name>``, instead
+``._arguments`` and ``.native._support`` (the templates ``make codegen`` writes them from,
+:mod:`haptic_codegen.modeling.codegen.support`), with their imports pointed at ``<name>``, instead
 of importing the installed ``haptic_codegen``. Reason: the folder is meant to be copied to the
 machine that runs the device (a lab PC with numpy only), and its extension must be checked
 against *its own* ``MANIFEST.json``, not the toolkit's. Consequence: its typed errors are
@@ -32,7 +33,6 @@ import hashlib
 import json
 import subprocess
 import sys
-from importlib import resources
 from pathlib import Path
 
 from haptic_codegen.generated.exceptions import CodegenError
@@ -44,6 +44,7 @@ from haptic_codegen.modeling.codegen.native_emitter import (
     emit_native_module,
 )
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
+from haptic_codegen.modeling.codegen.support import TEMPLATES
 from haptic_codegen.modeling.devices.model import DeviceModel, device_export
 from haptic_codegen.modeling.dobc.device import with_dobc, with_estimator
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
@@ -64,7 +65,7 @@ _REGENERATE = "regenerate the package with `haptic-codegen codegen ...`"
 
 
 def _support_copy(relative: str, name: str) -> str:
-    text = (resources.files(_TOOLKIT) / relative).read_text()
+    text = TEMPLATES[relative]  # the text make codegen writes into generated/, headerless
     text = text.replace(f"{_TOOLKIT}.", f"{name}.").replace(f'"{_TOOLKIT}"', f'"{name}"')
     header = (f'# Copied by haptic-codegen from {_TOOLKIT}.{relative[:-3].replace("/", ".")}, '
               f"imports pointed at the package '{name}'.\n")

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 __all__ = ["ARGUMENTS"]
 
-ARGUMENTS = r'''"""Argument checks shared by the generated Python modules and the native loader.
+ARGUMENTS = r'''
+"""Argument checks shared by the generated Python modules and the native loader.
 
 Hand-written support code (not produced by ``make codegen``). Arrays are float64; matrices
 are passed to the generated code in column-major (CasADi) order.
@@ -142,4 +143,4 @@ def shape_output(flat: list[float], shape: tuple[int, ...], function: str,
     if shape == ():
         return flat[0]
     return np.array(flat).reshape(shape, order="F")
-'''
+'''[1:]

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 __all__ = ["EXCEPTIONS"]
 
-EXCEPTIONS = r'''"""The package's one exception hierarchy (hand-written; not produced by ``make codegen``).
+EXCEPTIONS = r'''
+"""The package's one exception hierarchy (hand-written; not produced by ``make codegen``).
 
 It lives in ``generated`` because this is the one package that every other part imports
 without importing CasADi: the generated Python, the native loader, ``modeling`` and
@@ -154,4 +155,4 @@ class StaleBuildError(NativeLibraryError):
 
 class CodegenError(HapticCodegenError, RuntimeError):
     """The code generator met a graph it cannot export."""
-'''
+'''[1:]

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 __all__ = ["LAYOUT"]
 
-LAYOUT = r'''"""Named layouts of flat vectors (hand-written support; the layouts themselves are generated).
+LAYOUT = r'''
+"""Named layouts of flat vectors (hand-written support; the layouts themselves are generated).
 
 The generated functions take and return flat float64 vectors (a controller state, a gains
 vector, a parameter vector). A :class:`Layout` names their entries: each :class:`Field` has a
@@ -188,4 +189,4 @@ class Layout:
         if array.shape != (self.size,):
             raise InputShapeError(self.name, "vector", array.shape, (self.size,))
         return array
-'''
+'''[1:]

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 __all__ = ["LOADER"]
 
-LOADER = r'''"""Loader and slow paths of the compiled extensions (hand-written; not produced by codegen).
+LOADER = r'''
+"""Loader and slow paths of the compiled extensions (hand-written; not produced by codegen).
 
 ``pip install`` (or ``make install``) compiles ``generated/c/<s>*.c`` and
 ``generated/native/_<s>.c`` into the extension ``haptic_codegen.generated.native._<s>``, with
@@ -185,4 +186,4 @@ def raise_for_status(status: int, function: str, names: tuple[str, ...],
         if status & (1 << index):
             raise NonFiniteInputError(function, name, np.asarray(values[index]))
     raise HapticCodegenError(f"{function}: unknown status {status}")
-'''
+'''[1:]
