@@ -1,7 +1,7 @@
 """The support modules of ``generated/``, emitted by ``make codegen`` like the generated code.
 
 ``generated/`` holds only what ``make codegen`` writes: next to each system's Python, C and
-native loader, the hand-written-once support code (the exception hierarchy, the layouts, the
+native loader, the support code (the exception hierarchy, the layouts, the
 argument checks of the generated Python, the extensions' loader, the two package modules and
 the ``py.typed`` marker) is written from the templates here, so that the generated code stays
 importable without CasADi and without ``runtime/``, and a user device package carries copies of

@@ -9,7 +9,7 @@ from __future__ import annotations
 __all__ = ["EXCEPTIONS"]
 
 EXCEPTIONS = r'''
-"""The package's one exception hierarchy (hand-written; not produced by ``make codegen``).
+"""The package's one exception hierarchy (written by ``make codegen`` from a template).
 
 It lives in ``generated`` because this is the one package that every other part imports
 without importing CasADi: the generated Python, the native loader, ``modeling`` and

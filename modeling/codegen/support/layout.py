@@ -9,7 +9,7 @@ from __future__ import annotations
 __all__ = ["LAYOUT"]
 
 LAYOUT = r'''
-"""Named layouts of flat vectors (hand-written support; the layouts themselves are generated).
+"""Named layouts of flat vectors (a support module; the layouts themselves are in ``layouts``).
 
 The generated functions take and return flat float64 vectors (a controller state, a gains
 vector, a parameter vector). A :class:`Layout` names their entries: each :class:`Field` has a

@@ -9,7 +9,7 @@ from __future__ import annotations
 __all__ = ["LOADER"]
 
 LOADER = r'''
-"""Loader and slow paths of the compiled extensions (hand-written; not produced by codegen).
+"""Loader and slow paths of the compiled extensions (written by ``make codegen`` from a template).
 
 ``pip install`` (or ``make install``) compiles ``generated/c/<s>*.c`` and
 ``generated/native/_<s>.c`` into the extension ``haptic_codegen.generated.native._<s>``, with
