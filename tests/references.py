@@ -94,7 +94,7 @@ def held_box_run(box_mass_kg: float = 1.0) -> dict[str, np.ndarray]:
         box_mass_kg: Mass of the box [kg] (1 kg in paper T section V-A); the perturbation
             test changes it.
     """
-    from haptic_codegen.runtime.team.grasped_object import BoxConfig
+    from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig
     from haptic_codegen.runtime.team.simulation import TeamSimulationConfig, simulate
 
     config = TeamSimulationConfig(duration_s=0.3, command=_team_command,
@@ -117,7 +117,7 @@ def pick_and_place_run() -> dict[str, np.ndarray]:
 
     The numpy reference backend (``backend="numpy"``, chosen explicitly).
     """
-    from haptic_codegen.runtime.team.pick_and_place import pick_and_place
+    from haptic_codegen.runtime.team.experiments.pick_and_place import pick_and_place
     from haptic_codegen.runtime.team.simulation import TeamSimulationConfig
 
     base = TeamSimulationConfig(duration_s=1.0, backend="numpy")

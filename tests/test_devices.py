@@ -8,16 +8,16 @@ import numpy as np
 import pytest
 
 from haptic_codegen.generated.exceptions import ConfigurationError
-from haptic_codegen.modeling import consistency
-from haptic_codegen.modeling.devices import (
+from haptic_codegen.modeling.devices import consistency
+from haptic_codegen.modeling.devices.model import (
     DeviceModel,
     device_from_dh,
     device_from_lagrangian,
     device_from_tree,
 )
-from haptic_codegen.modeling.lwr4 import DEFAULT_INERTIAL_PARAMETERS, DH
-from haptic_codegen.modeling.rigid_body import Body, RigidBodyTree, TipFrame
-from haptic_codegen.modeling.serial_arm import build_serial_arm
+from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
+from haptic_codegen.modeling.mechanics.rigid_body import Body, RigidBodyTree, TipFrame
+from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
 from haptic_codegen.modeling.sympy_reference.rigid_body import derive_lagrangian
 from haptic_codegen.runtime.cli import main
 
@@ -55,8 +55,8 @@ def _branched() -> tuple[DeviceModel, list[object]]:
 def _urdf(robot: str, tip: str) -> tuple[DeviceModel, list[object]]:
     pytest.importorskip("pinocchio")
     pytest.importorskip("cmeel")
-    from haptic_codegen.modeling.devices import device_from_urdf
-    from haptic_codegen.modeling.urdf import example_robot_urdf
+    from haptic_codegen.modeling.devices.model import device_from_urdf
+    from haptic_codegen.modeling.devices.urdf import example_robot_urdf
 
     return device_from_urdf(robot, example_robot_urdf(robot), tip, mimic="independent"), []
 
@@ -136,7 +136,7 @@ def _urdf_text(joint: str) -> str:
 
 def test_urdf_continuous_joint_and_refusals(tmp_path: object) -> None:
     pytest.importorskip("pinocchio")
-    from haptic_codegen.modeling.urdf import read_urdf
+    from haptic_codegen.modeling.devices.urdf import read_urdf
 
     path = tmp_path / "r.urdf"  # type: ignore[operator]
     second = ('<joint name="j2" type="revolute"><parent link="b"/><child link="c"/>'

@@ -17,16 +17,17 @@ from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
 from haptic_codegen.modeling.registry import casadi_functions
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.team import experiments
-from haptic_codegen.runtime.team.arms import carrying_trio, facing_pair
+from haptic_codegen.runtime.team.control.arms import carrying_trio, facing_pair
+from haptic_codegen.runtime.team.control.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.experiments import autonomous
+from haptic_codegen.runtime.team.experiments.three_arm import TRIO_BOX_MASS_KG, TRIO_BOX_SIZE_M
 from haptic_codegen.runtime.team.fused_loop import FusedLoop, scan_closed_loop, step_closed_loop
 from haptic_codegen.runtime.team.generated_loop import (
     controller_gains,
     controller_state,
     load_controller_state,
 )
-from haptic_codegen.runtime.team.grasped_object import BoxConfig
-from haptic_codegen.runtime.team.joint_servo import ServoConfig
+from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig
 from haptic_codegen.runtime.team.simulation import (
     SafeStopError,
     TeamSimulation,
@@ -34,7 +35,6 @@ from haptic_codegen.runtime.team.simulation import (
     simulate,
 )
 from haptic_codegen.runtime.team.team_log import new_team_log, record_tick
-from haptic_codegen.runtime.team.three_arm import TRIO_BOX_MASS_KG, TRIO_BOX_SIZE_M
 
 TRIO_BOX = BoxConfig(mass_kg=TRIO_BOX_MASS_KG, size_m=TRIO_BOX_SIZE_M)
 TICK_FIELDS = ("subtask_twist", "flange_wrenches", "cooperative_wrench", "relative_wrench",
@@ -53,7 +53,7 @@ def _motion(time: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _held_config() -> TeamSimulationConfig:
     """The box held at the experiments' grip, moved and turned by :func:`_motion`."""
-    base = experiments._held(None, 1.0, _motion, 0.0)
+    base = autonomous._held(None, 1.0, _motion, 0.0)
     return replace(base, settle_s=0.0)
 
 

@@ -1,8 +1,8 @@
 """Franka Panda and UR5 from the URDFs of ``example-robot-data`` against Pinocchio on the same
 files (issue 11 item 5): FK, J, M, bias and gravity at 100 random configurations.
 
-Our side is the CasADi Function of the SX model (RNEA/CRBA of ``modeling.rigid_body``); the
-C of these large robots is not compiled here (CI time); the generated forms are checked
+Our side is the CasADi Function of the SX model (RNEA/CRBA of ``modeling.mechanics.rigid_body``);
+the C of these large robots is not compiled here (CI time); the generated forms are checked
 against CasADi by the consistency suite on the small devices.
 """
 
@@ -12,8 +12,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from haptic_codegen.modeling.devices import device_from_urdf
-from haptic_codegen.modeling.urdf import example_robot_urdf, read_urdf
+from haptic_codegen.modeling.devices.model import device_from_urdf
+from haptic_codegen.modeling.devices.urdf import example_robot_urdf, read_urdf
 
 pin = pytest.importorskip("pinocchio")
 pytest.importorskip("cmeel")  # example-robot-data ships through cmeel (extra `robots`)

@@ -3,7 +3,7 @@
 A physical trial (:mod:`haptic_codegen.runtime.study.trial`) costs 10-25 s of wall time here;
 the calibration and the power analysis need tens of thousands. This module replaces the
 physics, not the operator: every simulated trial still builds the
-:class:`~haptic_codegen.runtime.team.operator.Operator` of its subject, group, trial index and
+:class:`~haptic_codegen.runtime.team.operator.human.Operator` of its subject, group, trial index and
 seed (cheap), and maps the operator's own quantities to the five measures of paper T eqs.
 25-28 by a linear model fitted on a bank of physical trials:
 
@@ -43,10 +43,12 @@ import numpy as np
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.study.runner import GROUPS, MEASURE_COLUMNS, TrialRecord, TrialSpec
 from haptic_codegen.runtime.study.trial import TRIAL_BASE
-from haptic_codegen.runtime.team.feedback_mapping import FeedbackType
-from haptic_codegen.runtime.team.mocap import HoldConfig, MocapConfig
-from haptic_codegen.runtime.team.operator import Operator, OperatorConfig, SubjectParameters
-from haptic_codegen.runtime.team.teleoperation import LoopConfig
+from haptic_codegen.runtime.team.experiments.teleoperation import LoopConfig
+from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType
+from haptic_codegen.runtime.team.operator.dropout import HoldConfig
+from haptic_codegen.runtime.team.operator.human import Operator
+from haptic_codegen.runtime.team.operator.mocap import MocapConfig
+from haptic_codegen.runtime.team.operator.subject import OperatorConfig, SubjectParameters
 
 __all__ = ["FEATURE_NAMES", "OUTPUTS", "MeasureModel", "TrialFeatures", "fit_measure_model",
            "lost_tracking_probability", "match_specs", "trial_features"]
@@ -60,7 +62,7 @@ USED: tuple[tuple[str, ...], ...] = (
     ("target_grip_n", "closing_speed_m_s"), ("target_grip_n", "closing_speed_m_s"),
     ("grip_times_speed_n_m_s", "closing_speed_m_s"), ("target_grip_n", "closing_speed_m_s"),
     ("manipulation_time_s", "lift_times_time_m_s"), ("manipulation_time_s",))
-_COLLAPSE = 1.1  # the study's collapse margin (haptic_codegen.runtime.team.study_trial)
+_COLLAPSE = 1.1  # the study's collapse margin (haptic_codegen.runtime.team.experiments.study_trial)
 _LOOP = LoopConfig(feedback=FeedbackType.NF, parameters=SubjectParameters(0.25, 1.0, 1e-3,
                                                                            0.08, 0.1))
 
@@ -128,8 +130,8 @@ def lost_tracking_probability(occlusion_rate_hz: float, duration_s: float,
 
     Onsets per marker are Poisson at ``occlusion_rate_hz`` (plus the system's own dropout
     rate); a dropout lasts a geometric number of frames (end probability period / mean
-    duration per frame, :class:`~haptic_codegen.runtime.team.mocap.MotionCapture`); the policy
-    stops once the held value is older than the timeout, i.e. after m = ceil((timeout -
+    duration per frame, :class:`~haptic_codegen.runtime.team.operator.mocap.MotionCapture`); the
+    policy stops once the held value is older than the timeout, i.e. after m = ceil((timeout -
     latency) / period) lost frames: P(long) = (1 - period / mean)^(m - 1).
 
     Args:

@@ -36,9 +36,9 @@ import numpy as np
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
-from haptic_codegen.generated.exceptions import DomainError, InputShapeError, NonFiniteInputError
 from haptic_codegen.generated.native import team_loop, team_plant
 from haptic_codegen.runtime.core.arrays import snapshot
+from haptic_codegen.runtime.core.errors import DomainError, InputShapeError, NonFiniteInputError
 from haptic_codegen.runtime.core.faults import SampleStream
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.team.generated_loop import (
@@ -49,7 +49,7 @@ from haptic_codegen.runtime.team.generated_loop import (
     layouts_of,
 )
 from haptic_codegen.runtime.team.generated_plant import plant_parameters
-from haptic_codegen.runtime.team.grasped_object import ContactReport
+from haptic_codegen.runtime.team.plant.grasped_object import ContactReport
 from haptic_codegen.runtime.team.team_config import SafeStopError, TeamSimulationConfig, hold_still
 from haptic_codegen.runtime.team.team_log import new_team_log
 from haptic_codegen.runtime.team.tick_result import TickResult, fused_tick_result

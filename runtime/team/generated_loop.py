@@ -20,16 +20,16 @@ import numpy as np
 
 from haptic_codegen.generated import layouts
 from haptic_codegen.generated._layout import Layout
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team_loop
-from haptic_codegen.runtime.team.arms import Arm
-from haptic_codegen.runtime.team.grasped_object import (
+from haptic_codegen.runtime.core.errors import ConfigurationError
+from haptic_codegen.runtime.team.control.arms import Arm
+from haptic_codegen.runtime.team.control.impedance import SubtaskImpedance
+from haptic_codegen.runtime.team.plant.grasped_object import (
     BoxConfig,
     ContactConfig,
     GraspedObject,
     TableConfig,
 )
-from haptic_codegen.runtime.team.impedance import SubtaskImpedance
 
 __all__ = ["JOINTS", "TeamState", "controller_gains", "controller_state", "layouts_of",
            "load_controller_state"]

@@ -20,16 +20,16 @@ from typing import Literal
 
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import team, team_loop
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.faults import FaultSchedule
-from haptic_codegen.runtime.team.arms import ArmConfig, facing_pair
-from haptic_codegen.runtime.team.grasped_object import BoxConfig, ContactConfig, TableConfig
-from haptic_codegen.runtime.team.impedance import (
+from haptic_codegen.runtime.team.control.arms import ArmConfig, facing_pair
+from haptic_codegen.runtime.team.control.impedance import (
     COOPERATIVE_GAINS,
     RELATIVE_GAINS,
     ImpedanceGains,
 )
+from haptic_codegen.runtime.team.plant.grasped_object import BoxConfig, ContactConfig, TableConfig
 
 __all__ = ["BACKENDS", "FAULTS", "Backend", "CommandProfile", "SafeStopError",
            "TeamSimulationConfig", "hold_still"]
@@ -151,7 +151,7 @@ class TeamSimulationConfig:
             raise ConfigurationError("arms", len(self.arms),
                                      f"N in {counts} arms (the generated team "
                                      "functions are exported for these N; add N to "
-                                     "modeling/team_export.py for another team)")
+                                     "modeling/team/export.py for another team)")
         if self.backend not in BACKENDS:
             raise ConfigurationError("backend", self.backend, f"one of {BACKENDS}")
         if self.backend == "generated":

@@ -19,7 +19,7 @@ from types import MappingProxyType
 import numpy as np
 
 from haptic_codegen.runtime.core.arrays import snapshot
-from haptic_codegen.runtime.team.grasped_object import ContactReport
+from haptic_codegen.runtime.team.plant.grasped_object import ContactReport
 
 __all__ = ["TickResult", "fused_tick_result"]
 
