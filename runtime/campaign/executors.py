@@ -140,6 +140,13 @@ class ProcessExecutor(Executor):
         for process in processes:
             with contextlib.suppress(OSError, ValueError, AssertionError, AttributeError):
                 process.join(0.5)
+        # The pool's manager thread closes its wake-up pipe when it sees the workers gone;
+        # concurrent.futures' exit hook writes to that pipe. Let the thread finish first, or
+        # the hook can write to the closing pipe and print a traceback at exit (EBADF, a race
+        # of CPython 3.11's ProcessPoolExecutor, seen about once in a few dozen Ctrl-Cs).
+        manager = getattr(self._pool, "_executor_manager_thread", None)
+        if isinstance(manager, threading.Thread):
+            manager.join(2.0)
 
     def close(self) -> None:
         """Shut the pool down (its processes are idle or already gone)."""
