@@ -44,6 +44,7 @@ from haptic_codegen.modeling.urdf import MimicPolicy, read_urdf
 
 __all__ = [
     "DeviceModel",
+    "check_name",
     "device_export",
     "device_from_dh",
     "device_from_lagrangian",
@@ -101,7 +102,12 @@ class DeviceModel:
         return spd_inverse(0.5 * (operational + operational.T))
 
 
-def _check_name(name: str) -> str:
+def check_name(name: str) -> str:
+    """``name`` if it can be a package name: a lower-case identifier not starting with '_'.
+
+    Raises:
+        ConfigurationError: field ``--name``.
+    """
     if not name.isidentifier() or name.startswith("_") or name != name.lower():
         raise ConfigurationError("--name", name, "a lower-case Python identifier not starting "
                                  "with '_' (it becomes the package name), e.g. 'paddle'")
@@ -143,7 +149,7 @@ def device_from_tree(name: str, tree: RigidBodyTree, tip: TipFrame,
     mass_matrix = crba(tree, q)
     source: dict[str, object] = {"kind": "tree", "tree": _tree_json(tree), "tip": _tip_json(tip)}
     return DeviceModel(
-        name=_check_name(name), joint_names=tree.joint_names, q=q, qdot=qdot,
+        name=check_name(name), joint_names=tree.joint_names, q=q, qdot=qdot,
         pose=frame_pose(tree, tip, q), jacobian=jacobian, mass_matrix=mass_matrix,
         bias_forces=rnea(tree, q, qdot, zero), gravity_torques=rnea(tree, q, zero, zero),
         task_axes=_task_axes(jacobian, n, task_axes), source=source,
@@ -218,7 +224,7 @@ def device_from_lagrangian(name: str, q: ca.SX, qdot: ca.SX, kinetic_energy: ca.
         angular.append(ca.vertcat(spin[2, 1], spin[0, 2], spin[1, 0]))
     jacobian = ca.vertcat(ca.jacobian(tip_pose[:3, 3], q), ca.horzcat(*angular))
     return DeviceModel(
-        name=_check_name(name), joint_names=names, q=q, qdot=qdot, pose=tip_pose,
+        name=check_name(name), joint_names=names, q=q, qdot=qdot, pose=tip_pose,
         jacobian=jacobian, mass_matrix=model.inertia, bias_forces=model.bias,
         gravity_torques=model.gravity, task_axes=_task_axes(jacobian, n, task_axes),
         source={"kind": "lagrangian"}, kinetic_energy=kinetic_energy,

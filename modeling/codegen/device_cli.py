@@ -70,6 +70,7 @@ def _model(arguments: argparse.Namespace) -> object:
             raise UsageError("--tip", "the tip link is required with --urdf")
         if not arguments.name:
             raise UsageError("--name", "the package name is required with --urdf")
+        _check_name(arguments.name, arguments.out)
         if not arguments.urdf.is_file():
             raise UsageError("--urdf", f"{arguments.urdf} is not a file")
         try:
@@ -99,7 +100,19 @@ def _model(arguments: argparse.Namespace) -> object:
     if arguments.name and arguments.name != model.name:
         raise UsageError("--name", f"{arguments.name!r} differs from the model's name "
                          f"{model.name!r}; omit --name or rename the model")
+    _check_name(model.name, arguments.out)
     return model
+
+
+def _check_name(name: str, out: Path) -> None:
+    """The package name's rules, before anything is read or written (``--name: ...``)."""
+    from haptic_codegen.modeling.codegen.package import check_package_name
+    from haptic_codegen.modeling.devices import check_name
+
+    try:
+        check_package_name(check_name(name), out)
+    except ConfigurationError as error:
+        raise UsageError("--name", str(error)) from error
 
 
 def codegen_main(arguments: argparse.Namespace) -> int:

@@ -29,13 +29,14 @@ The extension is compiled by setuptools' ``build_ext`` in a subprocess
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import subprocess
 import sys
 from importlib import resources
 from pathlib import Path
 
-from haptic_codegen.generated.exceptions import CodegenError
+from haptic_codegen.generated.exceptions import CodegenError, ConfigurationError
 from haptic_codegen.modeling.codegen.c_emitter import emit_c_sources
 from haptic_codegen.modeling.codegen.driver import CASADI_VERSION, _system_manifest
 from haptic_codegen.modeling.codegen.layout_emitter import emit_layouts_module
@@ -48,7 +49,7 @@ from haptic_codegen.modeling.devices import DeviceModel, device_export
 from haptic_codegen.modeling.dobc_device import with_dobc, with_estimator
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
 
-__all__ = ["build_extension", "package_files", "write_package"]
+__all__ = ["build_extension", "check_package_name", "package_files", "write_package"]
 
 _TOOLKIT = "haptic_codegen.generated"
 _SUPPORT = {"exceptions.py": "exceptions.py", "_arguments.py": "_arguments.py",
@@ -144,6 +145,46 @@ def build_extension(root: Path) -> None:
                            f"{done.stderr}")
 
 
+def check_package_name(name: str, out: Path) -> None:
+    """Refuse a package name that ``import <name>`` would resolve to another module.
+
+    A module of the standard library (``sys.stdlib_module_names``, installed or not) or any
+    top-level module importable here (``importlib.util.find_spec``) wins over, or is hidden
+    by, the generated package. Not refused: an earlier package written to ``out/<name>``, and
+    a namespace package made of plain folders outside ``site-packages`` (e.g. a folder of the
+    current directory with the device's meshes, which a regular package wins over). An
+    installed namespace package or one served by an import hook (an editable install, such as
+    ``haptic_codegen``'s own) is refused.
+
+    Raises:
+        ConfigurationError: field ``--name``, naming the module it would shadow.
+    """
+    if name in sys.stdlib_module_names:
+        found = f"the standard library's module '{name}'"
+    else:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):  # a broken or half-imported module: not ours either
+            spec = None
+        if spec is None:
+            return
+        if spec.origin is None:  # a namespace package: refused if installed
+            locations = list(spec.submodule_search_locations or [])
+            installed = [location for location in locations if not Path(location).is_dir()
+                         or {"site-packages", "dist-packages"} & set(Path(location).parts)]
+            if not installed:
+                return
+            found = f"the installed package '{name}' ({installed[0]})"
+        elif Path(spec.origin).resolve().parent == (out / name).resolve():
+            return
+        else:
+            found = f"the module '{name}' importable from {spec.origin}"
+    raise ConfigurationError("--name", name, f"a package name no other module has: '{name}' "
+                             f"would shadow {found} (`import {name}` would load that, never "
+                             f"the generated package); choose another name, e.g. "
+                             f"'{name}_device'")
+
+
 def write_package(model: DeviceModel, out: Path, build: bool = True,
                   dobc: bool = False, estimator: bool = False) -> Path:
     """Write (and by default compile) the package ``out/<name>/``; return its folder.
@@ -151,7 +192,11 @@ def write_package(model: DeviceModel, out: Path, build: bool = True,
     Files whose text is unchanged are not rewritten, so a rerun recompiles nothing when the
     model did not change. ``dobc`` adds the DOBC control ticks, ``estimator`` the EKF
     estimator ticks (see :func:`package_files`).
+
+    Raises:
+        ConfigurationError: a name that shadows another module (:func:`check_package_name`).
     """
+    check_package_name(model.name, out)
     files = package_files(model, out, dobc, estimator)
     for path, text in files.items():
         path.parent.mkdir(parents=True, exist_ok=True)
