@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.exceptions import ArgumentRangeError, ConfigurationError
 from haptic_codegen.runtime.cli import main
 
 # A 2-joint arm; every value a case replaces is a {placeholder} on a line of its own element.
@@ -220,7 +220,7 @@ def test_valid_urdf_still_generates_and_can_be_regenerated(
     assert "JOINT_NAMES = ('shoulder', 'elbow')" in text
 
 
-def test_configuration_error_shows_numpy_values_as_plain_numbers() -> None:
+def test_errors_show_numpy_values_as_plain_numbers() -> None:
     error = ConfigurationError("link.inertia", ((np.float64(-1.0), np.float64(0.5)),
                                                 np.array([1.0, 2.0]), np.int64(3), "x"),
                                "a positive semi-definite tensor")
@@ -230,3 +230,4 @@ def test_configuration_error_shows_numpy_values_as_plain_numbers() -> None:
                                                                                   "expected finite")
     assert "= (1.5,):" in str(ConfigurationError("axis", (np.float64(1.5),), "three"))
     assert "= paddle:" in str(ConfigurationError("--name", "paddle", "x"))
+    assert "'rate' = 7.5, expected" in str(ArgumentRangeError("f", "rate", np.float64(7.5), "1"))
