@@ -196,7 +196,7 @@ def test_model_route_refuses_a_shadowing_name(tmp_path: Path, monkeypatch: pytes
                                               capsys: pytest.CaptureFixture[str]) -> None:
     (tmp_path / "json_model.py").write_text(
         "import numpy as np\n"
-        "from haptic_codegen.modeling.devices import device_from_dh\n"
+        "from haptic_codegen.modeling.devices.model import device_from_dh\n"
         "def device():\n"
         "    link = [0.05, -0.04, 0, 0, 1e-6, 0, 0, 1e-5, 0, 1e-5]\n"
         "    return device_from_dh('json', a=[0.08, 0.07], d=[0, 0], alpha=[0, 0],\n"

@@ -107,7 +107,7 @@ def _model(arguments: argparse.Namespace) -> object:
 def _check_name(name: str, out: Path) -> None:
     """The package name's rules, before anything is read or written (``--name: ...``)."""
     from haptic_codegen.modeling.codegen.package import check_package_name
-    from haptic_codegen.modeling.devices import check_name
+    from haptic_codegen.modeling.devices.model import check_name
 
     try:
         check_package_name(check_name(name), out)

@@ -116,7 +116,8 @@ _NUMBERS: dict[tuple[str, str], tuple[str, str]] = {
     ("dynamics", "friction"): ("the friction", "0"),
 }
 #: A principal moment below -(1e-12 kg m^2 + 1e-9 of the largest) is negative: the bound of
-#: :class:`~haptic_codegen.modeling.rigid_body.Body`, plus the rounding of the written digits.
+#: :class:`~haptic_codegen.modeling.mechanics.rigid_body.Body`, plus the rounding of the written
+#: digits.
 _INERTIA_ATOL, _INERTIA_RTOL = 1e-12, 1e-9
 _MOVING = ("revolute", "continuous", "prismatic")
 

@@ -39,6 +39,28 @@ __all__ = [
 _Shape = tuple[int | str | tuple[int, ...], ...]
 
 
+def _plain(value: object, quoted: bool = False) -> str:
+    """``value`` as a message shows it: numpy scalars and arrays as plain Python numbers.
+
+    ``str`` of a tuple shows the ``repr`` of its items, and numpy 2 writes ``np.float64(0.5)``
+    for a float64 scalar; here every numpy value becomes the Python value of ``tolist()``
+    (``0.5``, ``[0.5, 1.0]``), in containers too, without importing numpy. Strings are quoted
+    inside containers (as ``str`` of a tuple does) and, with ``quoted``, at the top level.
+    """
+    if type(value).__module__ == "numpy" and hasattr(value, "tolist"):
+        value = value.tolist()
+    if type(value) is tuple:
+        items = [_plain(item, quoted=True) for item in value]
+        return f"({items[0]},)" if len(items) == 1 else f"({', '.join(items)})"
+    if type(value) is list:
+        return f"[{', '.join(_plain(item, quoted=True) for item in value)}]"
+    if type(value) is dict:
+        entries = (f"{_plain(key, quoted=True)}: {_plain(item, quoted=True)}"
+                   for key, item in value.items())
+        return f"{{{', '.join(entries)}}}"
+    return repr(value) if quoted else str(value)
+
+
 class HapticCodegenError(Exception):
     """Base class of every error raised by haptic-codegen."""
 
@@ -100,7 +122,8 @@ class ArgumentRangeError(HapticCodegenError, ValueError):
 
     def __init__(self, function: str, argument: str, value: object, expected: str) -> None:
         self.argument, self.value = argument, value
-        super().__init__(f"{function}: argument '{argument}' = {value!r}, expected {expected}")
+        super().__init__(f"{function}: argument '{argument}' = {_plain(value, quoted=True)}, "
+                         f"expected {expected}")
 
 
 class NonFiniteInputError(HapticCodegenError, ValueError):
@@ -142,7 +165,7 @@ class ConfigurationError(HapticCodegenError, ValueError):
 
     def __init__(self, field: str, value: object, expected: str) -> None:
         self.field, self.value, self.expected = field, value, expected
-        super().__init__(f"configuration field '{field}' = {value}: expected {expected}")
+        super().__init__(f"configuration field '{field}' = {_plain(value)}: expected {expected}")
 
 
 class NativeLibraryError(HapticCodegenError, RuntimeError):
