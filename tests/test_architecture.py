@@ -67,8 +67,6 @@ RUNTIME_ERRORS = "haptic_codegen.runtime.core.errors"
 GENERATED_ERRORS = "haptic_codegen.generated.exceptions"
 MAX_MODULE_LINES = 450
 MAX_FOLDER_MODULES = 15
-#: Folders above MAX_FOLDER_MODULES, to be split (issue 23): name -> their count today.
-LARGE_FOLDERS = {"runtime/pantograph": 17, "runtime/study": 16}
 
 
 def _module_name(path: Path) -> str:
@@ -265,6 +263,5 @@ def test_no_package_folder_holds_too_many_modules() -> None:
             if path.name not in ("__init__.py", "__main__.py"):
                 key = path.parent.relative_to(REPOSITORY).as_posix()
                 counts[key] = counts.get(key, 0) + 1
-    large = {key: count for key, count in counts.items()
-             if count > MAX_FOLDER_MODULES and LARGE_FOLDERS.get(key) != count}
+    large = {key: count for key, count in counts.items() if count > MAX_FOLDER_MODULES}
     assert large == {}, f"group into subpackages (<= {MAX_FOLDER_MODULES} modules): {large}"

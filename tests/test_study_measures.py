@@ -13,10 +13,14 @@ from haptic_codegen.generated.exceptions import (
     InputShapeError,
     NonFiniteInputError,
 )
-from haptic_codegen.runtime.study.filtering import lowpass_zero_phase, sample_rate_hz
-from haptic_codegen.runtime.study.force_measures import max_relative_force, mean_relative_force
-from haptic_codegen.runtime.study.kinematic_measures import absement, power_effort, work
-from haptic_codegen.runtime.study.measures import MEASURE_NAMES, TrialMeasures, trial_measures
+from haptic_codegen.runtime.study.measures.filtering import lowpass_zero_phase, sample_rate_hz
+from haptic_codegen.runtime.study.measures.force import max_relative_force, mean_relative_force
+from haptic_codegen.runtime.study.measures.kinematic import absement, power_effort, work
+from haptic_codegen.runtime.study.measures.summary import (
+    MEASURE_NAMES,
+    TrialMeasures,
+    trial_measures,
+)
 
 RATE = 1000.0  # [Hz] the team controller's rate (docs/models.md#arms)
 DURATION = 4.0  # [s] four full periods of a 1 Hz signal

@@ -14,17 +14,7 @@ from haptic_codegen.runtime.core.faults import (
     Sample,
     SampleStream,
 )
-from haptic_codegen.runtime.pantograph.force_sensor import ForceSensor, ForceSensorConfig
-from haptic_codegen.runtime.pantograph.hand import (
-    HandConfig,
-    HandState,
-    HandTrajectory,
-    HumanHand,
-    Sinusoid,
-    Stationary,
-    Sweep,
-)
-from haptic_codegen.runtime.pantograph.hardware import (
+from haptic_codegen.runtime.pantograph.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,
@@ -34,6 +24,16 @@ from haptic_codegen.runtime.pantograph.hardware import (
     Motor,
     MotorConfig,
     counts_to_angle,
+)
+from haptic_codegen.runtime.pantograph.hardware.force_sensor import ForceSensor, ForceSensorConfig
+from haptic_codegen.runtime.pantograph.hardware.hand import (
+    HandConfig,
+    HandState,
+    HandTrajectory,
+    HumanHand,
+    Sinusoid,
+    Stationary,
+    Sweep,
 )
 
 __all__ = [

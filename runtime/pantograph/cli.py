@@ -20,8 +20,8 @@ from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph import experiments
 from haptic_codegen.runtime.pantograph.controller import LAWS, OBSERVERS, ControllerConfig
 from haptic_codegen.runtime.pantograph.figures import save_figures
-from haptic_codegen.runtime.pantograph.force_sensor import ForceSensorConfig
-from haptic_codegen.runtime.pantograph.hardware import EncoderConfig
+from haptic_codegen.runtime.pantograph.hardware.drive import EncoderConfig
+from haptic_codegen.runtime.pantograph.hardware.force_sensor import ForceSensorConfig
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
 
 __all__ = ["EXPERIMENTS", "add_arguments", "base_config", "run_experiment", "write_result"]

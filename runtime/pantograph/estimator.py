@@ -27,7 +27,7 @@ from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.fast_loop import FAST_PLANT_SUBSTEPS, _hardware
-from haptic_codegen.runtime.pantograph.safety import FAULT_NAMES
+from haptic_codegen.runtime.pantograph.hardware.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FORCE_MODELS", "EstimatorConfig", "simulate_estimator"]

@@ -27,9 +27,7 @@ from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state
-from haptic_codegen.runtime.pantograph.force_sensor import ForceSensor, ForceSensorConfig
-from haptic_codegen.runtime.pantograph.hand import HandConfig, HandTrajectory, Stationary
-from haptic_codegen.runtime.pantograph.hardware import (
+from haptic_codegen.runtime.pantograph.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,
@@ -40,7 +38,9 @@ from haptic_codegen.runtime.pantograph.hardware import (
     MotorConfig,
     counts_to_angle,
 )
-from haptic_codegen.runtime.pantograph.safety import SafetyConfig, Watchdog
+from haptic_codegen.runtime.pantograph.hardware.force_sensor import ForceSensor, ForceSensorConfig
+from haptic_codegen.runtime.pantograph.hardware.hand import HandConfig, HandTrajectory, Stationary
+from haptic_codegen.runtime.pantograph.hardware.safety import SafetyConfig, Watchdog
 
 __all__ = ["DeviceFaults", "SimulationConfig", "SimulationResult", "simulate"]
 

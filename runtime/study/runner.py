@@ -33,7 +33,7 @@ from haptic_codegen.runtime.campaign.runner import run_campaign
 from haptic_codegen.runtime.campaign.spec import CampaignSpec, Job
 from haptic_codegen.runtime.campaign.store import ResultStore, Schema, read_results
 from haptic_codegen.runtime.core.errors import ConfigurationError
-from haptic_codegen.runtime.study.measures import MEASURE_NAMES
+from haptic_codegen.runtime.study.measures.summary import MEASURE_NAMES
 from haptic_codegen.runtime.study.population import DEFAULT_POPULATION, Population, draw_subject
 from haptic_codegen.runtime.team.operator.subject import SubjectParameters
 

@@ -4,7 +4,7 @@
 :class:`~haptic_codegen.runtime.study.runner.TrialRecord`: it runs
 :func:`haptic_codegen.runtime.team.experiments.study_trial.study_trial` for the group's feedback
 type with the subject's parameters and the trial's seed, computes the measures of paper T eqs. 25-28
-(:func:`haptic_codegen.runtime.study.measures.trial_measures`,
+(:func:`haptic_codegen.runtime.study.measures.summary.trial_measures`,
 the paper forms, 6 Hz Butterworth) and applies the paper's exclusions (section V-C, "Data
 analysis"), in this order of precedence:
 
@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 
-from haptic_codegen.runtime.study.measures import trial_measures
+from haptic_codegen.runtime.study.measures.summary import trial_measures
 from haptic_codegen.runtime.study.runner import TrialRecord, TrialSpec
 from haptic_codegen.runtime.team.experiments.study_trial import TrialSeries, study_trial
 from haptic_codegen.runtime.team.haptics.feedback_config import FeedbackType

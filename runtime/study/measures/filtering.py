@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 from scipy.signal import butter, filtfilt
 
 from haptic_codegen.runtime.core.errors import ArgumentRangeError, InputShapeError
-from haptic_codegen.runtime.study.signals import FloatArray, as_signal, as_time
+from haptic_codegen.runtime.study.measures.signals import FloatArray, as_signal, as_time
 
 __all__ = ["CUTOFF_HZ", "FILTER_ORDER", "lowpass_zero_phase", "sample_rate_hz"]
 

@@ -15,10 +15,11 @@ computed in two forms, chosen by ``form``:
   dependence; each function's docstring says exactly what differs.
 
 The measures are independent of the simulation: they take sampled time series (time [s],
-shape (n,); signals shape (n,) or (n, d), :mod:`~haptic_codegen.runtime.study.signals`) from a
-simulator or a log. The filter is :mod:`~haptic_codegen.runtime.study.filtering`, the force
-measures :mod:`~haptic_codegen.runtime.study.force_measures`, the effort, work and absement
-:mod:`~haptic_codegen.runtime.study.kinematic_measures`; this module gathers them per trial.
+shape (n,); signals shape (n,) or (n, d),
+:mod:`~haptic_codegen.runtime.study.measures.signals`) from a simulator or a log. The filter
+is :mod:`~haptic_codegen.runtime.study.measures.filtering`, the force measures
+:mod:`~haptic_codegen.runtime.study.measures.force`, the effort, work and absement
+:mod:`~haptic_codegen.runtime.study.measures.kinematic`; this module gathers them per trial.
 """
 
 from __future__ import annotations
@@ -30,15 +31,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from haptic_codegen.runtime.core.errors import ArgumentRangeError
-from haptic_codegen.runtime.study.filtering import (
+from haptic_codegen.runtime.study.measures.filtering import (
     CUTOFF_HZ,
     FILTER_ORDER,
     lowpass_zero_phase,
     sample_rate_hz,
 )
-from haptic_codegen.runtime.study.force_measures import max_relative_force, mean_relative_force
-from haptic_codegen.runtime.study.kinematic_measures import absement, power_effort, work
-from haptic_codegen.runtime.study.signals import FloatArray, Form, as_signal, as_time, check_form
+from haptic_codegen.runtime.study.measures.force import max_relative_force, mean_relative_force
+from haptic_codegen.runtime.study.measures.kinematic import absement, power_effort, work
+from haptic_codegen.runtime.study.measures.signals import (
+    FloatArray,
+    Form,
+    as_signal,
+    as_time,
+    check_form,
+)
 
 __all__ = ["MEASURE_NAMES", "TrialMeasures", "trial_measures"]
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from haptic_codegen.runtime.study.signals import (
+from haptic_codegen.runtime.study.measures.signals import (
     Form,
     as_signal,
     as_time,

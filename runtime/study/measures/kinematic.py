@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
-from haptic_codegen.runtime.study.signals import (
+from haptic_codegen.runtime.study.measures.signals import (
     Form,
     as_signal,
     as_time,
