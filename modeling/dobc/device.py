@@ -128,7 +128,7 @@ def dobc_functions(model: DeviceModel, laws: Sequence[str] = LAWS,
         model: The device (n task axes for n joints).
         laws: Laws to generate, among :data:`~haptic_codegen.modeling.dobc.tick.LAWS`.
         observers: Observers to generate, among
-        :data:`~haptic_codegen.modeling.dobc.tick.OBSERVERS`.
+            :data:`~haptic_codegen.modeling.dobc.tick.OBSERVERS`.
 
     Raises:
         ConfigurationError: m != n, or an unknown law or observer.

@@ -70,7 +70,7 @@ def dobc_model(model: PantographSymbols) -> DobcModel:
 
     Args:
         model: The Pantograph model of
-        :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
+            :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
 
     Returns:
         The task-space model, system ``pantograph``, no gravity, shared K_t and I_max.
@@ -91,7 +91,7 @@ def build_control_tick(
 
     Args:
         model: The Pantograph model of
-        :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
+            :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
         law: Control law.
         observer: Disturbance observer.
 

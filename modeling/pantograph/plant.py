@@ -63,7 +63,7 @@ def build_plant_step(model: PantographSymbols) -> PlantSymbols:
 
     Args:
         model: The Pantograph model of
-        :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
+            :func:`haptic_codegen.modeling.pantograph.model.build_pantograph`.
 
     Returns:
         The step's symbols and expressions.

@@ -1,4 +1,6 @@
-"""An N-robot team as symbols: every subtask quantity of :mod:`.model` built for one N.
+"""An N-robot team as symbols: every subtask quantity of the team model built for one N.
+
+The quantities are those of :mod:`haptic_codegen.modeling.team.model`.
 
 See docs/conventions.md#team (paper T eqs. 7 and 10-14). :func:`build_team` creates the SX
 inputs (flange offsets, inertia, twists, wrenches) of a team of N >= 2 robots and the

@@ -69,7 +69,7 @@ def record_from_series(spec: TrialSpec, series: TrialSeries) -> TrialRecord:
     Args:
         spec: The trial's key and parameters.
         series: Its series
-        (:func:`haptic_codegen.runtime.team.experiments.study_trial.study_trial`).
+            (:func:`haptic_codegen.runtime.team.experiments.study_trial.study_trial`).
 
     Returns:
         The record; NaN measures where a window was not reached.

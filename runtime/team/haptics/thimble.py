@@ -11,7 +11,7 @@ Frames and the platform pose: :mod:`~haptic_codegen.runtime.team.haptics.platfor
 Model of :class:`ThimbleDevice` (each piece configurable):
 
 * link: commands travel over a
-:class:`~haptic_codegen.runtime.team.haptics.wireless_link.WirelessLink`
+  :class:`~haptic_codegen.runtime.team.haptics.wireless_link.WirelessLink`
   (100 Hz slots, latency, jitter, seeded Bernoulli packet loss, scheduled outages); the
   device keeps the newest packet;
 * safety (docs/hardware.md#safety): when no packet arrived for ``link_timeout_s`` (100 ms),
