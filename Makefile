@@ -49,7 +49,7 @@ OWN_KERNELS = import numpy; from threadpoolctl import threadpool_info; \
 	print(*{i["architecture"] for i in threadpool_info() if i["user_api"] == "blas"})
 test-kernels: install  ## the stored-reference tests under two OpenBLAS kernels besides this CPU's
 	@own=$$($(PY) -c '$(OWN_KERNELS)') && test -n "$$own" && \
-	others=$$(for k in Haswell SkylakeX Prescott; do case " $$own " in *" $$k "*) ;; *) echo $$k;; esac; done | head -n 2) && \
+	others=$$(for k in Haswell SkylakeX Prescott; do case " $$own " in *" $$k "*) ;; *) echo $$k;; esac; done | head -n 2 | tr '\n' ' ') && \
 	echo "this CPU's OpenBLAS kernel: $$own; again under: $$others" && \
 	for kernel in $$others; do \
 	  OPENBLAS_CORETYPE=$$kernel $(PY) -m pytest -q -p no:xdist tests/test_team_regression.py || exit 1; \
