@@ -70,9 +70,12 @@ def _scan_arguments(count: int) -> tuple[object, ...]:
 
 def test_signatures_match_the_generated_python() -> None:
     for name in ("task_inertia", "control_tick", "plant_step_repeat", "closed_loop_tick_scan"):
-        native_names = list(inspect.signature(getattr(pantograph, name)).parameters)
+        native = inspect.signature(getattr(pantograph, name)).parameters
         python_names = list(inspect.signature(getattr(generated_python, name)).parameters)
-        assert native_names == python_names, name
+        # The plain native functions add the keyword-only out= (tests/test_native_out.py).
+        if not name.endswith(("_repeat", "_scan")):
+            assert native["out"].kind is inspect.Parameter.KEYWORD_ONLY, name
+        assert [n for n in native if n != "out"] == python_names, name
 
 
 def test_keywords_and_positional_arguments_are_equivalent() -> None:

@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -143,6 +145,107 @@ done:
 }
 
 
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
+}
+
+
 static PyObject *hc_vector(npy_intp rows) {
   return PyArray_SimpleNew(1, &rows, NPY_DOUBLE);
 }
@@ -157,11 +260,11 @@ static PyObject *hc_matrix(npy_intp rows, npy_intp cols) {
 }
 
 
-static const char hc_doc_n2_mapping[] = "n2_mapping(robot_wrenches, robot_positions, fingertips, rotations, inertia, settings)\n--\n\nFeedback mapping of 2 robots' wrenches to two thimbles.\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (12,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (2, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    rotations: thimble frames: rows 3i..3i+2 = R_i, world <- {t_i} (columns x_t, y_t, z_t), shape (6, 3) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (12, 12) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (6,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.";
+static const char hc_doc_n2_mapping[] = "n2_mapping(robot_wrenches, robot_positions, fingertips, rotations, inertia, settings, *, out=None)\n--\n\nFeedback mapping of 2 robots' wrenches to two thimbles.\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (12,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (2, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    rotations: thimble frames: rows 3i..3i+2 = R_i, world <- {t_i} (columns x_t, y_t, z_t), shape (6, 3) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (12, 12) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (6,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_mapping(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "rotations", "inertia", "settings"};
-  PyObject *values[6];
+  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "rotations", "inertia", "settings", "out"};
+  PyObject *values[7];
   double in0[12];
   double in1[6];
   double in2[6];
@@ -187,13 +290,26 @@ static PyObject *hc_py_n2_mapping(PyObject *self, PyObject *const *args, Py_ssiz
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_mapping", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_mapping", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 12, 1, in0, "n2_mapping", "robot_wrenches", 0)) goto fail;
   if (hc_read(values[1], 2, 2, 3, in1, "n2_mapping", "robot_positions", 0)) goto fail;
   if (hc_read(values[2], 2, 2, 3, in2, "n2_mapping", "fingertips", 0)) goto fail;
   if (hc_read(values[3], 2, 6, 3, in3, "n2_mapping", "rotations", 0)) goto fail;
   if (hc_read(values[4], 2, 12, 12, in4, "n2_mapping", "inertia", 0)) goto fail;
   if (hc_read(values[5], 1, 13, 1, in5, "n2_mapping", "settings", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}, {1, 6, 1}, {1, 3, 1}, {0, 1, 1}, {0, 1, 1}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {1, 2, 1}, {2, 2, 2}, {2, 6, 3}, {0, 1, 1}, {0, 1, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[16];
+    if (hc_out(values[6], "n2_mapping", ports, 16, values, names, 6, arrays)) return NULL;
+    status = hc_feedback_n2_mapping(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]), HC_OUT(arrays[13]), HC_OUT(arrays[14]), HC_OUT(arrays[15]));
+    if (status) {
+      hc_fail(status, "n2_mapping", names, values, 6, "the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(6);
@@ -295,11 +411,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_mapping_default_frames[] = "n2_mapping_default_frames(robot_wrenches, robot_positions, fingertips, along_finger, inertia, settings)\n--\n\nFeedback mapping of 2 robots' wrenches to two thimbles (default thimble frames).\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (12,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (2, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    along_finger: world direction the fingers point along (x_t), shape (3,) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (12, 12) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (6,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.";
+static const char hc_doc_n2_mapping_default_frames[] = "n2_mapping_default_frames(robot_wrenches, robot_positions, fingertips, along_finger, inertia, settings, *, out=None)\n--\n\nFeedback mapping of 2 robots' wrenches to two thimbles (default thimble frames).\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (12,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (2, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    along_finger: world direction the fingers point along (x_t), shape (3,) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (12, 12) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (6,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_mapping_default_frames(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "along_finger", "inertia", "settings"};
-  PyObject *values[6];
+  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "along_finger", "inertia", "settings", "out"};
+  PyObject *values[7];
   double in0[12];
   double in1[6];
   double in2[6];
@@ -325,13 +441,26 @@ static PyObject *hc_py_n2_mapping_default_frames(PyObject *self, PyObject *const
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_mapping_default_frames", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_mapping_default_frames", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 12, 1, in0, "n2_mapping_default_frames", "robot_wrenches", 0)) goto fail;
   if (hc_read(values[1], 2, 2, 3, in1, "n2_mapping_default_frames", "robot_positions", 0)) goto fail;
   if (hc_read(values[2], 2, 2, 3, in2, "n2_mapping_default_frames", "fingertips", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n2_mapping_default_frames", "along_finger", 0)) goto fail;
   if (hc_read(values[4], 2, 12, 12, in4, "n2_mapping_default_frames", "inertia", 0)) goto fail;
   if (hc_read(values[5], 1, 13, 1, in5, "n2_mapping_default_frames", "settings", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}, {1, 6, 1}, {1, 3, 1}, {0, 1, 1}, {0, 1, 1}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {1, 2, 1}, {2, 2, 2}, {2, 6, 3}, {0, 1, 1}, {0, 1, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[16];
+    if (hc_out(values[6], "n2_mapping_default_frames", ports, 16, values, names, 6, arrays)) return NULL;
+    status = hc_feedback_n2_mapping_default_frames(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]), HC_OUT(arrays[13]), HC_OUT(arrays[14]), HC_OUT(arrays[15]));
+    if (status) {
+      hc_fail(status, "n2_mapping_default_frames", names, values, 6, "the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(6);
@@ -433,11 +562,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_mapping[] = "n3_mapping(robot_wrenches, robot_positions, fingertips, rotations, inertia, settings)\n--\n\nFeedback mapping of 3 robots' wrenches to two thimbles.\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (18,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (3, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    rotations: thimble frames: rows 3i..3i+2 = R_i, world <- {t_i} (columns x_t, y_t, z_t), shape (6, 3) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (18, 18) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (12,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.";
+static const char hc_doc_n3_mapping[] = "n3_mapping(robot_wrenches, robot_positions, fingertips, rotations, inertia, settings, *, out=None)\n--\n\nFeedback mapping of 3 robots' wrenches to two thimbles.\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (18,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (3, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    rotations: thimble frames: rows 3i..3i+2 = R_i, world <- {t_i} (columns x_t, y_t, z_t), shape (6, 3) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (18, 18) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (12,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_mapping(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "rotations", "inertia", "settings"};
-  PyObject *values[6];
+  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "rotations", "inertia", "settings", "out"};
+  PyObject *values[7];
   double in0[18];
   double in1[9];
   double in2[6];
@@ -463,13 +592,26 @@ static PyObject *hc_py_n3_mapping(PyObject *self, PyObject *const *args, Py_ssiz
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_mapping", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_mapping", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 18, 1, in0, "n3_mapping", "robot_wrenches", 0)) goto fail;
   if (hc_read(values[1], 2, 3, 3, in1, "n3_mapping", "robot_positions", 0)) goto fail;
   if (hc_read(values[2], 2, 2, 3, in2, "n3_mapping", "fingertips", 0)) goto fail;
   if (hc_read(values[3], 2, 6, 3, in3, "n3_mapping", "rotations", 0)) goto fail;
   if (hc_read(values[4], 2, 18, 18, in4, "n3_mapping", "inertia", 0)) goto fail;
   if (hc_read(values[5], 1, 13, 1, in5, "n3_mapping", "settings", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}, {1, 12, 1}, {1, 3, 1}, {0, 1, 1}, {0, 1, 1}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {1, 2, 1}, {2, 2, 2}, {2, 6, 3}, {0, 1, 1}, {0, 1, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[16];
+    if (hc_out(values[6], "n3_mapping", ports, 16, values, names, 6, arrays)) return NULL;
+    status = hc_feedback_n3_mapping(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]), HC_OUT(arrays[13]), HC_OUT(arrays[14]), HC_OUT(arrays[15]));
+    if (status) {
+      hc_fail(status, "n3_mapping", names, values, 6, "the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(12);
@@ -571,11 +713,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_mapping_default_frames[] = "n3_mapping_default_frames(robot_wrenches, robot_positions, fingertips, along_finger, inertia, settings)\n--\n\nFeedback mapping of 3 robots' wrenches to two thimbles (default thimble frames).\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (18,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (3, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    along_finger: world direction the fingers point along (x_t), shape (3,) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (18, 18) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (12,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.";
+static const char hc_doc_n3_mapping_default_frames[] = "n3_mapping_default_frames(robot_wrenches, robot_positions, fingertips, along_finger, inertia, settings, *, out=None)\n--\n\nFeedback mapping of 3 robots' wrenches to two thimbles (default thimble frames).\n\nImplements paper T eqs. 14 and 21-24 (docs/models.md#operator; eq. 22 with s_h, eq. 23's share and eq. 24's tilt as in docs/deviations.md).\n\nArgs:\n    robot_wrenches: stacked wrenches h = [f_1; t_1; ...] about each end effector, world, shape (18,) [N | N m].\n    robot_positions: end-effector positions p_i, world, shape (3, 3) [m].\n    fingertips: fingertip positions p_i^h, world, shape (2, 3) [m].\n    along_finger: world direction the fingers point along (x_t), shape (3,) [1].\n    inertia: team inertia M of the projection (identity: unweighted), SPD, shape (18, 18) [kg | kg m | kg m^2].\n    settings: mapping settings, order of SETTING_NAMES, shape (13,) [1 | m/N | N | rad | m].\n\nReturns:\n    cooperative_wrench: h_c about the robots' centroid, world, shape (6,) [N | N m].\n    relative_wrench: h_r of the consecutive pairs, world, shape (12,) [N | N m].\n    relative_force: f_r, the relative force of largest norm, world, shape (3,) [N].\n    grip_force: |f_r|, shape () [N].\n    internal_magnitude: paper T eq. 23's force on each finger, shape () [N].\n    finger_forces: force on each finger, world, shape (2, 3) [N].\n    thimble_forces: the same in each thimble frame (the allocator's F*), shape (2, 3) [N].\n    external_forces: paper T eq. 22 part, thimble frames, shape (2, 3) [N].\n    internal_forces: paper T eq. 23 part, thimble frames, shape (2, 3) [N].\n    platform_poses: (roll, pitch, displacement) per thimble, shape (2, 3) [rad | rad | m].\n    tilt_limited: 1 where the default tilt saturated tilt or stroke, shape (2,) [1].\n    paper_angles: paper T eq. 24's (alpha, beta) as printed, shape (2, 2) [rad].\n    thimble_frames: the frames used: rows 3i..3i+2 = R_i, shape (6, 3) [1].\n    frame_deviation: max |R_i^T R_i - I| (a rotation: ~1e-16), shape () [1].\n    frame_determinant: min det R_i (a rotation: 1), shape () [1].\n    frame_margin: default frames: min |along - (along . z_t) z_t| / |along| (near 0: along_finger on a pad normal); 1 for given frames, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_mapping_default_frames(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "along_finger", "inertia", "settings"};
-  PyObject *values[6];
+  static const char *const names[] = {"robot_wrenches", "robot_positions", "fingertips", "along_finger", "inertia", "settings", "out"};
+  PyObject *values[7];
   double in0[18];
   double in1[9];
   double in2[6];
@@ -601,13 +743,26 @@ static PyObject *hc_py_n3_mapping_default_frames(PyObject *self, PyObject *const
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_mapping_default_frames", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_mapping_default_frames", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 18, 1, in0, "n3_mapping_default_frames", "robot_wrenches", 0)) goto fail;
   if (hc_read(values[1], 2, 3, 3, in1, "n3_mapping_default_frames", "robot_positions", 0)) goto fail;
   if (hc_read(values[2], 2, 2, 3, in2, "n3_mapping_default_frames", "fingertips", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n3_mapping_default_frames", "along_finger", 0)) goto fail;
   if (hc_read(values[4], 2, 18, 18, in4, "n3_mapping_default_frames", "inertia", 0)) goto fail;
   if (hc_read(values[5], 1, 13, 1, in5, "n3_mapping_default_frames", "settings", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}, {1, 12, 1}, {1, 3, 1}, {0, 1, 1}, {0, 1, 1}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {2, 2, 3}, {1, 2, 1}, {2, 2, 2}, {2, 6, 3}, {0, 1, 1}, {0, 1, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[16];
+    if (hc_out(values[6], "n3_mapping_default_frames", ports, 16, values, names, 6, arrays)) return NULL;
+    status = hc_feedback_n3_mapping_default_frames(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]), HC_OUT(arrays[13]), HC_OUT(arrays[14]), HC_OUT(arrays[15]));
+    if (status) {
+      hc_fail(status, "n3_mapping_default_frames", names, values, 6, "the inertia must be symmetric positive definite, the two fingertips distinct and, for the default frames, along_finger not along the line between the fingertips");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(12);
@@ -730,8 +885,9 @@ PyMODINIT_FUNC PyInit__feedback(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

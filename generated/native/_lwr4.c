@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -143,6 +145,107 @@ done:
 }
 
 
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
+}
+
+
 static PyObject *hc_vector(npy_intp rows) {
   return PyArray_SimpleNew(1, &rows, NPY_DOUBLE);
 }
@@ -157,18 +260,31 @@ static PyObject *hc_matrix(npy_intp rows, npy_intp cols) {
 }
 
 
-static const char hc_doc_forward_kinematics[] = "forward_kinematics(q)\n--\n\nFlange pose T_{0,7} in the base frame.\n\nImplements standard DH, docs/models.md#arms.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    flange_pose: homogeneous transform, shape (4, 4) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.";
+static const char hc_doc_forward_kinematics[] = "forward_kinematics(q, *, out=None)\n--\n\nFlange pose T_{0,7} in the base frame.\n\nImplements standard DH, docs/models.md#arms.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    flange_pose: homogeneous transform, shape (4, 4) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_forward_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q"};
-  PyObject *values[1];
+  static const char *const names[] = {"q", "out"};
+  PyObject *values[2];
   double in0[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "forward_kinematics", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "forward_kinematics", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "forward_kinematics", "q", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 4, 4}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "forward_kinematics", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_lwr4_forward_kinematics(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "forward_kinematics", names, values, 1, "the kinematics is finite for every finite q: report this as a bug");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(4, 4);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_forward_kinematics(in0, HC_OUT(out0));
@@ -183,18 +299,31 @@ fail:
   return result;
 }
 
-static const char hc_doc_jacobian[] = "jacobian(q)\n--\n\nGeometric Jacobian of the flange, [linear; angular].\n\nImplements [Siciliano2009] eq. 3.30, base frame.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    jacobian: [v; omega] = J qdot, shape (6, 7) [m/rad, 1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.";
+static const char hc_doc_jacobian[] = "jacobian(q, *, out=None)\n--\n\nGeometric Jacobian of the flange, [linear; angular].\n\nImplements [Siciliano2009] eq. 3.30, base frame.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    jacobian: [v; omega] = J qdot, shape (6, 7) [m/rad, 1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q"};
-  PyObject *values[1];
+  static const char *const names[] = {"q", "out"};
+  PyObject *values[2];
   double in0[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "jacobian", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "jacobian", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "jacobian", "q", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 7}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "jacobian", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_lwr4_jacobian(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "jacobian", names, values, 1, "the kinematics is finite for every finite q: report this as a bug");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_jacobian(in0, HC_OUT(out0));
@@ -209,20 +338,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_jacobian_rate_times_qdot[] = "jacobian_rate_times_qdot(q, qdot)\n--\n\nJdot qdot of the flange.\n\nImplements d/dt(J) qdot, base frame.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    qdot: joint rates, shape (7,) [rad/s].\n\nReturns:\n    jacobian_rate_times_qdot: Jdot qdot, shape (6,) [m/s^2, rad/s^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.";
+static const char hc_doc_jacobian_rate_times_qdot[] = "jacobian_rate_times_qdot(q, qdot, *, out=None)\n--\n\nJdot qdot of the flange.\n\nImplements d/dt(J) qdot, base frame.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    qdot: joint rates, shape (7,) [rad/s].\n\nReturns:\n    jacobian_rate_times_qdot: Jdot qdot, shape (6,) [m/s^2, rad/s^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the kinematics is finite for every finite q: report this as a bug.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_jacobian_rate_times_qdot(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q", "qdot"};
-  PyObject *values[2];
+  static const char *const names[] = {"q", "qdot", "out"};
+  PyObject *values[3];
   double in0[7];
   double in1[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "jacobian_rate_times_qdot", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "jacobian_rate_times_qdot", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "jacobian_rate_times_qdot", "q", 0)) goto fail;
   if (hc_read(values[1], 1, 7, 1, in1, "jacobian_rate_times_qdot", "qdot", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "jacobian_rate_times_qdot", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_lwr4_jacobian_rate_times_qdot(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "jacobian_rate_times_qdot", names, values, 2, "the kinematics is finite for every finite q: report this as a bug");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_jacobian_rate_times_qdot(in0, in1, HC_OUT(out0));
@@ -237,18 +379,31 @@ fail:
   return result;
 }
 
-static const char hc_doc_mass_matrix[] = "mass_matrix(q)\n--\n\nJoint-space inertia matrix M(q).\n\nImplements CRBA [Featherstone2008] 6.2.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    mass_matrix: M(q), shape (7, 7) [kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).";
+static const char hc_doc_mass_matrix[] = "mass_matrix(q, *, out=None)\n--\n\nJoint-space inertia matrix M(q).\n\nImplements CRBA [Featherstone2008] 6.2.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    mass_matrix: M(q), shape (7, 7) [kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_mass_matrix(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q"};
-  PyObject *values[1];
+  static const char *const names[] = {"q", "out"};
+  PyObject *values[2];
   double in0[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "mass_matrix", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "mass_matrix", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "mass_matrix", "q", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 7, 7}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "mass_matrix", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_lwr4_mass_matrix(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "mass_matrix", names, values, 1, "M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors)");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(7, 7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_mass_matrix(in0, HC_OUT(out0));
@@ -263,20 +418,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_bias_forces[] = "bias_forces(q, qdot)\n--\n\nCoriolis, centrifugal and gravity torques c(q, qdot) + g(q).\n\nImplements RNEA with qddot = 0 [Siciliano2009] 7.5.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    qdot: joint rates, shape (7,) [rad/s].\n\nReturns:\n    bias_forces: c + g, shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).";
+static const char hc_doc_bias_forces[] = "bias_forces(q, qdot, *, out=None)\n--\n\nCoriolis, centrifugal and gravity torques c(q, qdot) + g(q).\n\nImplements RNEA with qddot = 0 [Siciliano2009] 7.5.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    qdot: joint rates, shape (7,) [rad/s].\n\nReturns:\n    bias_forces: c + g, shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_bias_forces(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q", "qdot"};
-  PyObject *values[2];
+  static const char *const names[] = {"q", "qdot", "out"};
+  PyObject *values[3];
   double in0[7];
   double in1[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "bias_forces", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "bias_forces", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "bias_forces", "q", 0)) goto fail;
   if (hc_read(values[1], 1, 7, 1, in1, "bias_forces", "qdot", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 7, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "bias_forces", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_lwr4_bias_forces(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "bias_forces", names, values, 2, "M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors)");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_bias_forces(in0, in1, HC_OUT(out0));
@@ -291,18 +459,31 @@ fail:
   return result;
 }
 
-static const char hc_doc_gravity_torques[] = "gravity_torques(q)\n--\n\nGravity torques g(q), gravity -9.81 m/s^2 along base z.\n\nImplements RNEA with qdot = qddot = 0.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    gravity_torques: g(q), shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).";
+static const char hc_doc_gravity_torques[] = "gravity_torques(q, *, out=None)\n--\n\nGravity torques g(q), gravity -9.81 m/s^2 along base z.\n\nImplements RNEA with qdot = qddot = 0.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    gravity_torques: g(q), shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_gravity_torques(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q"};
-  PyObject *values[1];
+  static const char *const names[] = {"q", "out"};
+  PyObject *values[2];
   double in0[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "gravity_torques", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "gravity_torques", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "gravity_torques", "q", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{1, 7, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "gravity_torques", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_lwr4_gravity_torques(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "gravity_torques", names, values, 1, "M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors)");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_gravity_torques(in0, HC_OUT(out0));
@@ -317,18 +498,31 @@ fail:
   return result;
 }
 
-static const char hc_doc_cartesian_inertia[] = "cartesian_inertia(q)\n--\n\nCartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange.\n\nImplements [Khatib1987]; docs/models.md#arms.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    cartesian_inertia: Lambda, shape (6, 6) [kg, kg m, kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it.";
+static const char hc_doc_cartesian_inertia[] = "cartesian_inertia(q, *, out=None)\n--\n\nCartesian inertia Lambda = (J M^-1 J^T)^-1 at the flange.\n\nImplements [Khatib1987]; docs/models.md#arms.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    cartesian_inertia: Lambda, shape (6, 6) [kg, kg m, kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_cartesian_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q"};
-  PyObject *values[1];
+  static const char *const names[] = {"q", "out"};
+  PyObject *values[2];
   double in0[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "cartesian_inertia", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "cartesian_inertia", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "cartesian_inertia", "q", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "cartesian_inertia", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_lwr4_cartesian_inertia(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "cartesian_inertia", names, values, 1, "J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 6);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_cartesian_inertia(in0, HC_OUT(out0));
@@ -343,18 +537,31 @@ fail:
   return result;
 }
 
-static const char hc_doc_dynamically_consistent_inverse[] = "dynamically_consistent_inverse(q)\n--\n\nDynamically consistent inverse of J.\n\nImplements J# = M^-1 J^T Lambda [Khatib1987].\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    dynamically_consistent_inverse: J#, shape (7, 6) [rad/m, rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it.";
+static const char hc_doc_dynamically_consistent_inverse[] = "dynamically_consistent_inverse(q, *, out=None)\n--\n\nDynamically consistent inverse of J.\n\nImplements J# = M^-1 J^T Lambda [Khatib1987].\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n\nReturns:\n    dynamically_consistent_inverse: J#, shape (7, 6) [rad/m, rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_dynamically_consistent_inverse(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q"};
-  PyObject *values[1];
+  static const char *const names[] = {"q", "out"};
+  PyObject *values[2];
   double in0[7];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "dynamically_consistent_inverse", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "dynamically_consistent_inverse", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "dynamically_consistent_inverse", "q", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 7, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "dynamically_consistent_inverse", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_lwr4_dynamically_consistent_inverse(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "dynamically_consistent_inverse", names, values, 1, "J M^-1 J^T is singular: the arm is at a kinematic singularity (e.g. q4 = 0, stretched elbow, or q2 = q6 = 0 with aligned wrist); move away from it");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(7, 6);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_dynamically_consistent_inverse(in0, HC_OUT(out0));
@@ -369,20 +576,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_mass_matrix_parametric[] = "mass_matrix_parametric(q, inertial_parameters)\n--\n\nJoint-space inertia matrix M(q).\n\nImplements CRBA [Featherstone2008] 6.2.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    inertial_parameters: per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], frame i, shape (70,) [SI].\n\nReturns:\n    mass_matrix: M(q), shape (7, 7) [kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).";
+static const char hc_doc_mass_matrix_parametric[] = "mass_matrix_parametric(q, inertial_parameters, *, out=None)\n--\n\nJoint-space inertia matrix M(q).\n\nImplements CRBA [Featherstone2008] 6.2.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    inertial_parameters: per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], frame i, shape (70,) [SI].\n\nReturns:\n    mass_matrix: M(q), shape (7, 7) [kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_mass_matrix_parametric(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q", "inertial_parameters"};
-  PyObject *values[2];
+  static const char *const names[] = {"q", "inertial_parameters", "out"};
+  PyObject *values[3];
   double in0[7];
   double in1[70];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "mass_matrix_parametric", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "mass_matrix_parametric", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "mass_matrix_parametric", "q", 0)) goto fail;
   if (hc_read(values[1], 1, 70, 1, in1, "mass_matrix_parametric", "inertial_parameters", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 7, 7}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "mass_matrix_parametric", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_lwr4_mass_matrix_parametric(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "mass_matrix_parametric", names, values, 2, "M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors)");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(7, 7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_mass_matrix_parametric(in0, in1, HC_OUT(out0));
@@ -397,11 +617,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_bias_forces_parametric[] = "bias_forces_parametric(q, qdot, inertial_parameters)\n--\n\nCoriolis, centrifugal and gravity torques c(q, qdot) + g(q).\n\nImplements RNEA with qddot = 0 [Siciliano2009] 7.5.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    qdot: joint rates, shape (7,) [rad/s].\n    inertial_parameters: per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], frame i, shape (70,) [SI].\n\nReturns:\n    bias_forces: c + g, shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).";
+static const char hc_doc_bias_forces_parametric[] = "bias_forces_parametric(q, qdot, inertial_parameters, *, out=None)\n--\n\nCoriolis, centrifugal and gravity torques c(q, qdot) + g(q).\n\nImplements RNEA with qddot = 0 [Siciliano2009] 7.5.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    qdot: joint rates, shape (7,) [rad/s].\n    inertial_parameters: per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], frame i, shape (70,) [SI].\n\nReturns:\n    bias_forces: c + g, shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_bias_forces_parametric(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q", "qdot", "inertial_parameters"};
-  PyObject *values[3];
+  static const char *const names[] = {"q", "qdot", "inertial_parameters", "out"};
+  PyObject *values[4];
   double in0[7];
   double in1[7];
   double in2[70];
@@ -409,10 +629,23 @@ static PyObject *hc_py_bias_forces_parametric(PyObject *self, PyObject *const *a
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "bias_forces_parametric", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "bias_forces_parametric", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "bias_forces_parametric", "q", 0)) goto fail;
   if (hc_read(values[1], 1, 7, 1, in1, "bias_forces_parametric", "qdot", 0)) goto fail;
   if (hc_read(values[2], 1, 70, 1, in2, "bias_forces_parametric", "inertial_parameters", 1)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{1, 7, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "bias_forces_parametric", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_lwr4_bias_forces_parametric(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "bias_forces_parametric", names, values, 3, "M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors)");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_bias_forces_parametric(in0, in1, in2, HC_OUT(out0));
@@ -427,20 +660,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_gravity_torques_parametric[] = "gravity_torques_parametric(q, inertial_parameters)\n--\n\nGravity torques g(q), gravity -9.81 m/s^2 along base z.\n\nImplements RNEA with qdot = qddot = 0.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    inertial_parameters: per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], frame i, shape (70,) [SI].\n\nReturns:\n    gravity_torques: g(q), shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).";
+static const char hc_doc_gravity_torques_parametric[] = "gravity_torques_parametric(q, inertial_parameters, *, out=None)\n--\n\nGravity torques g(q), gravity -9.81 m/s^2 along base z.\n\nImplements RNEA with qdot = qddot = 0.\n\nArgs:\n    q: joint angles (DH theta), shape (7,) [rad].\n    inertial_parameters: per link [m, cx, cy, cz, Ixx, Ixy, Ixz, Iyy, Iyz, Izz], frame i, shape (70,) [SI].\n\nReturns:\n    gravity_torques: g(q), shape (7,) [N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_gravity_torques_parametric(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"q", "inertial_parameters"};
-  PyObject *values[2];
+  static const char *const names[] = {"q", "inertial_parameters", "out"};
+  PyObject *values[3];
   double in0[7];
   double in1[70];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "gravity_torques_parametric", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "gravity_torques_parametric", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 7, 1, in0, "gravity_torques_parametric", "q", 0)) goto fail;
   if (hc_read(values[1], 1, 70, 1, in1, "gravity_torques_parametric", "inertial_parameters", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 7, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "gravity_torques_parametric", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_lwr4_gravity_torques_parametric(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "gravity_torques_parametric", names, values, 2, "M(q) is singular: check the inertial parameters (positive masses, positive definite inertia tensors)");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(7);
   if (out0 == NULL) goto fail;
   status = hc_lwr4_gravity_torques_parametric(in0, in1, HC_OUT(out0));
@@ -483,8 +729,9 @@ PyMODINIT_FUNC PyInit__lwr4(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -140,6 +142,107 @@ done:
   Py_XDECREF(name_tuple);
   Py_XDECREF(value_tuple);
   return NULL;
+}
+
+
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
 }
 
 
@@ -219,20 +322,33 @@ static PyObject *hc_matrix_c(npy_intp rows, npy_intp cols) {
   return PyArray_SimpleNew(2, dims, NPY_DOUBLE);
 }
 
-static const char hc_doc_forward_kinematics[] = "forward_kinematics(theta, p)\n--\n\nEnd-effector position E in the base frame.\n\nImplements docs/models.md#kinematics; paper P eq. 5 (circle intersection, l2 != l3 allowed).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    position_in_base: E = (x, y), shape (2,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.";
+static const char hc_doc_forward_kinematics[] = "forward_kinematics(theta, p, *, out=None)\n--\n\nEnd-effector position E in the base frame.\n\nImplements docs/models.md#kinematics; paper P eq. 5 (circle intersection, l2 != l3 allowed).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    position_in_base: E = (x, y), shape (2,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_forward_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "forward_kinematics", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "forward_kinematics", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "forward_kinematics", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "forward_kinematics", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "forward_kinematics", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_forward_kinematics(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "forward_kinematics", names, values, 2, "the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_forward_kinematics(in0, in1, HC_OUT(out0));
@@ -247,20 +363,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_passive_angles[] = "passive_angles(theta, p)\n--\n\nAbsolute angles of the passive links 2 and 3.\n\nImplements docs/conventions.md#pantograph: theta2 = arg(E - P2), theta3 = arg(E - P4).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    passive_angles: [theta2, theta3] from +x, shape (2,) [rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.";
+static const char hc_doc_passive_angles[] = "passive_angles(theta, p, *, out=None)\n--\n\nAbsolute angles of the passive links 2 and 3.\n\nImplements docs/conventions.md#pantograph: theta2 = arg(E - P2), theta3 = arg(E - P4).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    passive_angles: [theta2, theta3] from +x, shape (2,) [rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_passive_angles(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "passive_angles", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "passive_angles", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "passive_angles", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "passive_angles", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "passive_angles", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_passive_angles(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "passive_angles", names, values, 2, "the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_passive_angles(in0, in1, HC_OUT(out0));
@@ -275,20 +404,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_jacobian[] = "jacobian(theta, p)\n--\n\nJacobian dE/dtheta of the end effector.\n\nImplements docs/models.md#kinematics; paper P eq. 6.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    jacobian: J = dE/dtheta, base frame, shape (2, 2) [m/rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.";
+static const char hc_doc_jacobian[] = "jacobian(theta, p, *, out=None)\n--\n\nJacobian dE/dtheta of the end effector.\n\nImplements docs/models.md#kinematics; paper P eq. 6.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    jacobian: J = dE/dtheta, base frame, shape (2, 2) [m/rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "jacobian", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "jacobian", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "jacobian", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "jacobian", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "jacobian", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_jacobian(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "jacobian", names, values, 2, "the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_jacobian(in0, in1, HC_OUT(out0));
@@ -303,20 +445,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_velocity_map[] = "velocity_map(theta, p)\n--\n\nMap S of motor rates to all joint rates, qdot = S thetadot.\n\nImplements docs/models.md#kinematics, q = [theta1, theta2, theta3, theta5].\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    velocity_map: S = dq/dtheta, shape (4, 2) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_velocity_map[] = "velocity_map(theta, p, *, out=None)\n--\n\nMap S of motor rates to all joint rates, qdot = S thetadot.\n\nImplements docs/models.md#kinematics, q = [theta1, theta2, theta3, theta5].\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    velocity_map: S = dq/dtheta, shape (4, 2) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_velocity_map(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "velocity_map", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "velocity_map", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "velocity_map", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "velocity_map", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 4, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "velocity_map", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_velocity_map(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "velocity_map", names, values, 2, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(4, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_velocity_map(in0, in1, HC_OUT(out0));
@@ -331,20 +486,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_transmission_angles[] = "transmission_angles(theta, p)\n--\n\nTransmission angles at P2, P4 and E (singularity measure).\n\nImplements docs/models.md#kinematics: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 is singular.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    transmission_angles: in [0, pi/2], shape (3,) [rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.";
+static const char hc_doc_transmission_angles[] = "transmission_angles(theta, p, *, out=None)\n--\n\nTransmission angles at P2, P4 and E (singularity measure).\n\nImplements docs/models.md#kinematics: asin|sin| of the angle between links 1-2, 4-3 and 2-3; 0 is singular.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    transmission_angles: in [0, pi/2], shape (3,) [rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_transmission_angles(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "transmission_angles", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "transmission_angles", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "transmission_angles", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "transmission_angles", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 3, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "transmission_angles", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_transmission_angles(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "transmission_angles", names, values, 2, "the circles of radius l2 about P2 and l3 about P4 do not intersect (or P2 = P4), so the chain cannot be assembled; keep E inside the workspace rectangle (docs/models.md#kinematics) or check theta");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(3);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_transmission_angles(in0, in1, HC_OUT(out0));
@@ -359,20 +527,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_inverse_kinematics[] = "inverse_kinematics(position_in_base, p)\n--\n\nMotor angles that put E at a position (elbows out).\n\nImplements docs/conventions.md#pantograph assembly mode; circle intersections about joints 1 and 5.\n\nArgs:\n    position_in_base: E = (x, y), shape (2,) [m].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    theta: [theta1, theta5], shape (2,) [rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the position is out of reach of one of the two arms; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_inverse_kinematics[] = "inverse_kinematics(position_in_base, p, *, out=None)\n--\n\nMotor angles that put E at a position (elbows out).\n\nImplements docs/conventions.md#pantograph assembly mode; circle intersections about joints 1 and 5.\n\nArgs:\n    position_in_base: E = (x, y), shape (2,) [m].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    theta: [theta1, theta5], shape (2,) [rad].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the position is out of reach of one of the two arms; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_inverse_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"position_in_base", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"position_in_base", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "inverse_kinematics", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "inverse_kinematics", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "inverse_kinematics", "position_in_base", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "inverse_kinematics", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "inverse_kinematics", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_inverse_kinematics(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "inverse_kinematics", names, values, 2, "the position is out of reach of one of the two arms; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_inverse_kinematics(in0, in1, HC_OUT(out0));
@@ -387,20 +568,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_joint_inertia[] = "joint_inertia(theta, p)\n--\n\nReduced joint-space inertia I_red = S^T I_n S.\n\nImplements docs/models.md#dynamics (paper P eqs. 11-13 corrected).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    joint_inertia: I_red on theta, shape (2, 2) [kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_joint_inertia[] = "joint_inertia(theta, p, *, out=None)\n--\n\nReduced joint-space inertia I_red = S^T I_n S.\n\nImplements docs/models.md#dynamics (paper P eqs. 11-13 corrected).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    joint_inertia: I_red on theta, shape (2, 2) [kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_joint_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "joint_inertia", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "joint_inertia", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "joint_inertia", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "joint_inertia", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "joint_inertia", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_joint_inertia(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "joint_inertia", names, values, 2, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_joint_inertia(in0, in1, HC_OUT(out0));
@@ -415,11 +609,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_joint_coriolis[] = "joint_coriolis(theta, thetadot, p)\n--\n\nChristoffel-form Coriolis matrix C_red of I_red.\n\nImplements docs/models.md#dynamics; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    joint_coriolis: C_red thetadot in N m, shape (2, 2) [kg m^2/s].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_joint_coriolis[] = "joint_coriolis(theta, thetadot, p, *, out=None)\n--\n\nChristoffel-form Coriolis matrix C_red of I_red.\n\nImplements docs/models.md#dynamics; C_red thetadot = h_red = S^T (I_n Sdot thetadot + B_n qdot).\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    joint_coriolis: C_red thetadot in N m, shape (2, 2) [kg m^2/s].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_joint_coriolis(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "thetadot", "p"};
-  PyObject *values[3];
+  static const char *const names[] = {"theta", "thetadot", "p", "out"};
+  PyObject *values[4];
   double in0[2];
   double in1[2];
   double in2[18];
@@ -427,10 +621,23 @@ static PyObject *hc_py_joint_coriolis(PyObject *self, PyObject *const *args, Py_
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "joint_coriolis", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "joint_coriolis", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "joint_coriolis", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "joint_coriolis", "thetadot", 0)) goto fail;
   if (hc_read(values[2], 1, 18, 1, in2, "joint_coriolis", "p", 1)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "joint_coriolis", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_pantograph_joint_coriolis(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "joint_coriolis", names, values, 3, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_joint_coriolis(in0, in1, in2, HC_OUT(out0));
@@ -445,11 +652,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_kinetic_energy[] = "kinetic_energy(theta, thetadot, p)\n--\n\nKinetic energy of the mechanism and both rotors.\n\nImplements docs/models.md#dynamics: T = 1/2 thetadot^T I_red thetadot.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    kinetic_energy: T, shape () [J].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_kinetic_energy[] = "kinetic_energy(theta, thetadot, p, *, out=None)\n--\n\nKinetic energy of the mechanism and both rotors.\n\nImplements docs/models.md#dynamics: T = 1/2 thetadot^T I_red thetadot.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    kinetic_energy: T, shape () [J].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_kinetic_energy(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "thetadot", "p"};
-  PyObject *values[3];
+  static const char *const names[] = {"theta", "thetadot", "p", "out"};
+  PyObject *values[4];
   double in0[2];
   double in1[2];
   double in2[18];
@@ -457,10 +664,23 @@ static PyObject *hc_py_kinetic_energy(PyObject *self, PyObject *const *args, Py_
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "kinetic_energy", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "kinetic_energy", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "kinetic_energy", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "kinetic_energy", "thetadot", 0)) goto fail;
   if (hc_read(values[2], 1, 18, 1, in2, "kinetic_energy", "p", 1)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{0, 1, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "kinetic_energy", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_pantograph_kinetic_energy(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "kinetic_energy", names, values, 3, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   status = hc_pantograph_kinetic_energy(in0, in1, in2, out0);
   if (status) {
     hc_fail(status, "kinetic_energy", names + 0, values + 0, 3, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
@@ -471,20 +691,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_task_inertia[] = "task_inertia(theta, p)\n--\n\nTask-space inertia M_n = J^-T I_red J^-1.\n\nImplements docs/models.md#dynamics; paper P eq. 16 with the exact closed-chain I_red.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_inertia: M_n, base frame, shape (2, 2) [kg].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_task_inertia[] = "task_inertia(theta, p, *, out=None)\n--\n\nTask-space inertia M_n = J^-T I_red J^-1.\n\nImplements docs/models.md#dynamics; paper P eq. 16 with the exact closed-chain I_red.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_inertia: M_n, base frame, shape (2, 2) [kg].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_task_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "task_inertia", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "task_inertia", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "task_inertia", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "task_inertia", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "task_inertia", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_task_inertia(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "task_inertia", names, values, 2, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_task_inertia(in0, in1, HC_OUT(out0));
@@ -499,11 +732,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_task_coriolis[] = "task_coriolis(theta, thetadot, p)\n--\n\nTask-space Coriolis matrix C_n (Christoffel-consistent).\n\nImplements docs/models.md#dynamics: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n skew.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_coriolis: C_n, C_n xdot in N, shape (2, 2) [kg/s].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_task_coriolis[] = "task_coriolis(theta, thetadot, p, *, out=None)\n--\n\nTask-space Coriolis matrix C_n (Christoffel-consistent).\n\nImplements docs/models.md#dynamics: C_n xdot = J^-T h_red - M_n Jdot thetadot; dM_n/dt - 2 C_n skew.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_coriolis: C_n, C_n xdot in N, shape (2, 2) [kg/s].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_task_coriolis(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "thetadot", "p"};
-  PyObject *values[3];
+  static const char *const names[] = {"theta", "thetadot", "p", "out"};
+  PyObject *values[4];
   double in0[2];
   double in1[2];
   double in2[18];
@@ -511,10 +744,23 @@ static PyObject *hc_py_task_coriolis(PyObject *self, PyObject *const *args, Py_s
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "task_coriolis", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "task_coriolis", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "task_coriolis", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "task_coriolis", "thetadot", 0)) goto fail;
   if (hc_read(values[2], 1, 18, 1, in2, "task_coriolis", "p", 1)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "task_coriolis", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_pantograph_task_coriolis(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "task_coriolis", names, values, 3, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_task_coriolis(in0, in1, in2, HC_OUT(out0));
@@ -529,11 +775,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_task_inertia_rate[] = "task_inertia_rate(theta, thetadot, p)\n--\n\nTime derivative dM_n/dt along the motion.\n\nImplements docs/models.md#dobc: the term the corrected observer adds to paper P eq. 22.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_inertia_rate: dM_n/dt, shape (2, 2) [kg/s].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_task_inertia_rate[] = "task_inertia_rate(theta, thetadot, p, *, out=None)\n--\n\nTime derivative dM_n/dt along the motion.\n\nImplements docs/models.md#dobc: the term the corrected observer adds to paper P eq. 22.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    thetadot: motor angular rates, shape (2,) [rad/s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_inertia_rate: dM_n/dt, shape (2, 2) [kg/s].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_task_inertia_rate(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "thetadot", "p"};
-  PyObject *values[3];
+  static const char *const names[] = {"theta", "thetadot", "p", "out"};
+  PyObject *values[4];
   double in0[2];
   double in1[2];
   double in2[18];
@@ -541,10 +787,23 @@ static PyObject *hc_py_task_inertia_rate(PyObject *self, PyObject *const *args, 
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "task_inertia_rate", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "task_inertia_rate", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "task_inertia_rate", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "task_inertia_rate", "thetadot", 0)) goto fail;
   if (hc_read(values[2], 1, 18, 1, in2, "task_inertia_rate", "p", 1)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "task_inertia_rate", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_pantograph_task_inertia_rate(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "task_inertia_rate", names, values, 3, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_task_inertia_rate(in0, in1, in2, HC_OUT(out0));
@@ -559,20 +818,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_task_inertia_paper[] = "task_inertia_paper(theta, p)\n--\n\nTask-space inertia as printed in paper P.\n\nImplements paper P eqs. 13, 16, 17 as printed: J^-T diag(I11, I44) J^-1.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_inertia_paper: paper's M_n, shape (2, 2) [kg].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_task_inertia_paper[] = "task_inertia_paper(theta, p, *, out=None)\n--\n\nTask-space inertia as printed in paper P.\n\nImplements paper P eqs. 13, 16, 17 as printed: J^-T diag(I11, I44) J^-1.\n\nArgs:\n    theta: motor angles [theta1, theta5] from +x of the base frame, shape (2,) [rad].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    task_inertia_paper: paper's M_n, shape (2, 2) [kg].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_task_inertia_paper(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "p", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[18];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "task_inertia_paper", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "task_inertia_paper", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "task_inertia_paper", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 18, 1, in1, "task_inertia_paper", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 2, 2}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "task_inertia_paper", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_task_inertia_paper(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "task_inertia_paper", names, values, 2, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(2, 2);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_task_inertia_paper(in0, in1, HC_OUT(out0));
@@ -587,11 +859,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick[] = "control_tick(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick[] = "control_tick(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -606,12 +878,25 @@ static PyObject *hc_py_control_tick(PyObject *self, PyObject *const *args, Py_ss
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -655,11 +940,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_none_printed[] = "control_tick_none_printed(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'none', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_none_printed[] = "control_tick_none_printed(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'none', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_none_printed(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -674,12 +959,25 @@ static PyObject *hc_py_control_tick_none_printed(PyObject *self, PyObject *const
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_none_printed", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_none_printed", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_none_printed", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_none_printed", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_none_printed", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_none_printed", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_none_printed", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_none_printed", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_none_printed(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_none_printed", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -723,11 +1021,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_none_corrected[] = "control_tick_none_corrected(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'none', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_none_corrected[] = "control_tick_none_corrected(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'none', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_none_corrected(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -742,12 +1040,25 @@ static PyObject *hc_py_control_tick_none_corrected(PyObject *self, PyObject *con
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_none_corrected", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_none_corrected", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_none_corrected", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_none_corrected", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_none_corrected", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_none_corrected", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_none_corrected", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_none_corrected", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_none_corrected(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_none_corrected", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -791,11 +1102,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_none_momentum[] = "control_tick_none_momentum(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'none', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_none_momentum[] = "control_tick_none_momentum(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'none', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_none_momentum(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -810,12 +1121,25 @@ static PyObject *hc_py_control_tick_none_momentum(PyObject *self, PyObject *cons
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_none_momentum", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_none_momentum", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_none_momentum", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_none_momentum", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_none_momentum", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_none_momentum", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_none_momentum", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_none_momentum", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_none_momentum(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_none_momentum", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -859,11 +1183,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_coriolis_printed[] = "control_tick_coriolis_printed(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'coriolis', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_coriolis_printed[] = "control_tick_coriolis_printed(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'coriolis', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_coriolis_printed(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -878,12 +1202,25 @@ static PyObject *hc_py_control_tick_coriolis_printed(PyObject *self, PyObject *c
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_coriolis_printed", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_coriolis_printed", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_coriolis_printed", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_coriolis_printed", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_coriolis_printed", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_coriolis_printed", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_coriolis_printed", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_coriolis_printed", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_coriolis_printed(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_coriolis_printed", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -927,11 +1264,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_coriolis_corrected[] = "control_tick_coriolis_corrected(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'coriolis', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_coriolis_corrected[] = "control_tick_coriolis_corrected(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'coriolis', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_coriolis_corrected(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -946,12 +1283,25 @@ static PyObject *hc_py_control_tick_coriolis_corrected(PyObject *self, PyObject 
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_coriolis_corrected", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_coriolis_corrected", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_coriolis_corrected", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_coriolis_corrected", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_coriolis_corrected", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_coriolis_corrected", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_coriolis_corrected", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_coriolis_corrected", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_coriolis_corrected(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_coriolis_corrected", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -995,11 +1345,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_coriolis_momentum[] = "control_tick_coriolis_momentum(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'coriolis', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_coriolis_momentum[] = "control_tick_coriolis_momentum(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'coriolis', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_coriolis_momentum(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1014,12 +1364,25 @@ static PyObject *hc_py_control_tick_coriolis_momentum(PyObject *self, PyObject *
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_coriolis_momentum", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_coriolis_momentum", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_coriolis_momentum", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_coriolis_momentum", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_coriolis_momentum", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_coriolis_momentum", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_coriolis_momentum", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_coriolis_momentum", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_coriolis_momentum(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_coriolis_momentum", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1063,11 +1426,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_literal_printed[] = "control_tick_literal_printed(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'literal', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_literal_printed[] = "control_tick_literal_printed(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'literal', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_literal_printed(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1082,12 +1445,25 @@ static PyObject *hc_py_control_tick_literal_printed(PyObject *self, PyObject *co
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_literal_printed", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_literal_printed", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_literal_printed", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_literal_printed", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_literal_printed", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_literal_printed", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_literal_printed", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_literal_printed", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_literal_printed(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_literal_printed", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1131,11 +1507,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_literal_corrected[] = "control_tick_literal_corrected(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'literal', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_literal_corrected[] = "control_tick_literal_corrected(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'literal', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_literal_corrected(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1150,12 +1526,25 @@ static PyObject *hc_py_control_tick_literal_corrected(PyObject *self, PyObject *
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_literal_corrected", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_literal_corrected", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_literal_corrected", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_literal_corrected", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_literal_corrected", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_literal_corrected", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_literal_corrected", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_literal_corrected", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_literal_corrected(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_literal_corrected", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1199,11 +1588,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_literal_momentum[] = "control_tick_literal_momentum(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'literal', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_literal_momentum[] = "control_tick_literal_momentum(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'literal', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_literal_momentum(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1218,12 +1607,25 @@ static PyObject *hc_py_control_tick_literal_momentum(PyObject *self, PyObject *c
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_literal_momentum", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_literal_momentum", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_literal_momentum", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_literal_momentum", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_literal_momentum", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_literal_momentum", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_literal_momentum", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_literal_momentum", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_literal_momentum(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_literal_momentum", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1267,11 +1669,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_inertia_printed[] = "control_tick_inertia_printed(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_inertia_printed[] = "control_tick_inertia_printed(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'printed'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_inertia_printed(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1286,12 +1688,25 @@ static PyObject *hc_py_control_tick_inertia_printed(PyObject *self, PyObject *co
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_inertia_printed", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_inertia_printed", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_inertia_printed", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_inertia_printed", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_inertia_printed", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_inertia_printed", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_inertia_printed", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_inertia_printed", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_inertia_printed(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_inertia_printed", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1335,11 +1750,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_inertia_corrected[] = "control_tick_inertia_corrected(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_inertia_corrected[] = "control_tick_inertia_corrected(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'corrected'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_inertia_corrected(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1354,12 +1769,25 @@ static PyObject *hc_py_control_tick_inertia_corrected(PyObject *self, PyObject *
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_inertia_corrected", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_inertia_corrected", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_inertia_corrected", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_inertia_corrected", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_inertia_corrected", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_inertia_corrected", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_inertia_corrected", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_inertia_corrected", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_inertia_corrected(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_inertia_corrected", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1403,11 +1831,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_control_tick_inertia_momentum[] = "control_tick_inertia_momentum(theta, state, force_reference, gains, p)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_control_tick_inertia_momentum[] = "control_tick_inertia_momentum(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused DOBC control tick: law 'inertia', observer 'momentum'.\n\nImplements docs/models.md#dobc; paper P eqs. 18-24 corrected; haptic_codegen.modeling.pantograph.control.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    state: controller state, STATE_LAYOUT, shape (16,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: controller state, shape (16,) [SI].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_control_tick_inertia_momentum(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[16];
   double in2[2];
@@ -1422,12 +1850,25 @@ static PyObject *hc_py_control_tick_inertia_momentum(PyObject *self, PyObject *c
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "control_tick_inertia_momentum", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "control_tick_inertia_momentum", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "control_tick_inertia_momentum", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 16, 1, in1, "control_tick_inertia_momentum", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "control_tick_inertia_momentum", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "control_tick_inertia_momentum", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "control_tick_inertia_momentum", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 16, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "control_tick_inertia_momentum", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_control_tick_inertia_momentum(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "control_tick_inertia_momentum", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(16);
@@ -1471,11 +1912,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_plant_step[] = "plant_step(state, motor_torque, hand_reference, environment, step, p)\n--\n\nOne RK4 step of the simulated device and the operator's hand.\n\nImplements docs/models.md#dynamics, docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.plant.\n\nArgs:\n    state: [theta, thetadot, hand pos, hand vel], shape (8,) [rad, rad/s, m, m/s].\n    motor_torque: held over the step, shape (2,) [N m].\n    hand_reference: [r, rdot] of the hand, base frame, shape (4,) [m, m/s].\n    environment: order ENVIRONMENT_NAMES, shape (14,) [SI].\n    step: RK4 step, shape () [s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the step, shape (8,) [rad, rad/s, m, m/s].\n    hand_force: F_h, handle on the hand, shape (2,) [N].\n    sensor_force: Nano17 on the handle, shape (2,) [N].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_plant_step[] = "plant_step(state, motor_torque, hand_reference, environment, step, p, *, out=None)\n--\n\nOne RK4 step of the simulated device and the operator's hand.\n\nImplements docs/models.md#dynamics, docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.plant.\n\nArgs:\n    state: [theta, thetadot, hand pos, hand vel], shape (8,) [rad, rad/s, m, m/s].\n    motor_torque: held over the step, shape (2,) [N m].\n    hand_reference: [r, rdot] of the hand, base frame, shape (4,) [m, m/s].\n    environment: order ENVIRONMENT_NAMES, shape (14,) [SI].\n    step: RK4 step, shape () [s].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the step, shape (8,) [rad, rad/s, m, m/s].\n    hand_force: F_h, handle on the hand, shape (2,) [N].\n    sensor_force: Nano17 on the handle, shape (2,) [N].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_plant_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "motor_torque", "hand_reference", "environment", "step", "p"};
-  PyObject *values[6];
+  static const char *const names[] = {"state", "motor_torque", "hand_reference", "environment", "step", "p", "out"};
+  PyObject *values[7];
   double in0[8];
   double in1[2];
   double in2[4];
@@ -1488,13 +1929,26 @@ static PyObject *hc_py_plant_step(PyObject *self, PyObject *const *args, Py_ssiz
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "plant_step", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "plant_step", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 8, 1, in0, "plant_step", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "plant_step", "motor_torque", 0)) goto fail;
   if (hc_read(values[2], 1, 4, 1, in2, "plant_step", "hand_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 14, 1, in3, "plant_step", "environment", 0)) goto fail;
   if (hc_read(values[4], 0, 1, 1, in4, "plant_step", "step", 0)) goto fail;
   if (hc_read(values[5], 1, 18, 1, in5, "plant_step", "p", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 8, 1}, {1, 2, 1}, {1, 2, 1}};
+    PyArrayObject *arrays[3];
+    if (hc_out(values[6], "plant_step", ports, 3, values, names, 6, arrays)) return NULL;
+    status = hc_pantograph_plant_step(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]));
+    if (status) {
+      hc_fail(status, "plant_step", names, values, 6, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(8);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(2);
@@ -1540,7 +1994,7 @@ static PyObject *hc_py_plant_step_repeat(PyObject *self, PyObject *const *args, 
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "plant_step_repeat", names, 7, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "plant_step_repeat", names, 7, 0, values)) return NULL;
   if (hc_read_count(values[0], "plant_step_repeat", LONG_MAX, &count)) return NULL;
   if (hc_read(values[1], 1, 8, 1, in0, "plant_step_repeat", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in1, "plant_step_repeat", "motor_torque", 0)) goto fail;
@@ -1589,11 +2043,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_closed_loop_tick[] = "closed_loop_tick(state, force_reference, hand_reference, environment, gains, hardware, p)\n--\n\nOne fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.\n\nImplements docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph.loop (default law and observer).\n\nArgs:\n    state: [plant (8), controller (16), latched], shape (25,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (25,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_closed_loop_tick[] = "closed_loop_tick(state, force_reference, hand_reference, environment, gains, hardware, p, *, out=None)\n--\n\nOne fault-free closed-loop tick: encoders, guard, DOBC, DAC, amplifier, plant.\n\nImplements docs/models.md#dobc and docs/hardware.md#pantograph and #safety; haptic_codegen.modeling.pantograph.loop (default law and observer).\n\nArgs:\n    state: [plant (8), controller (16), latched], shape (25,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order CONTROL_GAIN_NAMES, shape (6,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (25,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_closed_loop_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p"};
-  PyObject *values[7];
+  static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p", "out"};
+  PyObject *values[8];
   double in0[25];
   double in1[2];
   double in2[4];
@@ -1611,7 +2065,7 @@ static PyObject *hc_py_closed_loop_tick(PyObject *self, PyObject *const *args, P
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "closed_loop_tick", names, 7, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "closed_loop_tick", names, 7, 1, values)) return NULL;
   if (hc_read(values[0], 1, 25, 1, in0, "closed_loop_tick", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "closed_loop_tick", "force_reference", 0)) goto fail;
   if (hc_read(values[2], 1, 4, 1, in2, "closed_loop_tick", "hand_reference", 0)) goto fail;
@@ -1619,6 +2073,19 @@ static PyObject *hc_py_closed_loop_tick(PyObject *self, PyObject *const *args, P
   if (hc_read(values[4], 1, 6, 1, in4, "closed_loop_tick", "gains", 0)) goto fail;
   if (hc_read(values[5], 1, 12, 1, in5, "closed_loop_tick", "hardware", 0)) goto fail;
   if (hc_read(values[6], 1, 18, 1, in6, "closed_loop_tick", "p", 1)) goto fail;
+  if (values[7] != NULL && values[7] != Py_None) {
+    static const hc_port ports[] = {{1, 25, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 3, 1}};
+    PyArrayObject *arrays[7];
+    if (hc_out(values[7], "closed_loop_tick", ports, 7, values, names, 7, arrays)) return NULL;
+    status = hc_pantograph_closed_loop_tick(in0, in1, in2, in3, in4, in5, in6, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]));
+    if (status) {
+      hc_fail(status, "closed_loop_tick", names, values, 7, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[7];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(25);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(2);
@@ -1689,7 +2156,7 @@ static PyObject *hc_py_closed_loop_tick_scan(PyObject *self, PyObject *const *ar
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "closed_loop_tick_scan", names, 8, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "closed_loop_tick_scan", names, 8, 0, values)) return NULL;
   if (hc_read_count(values[0], "closed_loop_tick_scan", LONG_MAX / 4, &count)) return NULL;
   if (hc_read(values[1], 1, 25, 1, in0, "closed_loop_tick_scan", "state", 0)) goto fail;
   steps1 = hc_read_sequence(values[2], count, 1, 2, "closed_loop_tick_scan", "force_reference");
@@ -1763,11 +2230,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_estimator_tick_none_random_walk[] = "estimator_tick_none_random_walk(theta, state, force_reference, gains, p)\n--\n\nOne fused EKF state-and-force estimator tick: law 'none', force model 'random_walk'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_RANDOM_WALK, shape (52,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (52,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_estimator_tick_none_random_walk[] = "estimator_tick_none_random_walk(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused EKF state-and-force estimator tick: law 'none', force model 'random_walk'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_RANDOM_WALK, shape (52,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (52,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_estimator_tick_none_random_walk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[52];
   double in2[2];
@@ -1782,12 +2249,25 @@ static PyObject *hc_py_estimator_tick_none_random_walk(PyObject *self, PyObject 
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "estimator_tick_none_random_walk", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "estimator_tick_none_random_walk", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "estimator_tick_none_random_walk", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 52, 1, in1, "estimator_tick_none_random_walk", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "estimator_tick_none_random_walk", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 10, 1, in3, "estimator_tick_none_random_walk", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "estimator_tick_none_random_walk", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 52, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "estimator_tick_none_random_walk", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_estimator_tick_none_random_walk(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "estimator_tick_none_random_walk", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(52);
@@ -1831,11 +2311,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_estimator_tick_inertia_random_walk[] = "estimator_tick_inertia_random_walk(theta, state, force_reference, gains, p)\n--\n\nOne fused EKF state-and-force estimator tick: law 'inertia', force model 'random_walk'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_RANDOM_WALK, shape (52,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (52,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_estimator_tick_inertia_random_walk[] = "estimator_tick_inertia_random_walk(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused EKF state-and-force estimator tick: law 'inertia', force model 'random_walk'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_RANDOM_WALK, shape (52,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (52,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_estimator_tick_inertia_random_walk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[52];
   double in2[2];
@@ -1850,12 +2330,25 @@ static PyObject *hc_py_estimator_tick_inertia_random_walk(PyObject *self, PyObje
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "estimator_tick_inertia_random_walk", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "estimator_tick_inertia_random_walk", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "estimator_tick_inertia_random_walk", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 52, 1, in1, "estimator_tick_inertia_random_walk", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "estimator_tick_inertia_random_walk", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 10, 1, in3, "estimator_tick_inertia_random_walk", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "estimator_tick_inertia_random_walk", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 52, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "estimator_tick_inertia_random_walk", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_estimator_tick_inertia_random_walk(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "estimator_tick_inertia_random_walk", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(52);
@@ -1899,20 +2392,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_estimator_initial_state_random_walk[] = "estimator_initial_state_random_walk(theta, gains)\n--\n\nThe estimator state at rest at the measured motor angles.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator.initial_estimator_state.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n\nReturns:\n    state: estimator state at rest, shape (52,) [SI].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_estimator_initial_state_random_walk[] = "estimator_initial_state_random_walk(theta, gains, *, out=None)\n--\n\nThe estimator state at rest at the measured motor angles.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator.initial_estimator_state.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n\nReturns:\n    state: estimator state at rest, shape (52,) [SI].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_estimator_initial_state_random_walk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "gains"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "gains", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[10];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "estimator_initial_state_random_walk", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "estimator_initial_state_random_walk", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "estimator_initial_state_random_walk", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 10, 1, in1, "estimator_initial_state_random_walk", "gains", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 52, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "estimator_initial_state_random_walk", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_estimator_initial_state_random_walk(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "estimator_initial_state_random_walk", names, values, 2, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(52);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_estimator_initial_state_random_walk(in0, in1, HC_OUT(out0));
@@ -1927,11 +2433,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_closed_loop_estimator_random_walk[] = "closed_loop_estimator_random_walk(state, force_reference, hand_reference, environment, gains, hardware, p)\n--\n\nOne fault-free closed-loop tick around the EKF estimator tick (law 'inertia').\n\nImplements docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.estimator.\n\nArgs:\n    state: [plant (8), estimator, latched], shape (61,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (61,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_closed_loop_estimator_random_walk[] = "closed_loop_estimator_random_walk(state, force_reference, hand_reference, environment, gains, hardware, p, *, out=None)\n--\n\nOne fault-free closed-loop tick around the EKF estimator tick (law 'inertia').\n\nImplements docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.estimator.\n\nArgs:\n    state: [plant (8), estimator, latched], shape (61,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (61,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_closed_loop_estimator_random_walk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p"};
-  PyObject *values[7];
+  static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p", "out"};
+  PyObject *values[8];
   double in0[61];
   double in1[2];
   double in2[4];
@@ -1949,7 +2455,7 @@ static PyObject *hc_py_closed_loop_estimator_random_walk(PyObject *self, PyObjec
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_random_walk", names, 7, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_random_walk", names, 7, 1, values)) return NULL;
   if (hc_read(values[0], 1, 61, 1, in0, "closed_loop_estimator_random_walk", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "closed_loop_estimator_random_walk", "force_reference", 0)) goto fail;
   if (hc_read(values[2], 1, 4, 1, in2, "closed_loop_estimator_random_walk", "hand_reference", 0)) goto fail;
@@ -1957,6 +2463,19 @@ static PyObject *hc_py_closed_loop_estimator_random_walk(PyObject *self, PyObjec
   if (hc_read(values[4], 1, 10, 1, in4, "closed_loop_estimator_random_walk", "gains", 0)) goto fail;
   if (hc_read(values[5], 1, 12, 1, in5, "closed_loop_estimator_random_walk", "hardware", 0)) goto fail;
   if (hc_read(values[6], 1, 18, 1, in6, "closed_loop_estimator_random_walk", "p", 1)) goto fail;
+  if (values[7] != NULL && values[7] != Py_None) {
+    static const hc_port ports[] = {{1, 61, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 3, 1}};
+    PyArrayObject *arrays[7];
+    if (hc_out(values[7], "closed_loop_estimator_random_walk", ports, 7, values, names, 7, arrays)) return NULL;
+    status = hc_pantograph_closed_loop_estimator_random_walk(in0, in1, in2, in3, in4, in5, in6, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]));
+    if (status) {
+      hc_fail(status, "closed_loop_estimator_random_walk", names, values, 7, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[7];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(61);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(2);
@@ -2027,7 +2546,7 @@ static PyObject *hc_py_closed_loop_estimator_random_walk_scan(PyObject *self, Py
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_random_walk_scan", names, 8, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_random_walk_scan", names, 8, 0, values)) return NULL;
   if (hc_read_count(values[0], "closed_loop_estimator_random_walk_scan", LONG_MAX / 4, &count)) return NULL;
   if (hc_read(values[1], 1, 61, 1, in0, "closed_loop_estimator_random_walk_scan", "state", 0)) goto fail;
   steps1 = hc_read_sequence(values[2], count, 1, 2, "closed_loop_estimator_random_walk_scan", "force_reference");
@@ -2101,11 +2620,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_estimator_tick_none_integrated[] = "estimator_tick_none_integrated(theta, state, force_reference, gains, p)\n--\n\nOne fused EKF state-and-force estimator tick: law 'none', force model 'integrated'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_INTEGRATED, shape (82,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (82,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_estimator_tick_none_integrated[] = "estimator_tick_none_integrated(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused EKF state-and-force estimator tick: law 'none', force model 'integrated'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_INTEGRATED, shape (82,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (82,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_estimator_tick_none_integrated(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[82];
   double in2[2];
@@ -2120,12 +2639,25 @@ static PyObject *hc_py_estimator_tick_none_integrated(PyObject *self, PyObject *
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "estimator_tick_none_integrated", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "estimator_tick_none_integrated", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "estimator_tick_none_integrated", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 82, 1, in1, "estimator_tick_none_integrated", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "estimator_tick_none_integrated", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 10, 1, in3, "estimator_tick_none_integrated", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "estimator_tick_none_integrated", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 82, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "estimator_tick_none_integrated", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_estimator_tick_none_integrated(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "estimator_tick_none_integrated", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(82);
@@ -2169,11 +2701,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_estimator_tick_inertia_integrated[] = "estimator_tick_inertia_integrated(theta, state, force_reference, gains, p)\n--\n\nOne fused EKF state-and-force estimator tick: law 'inertia', force model 'integrated'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_INTEGRATED, shape (82,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (82,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_estimator_tick_inertia_integrated[] = "estimator_tick_inertia_integrated(theta, state, force_reference, gains, p, *, out=None)\n--\n\nOne fused EKF state-and-force estimator tick: law 'inertia', force model 'integrated'.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator (beyond paper P; the sign convention of docs/models.md#dobc).\n\nArgs:\n    theta: measured (quantised) motor angles, shape (2,) [rad].\n    state: estimator state, ESTIMATOR_STATE_INTEGRATED, shape (82,) [SI].\n    force_reference: F_ref, base frame, shape (2,) [N].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    currents: motor currents after saturation, shape (2,) [A].\n    next_state: estimator state, shape (82,) [SI].\n    force_estimate: F_hat_h, EKF posterior, shape (2,) [N].\n    inertia_force: M_n xddot_hat + C_n xdot_hat, shape (2,) [N].\n    motor_force: F_m before saturation, shape (2,) [N].\n    saturation_scale: min(1, I_max / max|I|), shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_estimator_tick_inertia_integrated(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p"};
-  PyObject *values[5];
+  static const char *const names[] = {"theta", "state", "force_reference", "gains", "p", "out"};
+  PyObject *values[6];
   double in0[2];
   double in1[82];
   double in2[2];
@@ -2188,12 +2720,25 @@ static PyObject *hc_py_estimator_tick_inertia_integrated(PyObject *self, PyObjec
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "estimator_tick_inertia_integrated", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "estimator_tick_inertia_integrated", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "estimator_tick_inertia_integrated", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 82, 1, in1, "estimator_tick_inertia_integrated", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 2, 1, in2, "estimator_tick_inertia_integrated", "force_reference", 0)) goto fail;
   if (hc_read(values[3], 1, 10, 1, in3, "estimator_tick_inertia_integrated", "gains", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "estimator_tick_inertia_integrated", "p", 1)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 2, 1}, {1, 82, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[5], "estimator_tick_inertia_integrated", ports, 6, values, names, 5, arrays)) return NULL;
+    status = hc_pantograph_estimator_tick_inertia_integrated(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "estimator_tick_inertia_integrated", names, values, 5, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(2);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(82);
@@ -2237,20 +2782,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_estimator_initial_state_integrated[] = "estimator_initial_state_integrated(theta, gains)\n--\n\nThe estimator state at rest at the measured motor angles.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator.initial_estimator_state.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n\nReturns:\n    state: estimator state at rest, shape (82,) [SI].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_estimator_initial_state_integrated[] = "estimator_initial_state_integrated(theta, gains, *, out=None)\n--\n\nThe estimator state at rest at the measured motor angles.\n\nImplements docs/models.md#estimator; haptic_codegen.modeling.dobc.estimator.initial_estimator_state.\n\nArgs:\n    theta: measured motor angles, shape (2,) [rad].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n\nReturns:\n    state: estimator state at rest, shape (82,) [SI].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_estimator_initial_state_integrated(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"theta", "gains"};
-  PyObject *values[2];
+  static const char *const names[] = {"theta", "gains", "out"};
+  PyObject *values[3];
   double in0[2];
   double in1[10];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "estimator_initial_state_integrated", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "estimator_initial_state_integrated", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 2, 1, in0, "estimator_initial_state_integrated", "theta", 0)) goto fail;
   if (hc_read(values[1], 1, 10, 1, in1, "estimator_initial_state_integrated", "gains", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 82, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "estimator_initial_state_integrated", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_pantograph_estimator_initial_state_integrated(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "estimator_initial_state_integrated", names, values, 2, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(82);
   if (out0 == NULL) goto fail;
   status = hc_pantograph_estimator_initial_state_integrated(in0, in1, HC_OUT(out0));
@@ -2265,11 +2823,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_closed_loop_estimator_integrated[] = "closed_loop_estimator_integrated(state, force_reference, hand_reference, environment, gains, hardware, p)\n--\n\nOne fault-free closed-loop tick around the EKF estimator tick (law 'inertia').\n\nImplements docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.estimator.\n\nArgs:\n    state: [plant (8), estimator, latched], shape (91,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (91,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.";
+static const char hc_doc_closed_loop_estimator_integrated[] = "closed_loop_estimator_integrated(state, force_reference, hand_reference, environment, gains, hardware, p, *, out=None)\n--\n\nOne fault-free closed-loop tick around the EKF estimator tick (law 'inertia').\n\nImplements docs/models.md#estimator and docs/hardware.md#pantograph; haptic_codegen.modeling.pantograph.estimator.\n\nArgs:\n    state: [plant (8), estimator, latched], shape (91,) [SI].\n    force_reference: F_ref of this tick, shape (2,) [N].\n    hand_reference: [r, rdot] of the hand, shape (4,) [m, m/s].\n    environment: order PLANT_ENVIRONMENT_NAMES, shape (14,) [SI].\n    gains: order ESTIMATOR_GAIN_NAMES, shape (10,) [SI].\n    hardware: order LOOP_HARDWARE_NAMES, shape (12,) [SI].\n    p: parameter vector, order of PARAMETER_NAMES, shape (18,) [SI].\n\nReturns:\n    next_state: state after the tick, shape (91,) [SI].\n    felt_force: TRUE F_h at the end of the tick, shape (2,) [N].\n    force_estimate: F_hat_h, shape (2,) [N].\n    inertia_force: F_inertia, shape (2,) [N].\n    currents: commanded currents, shape (2,) [A].\n    position: true E at the end of the tick, shape (2,) [m].\n    flags: [rendering, saturated, latched], shape (3,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_closed_loop_estimator_integrated(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p"};
-  PyObject *values[7];
+  static const char *const names[] = {"state", "force_reference", "hand_reference", "environment", "gains", "hardware", "p", "out"};
+  PyObject *values[8];
   double in0[91];
   double in1[2];
   double in2[4];
@@ -2287,7 +2845,7 @@ static PyObject *hc_py_closed_loop_estimator_integrated(PyObject *self, PyObject
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_integrated", names, 7, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_integrated", names, 7, 1, values)) return NULL;
   if (hc_read(values[0], 1, 91, 1, in0, "closed_loop_estimator_integrated", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 2, 1, in1, "closed_loop_estimator_integrated", "force_reference", 0)) goto fail;
   if (hc_read(values[2], 1, 4, 1, in2, "closed_loop_estimator_integrated", "hand_reference", 0)) goto fail;
@@ -2295,6 +2853,19 @@ static PyObject *hc_py_closed_loop_estimator_integrated(PyObject *self, PyObject
   if (hc_read(values[4], 1, 10, 1, in4, "closed_loop_estimator_integrated", "gains", 0)) goto fail;
   if (hc_read(values[5], 1, 12, 1, in5, "closed_loop_estimator_integrated", "hardware", 0)) goto fail;
   if (hc_read(values[6], 1, 18, 1, in6, "closed_loop_estimator_integrated", "p", 1)) goto fail;
+  if (values[7] != NULL && values[7] != Py_None) {
+    static const hc_port ports[] = {{1, 91, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 2, 1}, {1, 3, 1}};
+    PyArrayObject *arrays[7];
+    if (hc_out(values[7], "closed_loop_estimator_integrated", ports, 7, values, names, 7, arrays)) return NULL;
+    status = hc_pantograph_closed_loop_estimator_integrated(in0, in1, in2, in3, in4, in5, in6, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]));
+    if (status) {
+      hc_fail(status, "closed_loop_estimator_integrated", names, values, 7, "the configuration is singular (P2, E, P4 collinear or a link pair stretched out) or cannot be assembled; keep E inside the workspace rectangle x in [-87, 62] mm, y in [39, 101] mm");
+      return NULL;
+    }
+    result = values[7];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(91);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(2);
@@ -2365,7 +2936,7 @@ static PyObject *hc_py_closed_loop_estimator_integrated_scan(PyObject *self, PyO
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_integrated_scan", names, 8, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "closed_loop_estimator_integrated_scan", names, 8, 0, values)) return NULL;
   if (hc_read_count(values[0], "closed_loop_estimator_integrated_scan", LONG_MAX / 4, &count)) return NULL;
   if (hc_read(values[1], 1, 91, 1, in0, "closed_loop_estimator_integrated_scan", "state", 0)) goto fail;
   steps1 = hc_read_sequence(values[2], count, 1, 2, "closed_loop_estimator_integrated_scan", "force_reference");
@@ -2496,8 +3067,9 @@ PyMODINIT_FUNC PyInit__pantograph(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

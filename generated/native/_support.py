@@ -34,6 +34,7 @@ from haptic_codegen.generated.exceptions import (
     HapticCodegenError,
     NativeLibraryError,
     NonFiniteInputError,
+    OutputArrayError,
     StaleBuildError,
 )
 
@@ -45,6 +46,7 @@ __all__ = [
     "coerce",
     "load_extension",
     "manifest",
+    "out_error",
     "raise_for_status",
     "read_sequence",
 ]
@@ -176,3 +178,37 @@ def raise_for_status(status: int, function: str, names: tuple[str, ...],
         if status & (1 << index):
             raise NonFiniteInputError(function, name, np.asarray(values[index]))
     raise HapticCodegenError(f"{function}: unknown status {status}")
+
+
+def out_error(function: str, problem: str, index: int, value: object,
+              shapes: tuple[tuple[int, ...], ...], detail: str) -> None:
+    """Raise the OutputArrayError of a refused ``out=`` (called by the extensions' check)."""
+    array = value if isinstance(value, np.ndarray) else None
+    shape = array.shape if array is not None else ()
+    expected = shapes[index] if index >= 0 else shapes
+    order = ", order='F'" if len(expected) == 2 else ""
+    fix = (f"pass a writeable float64 array of shape {expected} (np.empty({expected}{order}), "
+           f"or np.empty_like of the result of a call without out=)")
+    if problem == "count":
+        found = (f"has {len(value)} entries" if isinstance(value, tuple)
+                 else f"is a {type(value).__name__}")
+        every = ", ".join(f"np.empty({s}{', order=' + repr('F') if len(s) == 2 else ''})"
+                          for s in shapes)
+        message = (f"{found}, expected a tuple of {len(shapes)} float64 arrays, one per output "
+                   f"of shapes {', '.join(str(s) for s in shapes)}; pass out=({every},)")
+        raise OutputArrayError(function, "out", shape, shapes, problem, message)
+    messages = {
+        "array": f"is a {type(value).__name__}, not a numpy array; {fix}",
+        "dtype": (f"has dtype {array.dtype if array is not None else '?'} (native byte order "
+                  f"float64 needed); {fix}"),
+        "shape": f"has shape {shape}, expected {expected}; {fix}",
+        "layout": (f"is not {'Fortran' if len(expected) == 2 else 'C'}-contiguous and aligned "
+                   f"(strides {array.strides if array is not None else '?'}), the layout "
+                   f"the call writes; {fix}"),
+        "readonly": f"is read-only; {fix}",
+        "alias": (f"shares memory with the input '{detail}' (the outputs must not overlap the "
+                  f"inputs); {fix}"),
+        "overlap": f"shares memory with {detail} (every output needs its own array); {fix}",
+    }
+    raise OutputArrayError(function, f"out[{index}]", shape, expected, problem,
+                           messages[problem])

@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -143,6 +145,107 @@ done:
 }
 
 
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
+}
+
+
 static PyObject *hc_vector(npy_intp rows) {
   return PyArray_SimpleNew(1, &rows, NPY_DOUBLE);
 }
@@ -157,18 +260,31 @@ static PyObject *hc_matrix(npy_intp rows, npy_intp cols) {
 }
 
 
-static const char hc_doc_n2_relative_jacobian[] = "n2_relative_jacobian(r12)\n--\n\nRelative Jacobian J_sr of 2 robots, v_r = J_sr v.\n\nImplements docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected).\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_jacobian: J_sr: [I S(r_i,i+1); 0 I] under robot i, -I under robot i+1, shape (6, 12) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.";
+static const char hc_doc_n2_relative_jacobian[] = "n2_relative_jacobian(r12, *, out=None)\n--\n\nRelative Jacobian J_sr of 2 robots, v_r = J_sr v.\n\nImplements docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected).\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_jacobian: J_sr: [I S(r_i,i+1); 0 I] under robot i, -I under robot i+1, shape (6, 12) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_relative_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"r12"};
-  PyObject *values[1];
+  static const char *const names[] = {"r12", "out"};
+  PyObject *values[2];
   double in0[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_relative_jacobian", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_relative_jacobian", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "n2_relative_jacobian", "r12", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "n2_relative_jacobian", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_team_n2_relative_jacobian(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_relative_jacobian", names, values, 1, "none expected: the result is polynomial in the offsets, finite for finite input");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_relative_jacobian(in0, HC_OUT(out0));
@@ -183,20 +299,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_cooperative_projection[] = "n2_cooperative_projection(r1, r2)\n--\n\nCooperative projection P_sc of 2 robots, v = P_sc v_c.\n\nImplements docs/conventions.md#team; paper T eq. 10.\n\nArgs:\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    cooperative_projection: P_sc: blocks [I S^T(r_i); 0 I], shape (12, 6) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.";
+static const char hc_doc_n2_cooperative_projection[] = "n2_cooperative_projection(r1, r2, *, out=None)\n--\n\nCooperative projection P_sc of 2 robots, v = P_sc v_c.\n\nImplements docs/conventions.md#team; paper T eq. 10.\n\nArgs:\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    cooperative_projection: P_sc: blocks [I S^T(r_i); 0 I], shape (12, 6) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_cooperative_projection(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"r1", "r2"};
-  PyObject *values[2];
+  static const char *const names[] = {"r1", "r2", "out"};
+  PyObject *values[3];
   double in0[3];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_cooperative_projection", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_cooperative_projection", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "n2_cooperative_projection", "r1", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_cooperative_projection", "r2", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "n2_cooperative_projection", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_team_n2_cooperative_projection(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_cooperative_projection", names, values, 2, "none expected: the result is polynomial in the offsets, finite for finite input");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_cooperative_projection(in0, in1, HC_OUT(out0));
@@ -211,20 +340,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_relative_projection[] = "n2_relative_projection(M, r12)\n--\n\nInertia-weighted relative projection P_sr.\n\nImplements docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_projection: P_sr, J_sr P_sr = I, P_sc^T M P_sr = 0, shape (12, 6) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_relative_projection[] = "n2_relative_projection(M, r12, *, out=None)\n--\n\nInertia-weighted relative projection P_sr.\n\nImplements docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_projection: P_sr, J_sr P_sr = I, P_sc^T M P_sr = 0, shape (12, 6) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_relative_projection(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r12"};
-  PyObject *values[2];
+  static const char *const names[] = {"M", "r12", "out"};
+  PyObject *values[3];
   double in0[144];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_relative_projection", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_relative_projection", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_relative_projection", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_relative_projection", "r12", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "n2_relative_projection", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_team_n2_relative_projection(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_relative_projection", names, values, 2, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_relative_projection(in0, in1, HC_OUT(out0));
@@ -239,18 +381,31 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_relative_projection_unweighted[] = "n2_relative_projection_unweighted(r12)\n--\n\nUnweighted relative projection (M = I).\n\nImplements docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1.\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_projection_unweighted: J_sr^T (J_sr J_sr^T)^-1; couples the subtask inertias, shape (12, 6) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.";
+static const char hc_doc_n2_relative_projection_unweighted[] = "n2_relative_projection_unweighted(r12, *, out=None)\n--\n\nUnweighted relative projection (M = I).\n\nImplements docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1.\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_projection_unweighted: J_sr^T (J_sr J_sr^T)^-1; couples the subtask inertias, shape (12, 6) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_relative_projection_unweighted(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"r12"};
-  PyObject *values[1];
+  static const char *const names[] = {"r12", "out"};
+  PyObject *values[2];
   double in0[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_relative_projection_unweighted", names, 1, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_relative_projection_unweighted", names, 1, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "n2_relative_projection_unweighted", "r12", 0)) goto fail;
+  if (values[1] != NULL && values[1] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[1], "n2_relative_projection_unweighted", ports, 1, values, names, 1, arrays)) return NULL;
+    status = hc_team_n2_relative_projection_unweighted(in0, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_relative_projection_unweighted", names, values, 1, "none expected: the result is polynomial in the offsets, finite for finite input");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_relative_projection_unweighted(in0, HC_OUT(out0));
@@ -265,11 +420,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_cooperative_jacobian[] = "n2_cooperative_jacobian(M, r1, r2)\n--\n\nCooperative Jacobian J_sc, v_c = J_sc v.\n\nImplements docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    cooperative_jacobian: J_sc, the M-weighted left inverse of P_sc, shape (6, 12) [1 | m | 1/m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_cooperative_jacobian[] = "n2_cooperative_jacobian(M, r1, r2, *, out=None)\n--\n\nCooperative Jacobian J_sc, v_c = J_sc v.\n\nImplements docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    cooperative_jacobian: J_sc, the M-weighted left inverse of P_sc, shape (6, 12) [1 | m | 1/m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_cooperative_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2"};
-  PyObject *values[3];
+  static const char *const names[] = {"M", "r1", "r2", "out"};
+  PyObject *values[4];
   double in0[144];
   double in1[3];
   double in2[3];
@@ -277,10 +432,23 @@ static PyObject *hc_py_n2_cooperative_jacobian(PyObject *self, PyObject *const *
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_cooperative_jacobian", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_cooperative_jacobian", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_cooperative_jacobian", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_cooperative_jacobian", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n2_cooperative_jacobian", "r2", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n2_cooperative_jacobian", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n2_cooperative_jacobian(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_cooperative_jacobian", names, values, 3, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_cooperative_jacobian(in0, in1, in2, HC_OUT(out0));
@@ -295,11 +463,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_subtask_projection[] = "n2_subtask_projection(M, r1, r2)\n--\n\nSubtask projection P_s = [P_sc P_sr], v = P_s v_s.\n\nImplements docs/conventions.md#team; paper T eq. 11.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection: P_s = [P_sc P_sr], r_i,i+1 = r_i - r_i+1, shape (12, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_subtask_projection[] = "n2_subtask_projection(M, r1, r2, *, out=None)\n--\n\nSubtask projection P_s = [P_sc P_sr], v = P_s v_s.\n\nImplements docs/conventions.md#team; paper T eq. 11.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection: P_s = [P_sc P_sr], r_i,i+1 = r_i - r_i+1, shape (12, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_subtask_projection(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2"};
-  PyObject *values[3];
+  static const char *const names[] = {"M", "r1", "r2", "out"};
+  PyObject *values[4];
   double in0[144];
   double in1[3];
   double in2[3];
@@ -307,10 +475,23 @@ static PyObject *hc_py_n2_subtask_projection(PyObject *self, PyObject *const *ar
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_subtask_projection", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_subtask_projection", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_subtask_projection", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_subtask_projection", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n2_subtask_projection", "r2", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n2_subtask_projection", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n2_subtask_projection(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_subtask_projection", names, values, 3, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_subtask_projection(in0, in1, in2, HC_OUT(out0));
@@ -325,11 +506,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_subtask_projection_inverse[] = "n2_subtask_projection_inverse(M, r1, r2)\n--\n\nInverse subtask projection [J_sc; J_sr].\n\nImplements docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection_inverse: [J_sc; J_sr], shape (12, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_subtask_projection_inverse[] = "n2_subtask_projection_inverse(M, r1, r2, *, out=None)\n--\n\nInverse subtask projection [J_sc; J_sr].\n\nImplements docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection_inverse: [J_sc; J_sr], shape (12, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_subtask_projection_inverse(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2"};
-  PyObject *values[3];
+  static const char *const names[] = {"M", "r1", "r2", "out"};
+  PyObject *values[4];
   double in0[144];
   double in1[3];
   double in2[3];
@@ -337,10 +518,23 @@ static PyObject *hc_py_n2_subtask_projection_inverse(PyObject *self, PyObject *c
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_subtask_projection_inverse", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_subtask_projection_inverse", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_subtask_projection_inverse", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_subtask_projection_inverse", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n2_subtask_projection_inverse", "r2", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n2_subtask_projection_inverse", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n2_subtask_projection_inverse(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_subtask_projection_inverse", names, values, 3, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_subtask_projection_inverse(in0, in1, in2, HC_OUT(out0));
@@ -355,11 +549,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_cooperative_inertia[] = "n2_cooperative_inertia(M, r1, r2)\n--\n\nCooperative subtask inertia M_c = P_sc^T M P_sc.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    cooperative_inertia: M_c about p_c, world components, symmetric, shape (6, 6) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_cooperative_inertia[] = "n2_cooperative_inertia(M, r1, r2, *, out=None)\n--\n\nCooperative subtask inertia M_c = P_sc^T M P_sc.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n\nReturns:\n    cooperative_inertia: M_c about p_c, world components, symmetric, shape (6, 6) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_cooperative_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2"};
-  PyObject *values[3];
+  static const char *const names[] = {"M", "r1", "r2", "out"};
+  PyObject *values[4];
   double in0[144];
   double in1[3];
   double in2[3];
@@ -367,10 +561,23 @@ static PyObject *hc_py_n2_cooperative_inertia(PyObject *self, PyObject *const *a
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_cooperative_inertia", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_cooperative_inertia", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_cooperative_inertia", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_cooperative_inertia", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n2_cooperative_inertia", "r2", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n2_cooperative_inertia", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n2_cooperative_inertia(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_cooperative_inertia", names, values, 3, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_cooperative_inertia(in0, in1, in2, HC_OUT(out0));
@@ -385,20 +592,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_relative_inertia[] = "n2_relative_inertia(M, r12)\n--\n\nRelative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_inertia: M_r of the consecutive pairs, symmetric, shape (6, 6) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_relative_inertia[] = "n2_relative_inertia(M, r12, *, out=None)\n--\n\nRelative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n\nReturns:\n    relative_inertia: M_r of the consecutive pairs, symmetric, shape (6, 6) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_relative_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r12"};
-  PyObject *values[2];
+  static const char *const names[] = {"M", "r12", "out"};
+  PyObject *values[3];
   double in0[144];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_relative_inertia", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_relative_inertia", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_relative_inertia", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_relative_inertia", "r12", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "n2_relative_inertia", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_team_n2_relative_inertia(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_relative_inertia", names, values, 2, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_relative_inertia(in0, in1, HC_OUT(out0));
@@ -413,11 +633,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_subtask_wrenches[] = "n2_subtask_wrenches(M, r1, r2, h)\n--\n\nDecoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h.\n\nImplements docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h).\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    h: stacked robot wrenches [f_1; t_1; ...], world components, shape (12,) [N | N m].\n\nReturns:\n    h_c: cooperative wrench [f_c; t_c] about p_c, world, shape (6,) [N | N m].\n    h_r: relative (internal) wrenches of the consecutive pairs, world, shape (6,) [N | N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_subtask_wrenches[] = "n2_subtask_wrenches(M, r1, r2, h, *, out=None)\n--\n\nDecoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h.\n\nImplements docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h).\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    h: stacked robot wrenches [f_1; t_1; ...], world components, shape (12,) [N | N m].\n\nReturns:\n    h_c: cooperative wrench [f_c; t_c] about p_c, world, shape (6,) [N | N m].\n    h_r: relative (internal) wrenches of the consecutive pairs, world, shape (6,) [N | N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_subtask_wrenches(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "h"};
-  PyObject *values[4];
+  static const char *const names[] = {"M", "r1", "r2", "h", "out"};
+  PyObject *values[5];
   double in0[144];
   double in1[3];
   double in2[3];
@@ -427,11 +647,24 @@ static PyObject *hc_py_n2_subtask_wrenches(PyObject *self, PyObject *const *args
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_subtask_wrenches", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_subtask_wrenches", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_subtask_wrenches", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_subtask_wrenches", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n2_subtask_wrenches", "r2", 0)) goto fail;
   if (hc_read(values[3], 1, 12, 1, in3, "n2_subtask_wrenches", "h", 0)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}, {1, 6, 1}};
+    PyArrayObject *arrays[2];
+    if (hc_out(values[4], "n2_subtask_wrenches", ports, 2, values, names, 4, arrays)) return NULL;
+    status = hc_team_n2_subtask_wrenches(in0, in1, in2, in3, HC_OUT(arrays[0]), HC_OUT(arrays[1]));
+    if (status) {
+      hc_fail(status, "n2_subtask_wrenches", names, values, 4, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = values[4];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(6);
@@ -453,11 +686,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_subtask_projection_rate[] = "n2_subtask_projection_rate(M, r1, r2, Mdot, r1dot, r2dot)\n--\n\nTime derivative dP_s/dt of the subtask projection.\n\nImplements docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    Mdot: dM/dt of the stacked team inertia, symmetric (12, 12), shape (12, 12) [kg/s | kg m/s | kg m^2/s].\n    r1dot: dr_1/dt = pdot_1 - pdot_c, world, shape (3,) [m/s].\n    r2dot: dr_2/dt = pdot_2 - pdot_c, world, shape (3,) [m/s].\n\nReturns:\n    subtask_projection_rate: dP_s/dt along (Mdot, r_i dot), shape (12, 12) [1/s | m/s | 1/(m s)].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n2_subtask_projection_rate[] = "n2_subtask_projection_rate(M, r1, r2, Mdot, r1dot, r2dot, *, out=None)\n--\n\nTime derivative dP_s/dt of the subtask projection.\n\nImplements docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (12, 12), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (12, 12) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    Mdot: dM/dt of the stacked team inertia, symmetric (12, 12), shape (12, 12) [kg/s | kg m/s | kg m^2/s].\n    r1dot: dr_1/dt = pdot_1 - pdot_c, world, shape (3,) [m/s].\n    r2dot: dr_2/dt = pdot_2 - pdot_c, world, shape (3,) [m/s].\n\nReturns:\n    subtask_projection_rate: dP_s/dt along (Mdot, r_i dot), shape (12, 12) [1/s | m/s | 1/(m s)].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_subtask_projection_rate(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "Mdot", "r1dot", "r2dot"};
-  PyObject *values[6];
+  static const char *const names[] = {"M", "r1", "r2", "Mdot", "r1dot", "r2dot", "out"};
+  PyObject *values[7];
   double in0[144];
   double in1[3];
   double in2[3];
@@ -468,13 +701,26 @@ static PyObject *hc_py_n2_subtask_projection_rate(PyObject *self, PyObject *cons
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_subtask_projection_rate", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_subtask_projection_rate", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 2, 12, 12, in0, "n2_subtask_projection_rate", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n2_subtask_projection_rate", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n2_subtask_projection_rate", "r2", 0)) goto fail;
   if (hc_read(values[3], 2, 12, 12, in3, "n2_subtask_projection_rate", "Mdot", 0)) goto fail;
   if (hc_read(values[4], 1, 3, 1, in4, "n2_subtask_projection_rate", "r1dot", 0)) goto fail;
   if (hc_read(values[5], 1, 3, 1, in5, "n2_subtask_projection_rate", "r2dot", 0)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[6], "n2_subtask_projection_rate", ports, 1, values, names, 6, arrays)) return NULL;
+    status = hc_team_n2_subtask_projection_rate(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n2_subtask_projection_rate", names, values, 6, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n2_subtask_projection_rate(in0, in1, in2, in3, in4, in5, HC_OUT(out0));
@@ -489,20 +735,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_relative_jacobian[] = "n3_relative_jacobian(r12, r23)\n--\n\nRelative Jacobian J_sr of 3 robots, v_r = J_sr v.\n\nImplements docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected).\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_jacobian: J_sr: [I S(r_i,i+1); 0 I] under robot i, -I under robot i+1, shape (12, 18) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.";
+static const char hc_doc_n3_relative_jacobian[] = "n3_relative_jacobian(r12, r23, *, out=None)\n--\n\nRelative Jacobian J_sr of 3 robots, v_r = J_sr v.\n\nImplements docs/conventions.md#team; paper T eq. 7 generalised to N robots (signs corrected).\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_jacobian: J_sr: [I S(r_i,i+1); 0 I] under robot i, -I under robot i+1, shape (12, 18) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_relative_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"r12", "r23"};
-  PyObject *values[2];
+  static const char *const names[] = {"r12", "r23", "out"};
+  PyObject *values[3];
   double in0[3];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_relative_jacobian", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_relative_jacobian", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "n3_relative_jacobian", "r12", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_relative_jacobian", "r23", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 18}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "n3_relative_jacobian", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_team_n3_relative_jacobian(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_relative_jacobian", names, values, 2, "none expected: the result is polynomial in the offsets, finite for finite input");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 18);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_relative_jacobian(in0, in1, HC_OUT(out0));
@@ -517,11 +776,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_cooperative_projection[] = "n3_cooperative_projection(r1, r2, r3)\n--\n\nCooperative projection P_sc of 3 robots, v = P_sc v_c.\n\nImplements docs/conventions.md#team; paper T eq. 10.\n\nArgs:\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    cooperative_projection: P_sc: blocks [I S^T(r_i); 0 I], shape (18, 6) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.";
+static const char hc_doc_n3_cooperative_projection[] = "n3_cooperative_projection(r1, r2, r3, *, out=None)\n--\n\nCooperative projection P_sc of 3 robots, v = P_sc v_c.\n\nImplements docs/conventions.md#team; paper T eq. 10.\n\nArgs:\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    cooperative_projection: P_sc: blocks [I S^T(r_i); 0 I], shape (18, 6) [1 | m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_cooperative_projection(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"r1", "r2", "r3"};
-  PyObject *values[3];
+  static const char *const names[] = {"r1", "r2", "r3", "out"};
+  PyObject *values[4];
   double in0[3];
   double in1[3];
   double in2[3];
@@ -529,10 +788,23 @@ static PyObject *hc_py_n3_cooperative_projection(PyObject *self, PyObject *const
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_cooperative_projection", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_cooperative_projection", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "n3_cooperative_projection", "r1", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_cooperative_projection", "r2", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_cooperative_projection", "r3", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 18, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n3_cooperative_projection", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n3_cooperative_projection(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_cooperative_projection", names, values, 3, "none expected: the result is polynomial in the offsets, finite for finite input");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(18, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_cooperative_projection(in0, in1, in2, HC_OUT(out0));
@@ -547,11 +819,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_relative_projection[] = "n3_relative_projection(M, r12, r23)\n--\n\nInertia-weighted relative projection P_sr.\n\nImplements docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_projection: P_sr, J_sr P_sr = I, P_sc^T M P_sr = 0, shape (18, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_relative_projection[] = "n3_relative_projection(M, r12, r23, *, out=None)\n--\n\nInertia-weighted relative projection P_sr.\n\nImplements docs/conventions.md#team; paper T eq. 12: M^-1 J_sr^T (J_sr M^-1 J_sr^T)^-1.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_projection: P_sr, J_sr P_sr = I, P_sc^T M P_sr = 0, shape (18, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_relative_projection(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r12", "r23"};
-  PyObject *values[3];
+  static const char *const names[] = {"M", "r12", "r23", "out"};
+  PyObject *values[4];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -559,10 +831,23 @@ static PyObject *hc_py_n3_relative_projection(PyObject *self, PyObject *const *a
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_relative_projection", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_relative_projection", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_relative_projection", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_relative_projection", "r12", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_relative_projection", "r23", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 18, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n3_relative_projection", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n3_relative_projection(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_relative_projection", names, values, 3, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(18, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_relative_projection(in0, in1, in2, HC_OUT(out0));
@@ -577,20 +862,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_relative_projection_unweighted[] = "n3_relative_projection_unweighted(r12, r23)\n--\n\nUnweighted relative projection (M = I).\n\nImplements docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1.\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_projection_unweighted: J_sr^T (J_sr J_sr^T)^-1; couples the subtask inertias, shape (18, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.";
+static const char hc_doc_n3_relative_projection_unweighted[] = "n3_relative_projection_unweighted(r12, r23, *, out=None)\n--\n\nUnweighted relative projection (M = I).\n\nImplements docs/conventions.md#team, Remark 3 of paper T: J_sr^T (J_sr J_sr^T)^-1.\n\nArgs:\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_projection_unweighted: J_sr^T (J_sr J_sr^T)^-1; couples the subtask inertias, shape (18, 12) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: none expected: the result is polynomial in the offsets, finite for finite input.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_relative_projection_unweighted(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"r12", "r23"};
-  PyObject *values[2];
+  static const char *const names[] = {"r12", "r23", "out"};
+  PyObject *values[3];
   double in0[3];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_relative_projection_unweighted", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_relative_projection_unweighted", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "n3_relative_projection_unweighted", "r12", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_relative_projection_unweighted", "r23", 0)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 18, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "n3_relative_projection_unweighted", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_team_n3_relative_projection_unweighted(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_relative_projection_unweighted", names, values, 2, "none expected: the result is polynomial in the offsets, finite for finite input");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(18, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_relative_projection_unweighted(in0, in1, HC_OUT(out0));
@@ -605,11 +903,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_cooperative_jacobian[] = "n3_cooperative_jacobian(M, r1, r2, r3)\n--\n\nCooperative Jacobian J_sc, v_c = J_sc v.\n\nImplements docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    cooperative_jacobian: J_sc, the M-weighted left inverse of P_sc, shape (6, 18) [1 | m | 1/m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_cooperative_jacobian[] = "n3_cooperative_jacobian(M, r1, r2, r3, *, out=None)\n--\n\nCooperative Jacobian J_sc, v_c = J_sc v.\n\nImplements docs/conventions.md#team: J_sc = (P_sc^T M P_sc)^-1 P_sc^T M.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    cooperative_jacobian: J_sc, the M-weighted left inverse of P_sc, shape (6, 18) [1 | m | 1/m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_cooperative_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "r3"};
-  PyObject *values[4];
+  static const char *const names[] = {"M", "r1", "r2", "r3", "out"};
+  PyObject *values[5];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -618,11 +916,24 @@ static PyObject *hc_py_n3_cooperative_jacobian(PyObject *self, PyObject *const *
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_cooperative_jacobian", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_cooperative_jacobian", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_cooperative_jacobian", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_cooperative_jacobian", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_cooperative_jacobian", "r2", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n3_cooperative_jacobian", "r3", 0)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 18}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[4], "n3_cooperative_jacobian", ports, 1, values, names, 4, arrays)) return NULL;
+    status = hc_team_n3_cooperative_jacobian(in0, in1, in2, in3, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_cooperative_jacobian", names, values, 4, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 18);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_cooperative_jacobian(in0, in1, in2, in3, HC_OUT(out0));
@@ -637,11 +948,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_subtask_projection[] = "n3_subtask_projection(M, r1, r2, r3)\n--\n\nSubtask projection P_s = [P_sc P_sr], v = P_s v_s.\n\nImplements docs/conventions.md#team; paper T eq. 11.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection: P_s = [P_sc P_sr], r_i,i+1 = r_i - r_i+1, shape (18, 18) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_subtask_projection[] = "n3_subtask_projection(M, r1, r2, r3, *, out=None)\n--\n\nSubtask projection P_s = [P_sc P_sr], v = P_s v_s.\n\nImplements docs/conventions.md#team; paper T eq. 11.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection: P_s = [P_sc P_sr], r_i,i+1 = r_i - r_i+1, shape (18, 18) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_subtask_projection(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "r3"};
-  PyObject *values[4];
+  static const char *const names[] = {"M", "r1", "r2", "r3", "out"};
+  PyObject *values[5];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -650,11 +961,24 @@ static PyObject *hc_py_n3_subtask_projection(PyObject *self, PyObject *const *ar
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_subtask_projection", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_subtask_projection", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_subtask_projection", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_subtask_projection", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_subtask_projection", "r2", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n3_subtask_projection", "r3", 0)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{2, 18, 18}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[4], "n3_subtask_projection", ports, 1, values, names, 4, arrays)) return NULL;
+    status = hc_team_n3_subtask_projection(in0, in1, in2, in3, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_subtask_projection", names, values, 4, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(18, 18);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_subtask_projection(in0, in1, in2, in3, HC_OUT(out0));
@@ -669,11 +993,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_subtask_projection_inverse[] = "n3_subtask_projection_inverse(M, r1, r2, r3)\n--\n\nInverse subtask projection [J_sc; J_sr].\n\nImplements docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection_inverse: [J_sc; J_sr], shape (18, 18) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_subtask_projection_inverse[] = "n3_subtask_projection_inverse(M, r1, r2, r3, *, out=None)\n--\n\nInverse subtask projection [J_sc; J_sr].\n\nImplements docs/conventions.md#team: P_s^-1 = [J_sc; J_sr], v_s = [v_c; v_r] = P_s^-1 v.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    subtask_projection_inverse: [J_sc; J_sr], shape (18, 18) [1 | m | 1/m (maps [m/s; rad/s] to [m/s; rad/s])].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_subtask_projection_inverse(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "r3"};
-  PyObject *values[4];
+  static const char *const names[] = {"M", "r1", "r2", "r3", "out"};
+  PyObject *values[5];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -682,11 +1006,24 @@ static PyObject *hc_py_n3_subtask_projection_inverse(PyObject *self, PyObject *c
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_subtask_projection_inverse", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_subtask_projection_inverse", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_subtask_projection_inverse", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_subtask_projection_inverse", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_subtask_projection_inverse", "r2", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n3_subtask_projection_inverse", "r3", 0)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{2, 18, 18}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[4], "n3_subtask_projection_inverse", ports, 1, values, names, 4, arrays)) return NULL;
+    status = hc_team_n3_subtask_projection_inverse(in0, in1, in2, in3, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_subtask_projection_inverse", names, values, 4, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(18, 18);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_subtask_projection_inverse(in0, in1, in2, in3, HC_OUT(out0));
@@ -701,11 +1038,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_cooperative_inertia[] = "n3_cooperative_inertia(M, r1, r2, r3)\n--\n\nCooperative subtask inertia M_c = P_sc^T M P_sc.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    cooperative_inertia: M_c about p_c, world components, symmetric, shape (6, 6) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_cooperative_inertia[] = "n3_cooperative_inertia(M, r1, r2, r3, *, out=None)\n--\n\nCooperative subtask inertia M_c = P_sc^T M P_sc.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n\nReturns:\n    cooperative_inertia: M_c about p_c, world components, symmetric, shape (6, 6) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_cooperative_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "r3"};
-  PyObject *values[4];
+  static const char *const names[] = {"M", "r1", "r2", "r3", "out"};
+  PyObject *values[5];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -714,11 +1051,24 @@ static PyObject *hc_py_n3_cooperative_inertia(PyObject *self, PyObject *const *a
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_cooperative_inertia", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_cooperative_inertia", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_cooperative_inertia", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_cooperative_inertia", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_cooperative_inertia", "r2", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n3_cooperative_inertia", "r3", 0)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{2, 6, 6}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[4], "n3_cooperative_inertia", ports, 1, values, names, 4, arrays)) return NULL;
+    status = hc_team_n3_cooperative_inertia(in0, in1, in2, in3, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_cooperative_inertia", names, values, 4, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(6, 6);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_cooperative_inertia(in0, in1, in2, in3, HC_OUT(out0));
@@ -733,11 +1083,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_relative_inertia[] = "n3_relative_inertia(M, r12, r23)\n--\n\nRelative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_inertia: M_r of the consecutive pairs, symmetric, shape (12, 12) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_relative_inertia[] = "n3_relative_inertia(M, r12, r23, *, out=None)\n--\n\nRelative subtask inertia M_r = (J_sr M^-1 J_sr^T)^-1.\n\nImplements docs/conventions.md#team; paper T eq. 14.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r12: r_12 = p_1 - p_2, robot 2 to robot 1, world components, shape (3,) [m].\n    r23: r_23 = p_2 - p_3, robot 3 to robot 2, world components, shape (3,) [m].\n\nReturns:\n    relative_inertia: M_r of the consecutive pairs, symmetric, shape (12, 12) [kg | kg m | kg m^2].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_relative_inertia(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r12", "r23"};
-  PyObject *values[3];
+  static const char *const names[] = {"M", "r12", "r23", "out"};
+  PyObject *values[4];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -745,10 +1095,23 @@ static PyObject *hc_py_n3_relative_inertia(PyObject *self, PyObject *const *args
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_relative_inertia", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_relative_inertia", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_relative_inertia", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_relative_inertia", "r12", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_relative_inertia", "r23", 0)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{2, 12, 12}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[3], "n3_relative_inertia", ports, 1, values, names, 3, arrays)) return NULL;
+    status = hc_team_n3_relative_inertia(in0, in1, in2, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_relative_inertia", names, values, 3, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(12, 12);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_relative_inertia(in0, in1, in2, HC_OUT(out0));
@@ -763,11 +1126,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_subtask_wrenches[] = "n3_subtask_wrenches(M, r1, r2, r3, h)\n--\n\nDecoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h.\n\nImplements docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h).\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n    h: stacked robot wrenches [f_1; t_1; ...], world components, shape (18,) [N | N m].\n\nReturns:\n    h_c: cooperative wrench [f_c; t_c] about p_c, world, shape (6,) [N | N m].\n    h_r: relative (internal) wrenches of the consecutive pairs, world, shape (12,) [N | N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_subtask_wrenches[] = "n3_subtask_wrenches(M, r1, r2, r3, h, *, out=None)\n--\n\nDecoupled subtask wrenches h_c = P_sc^T h, h_r = P_sr^T h.\n\nImplements docs/conventions.md#team; paper T eq. 14 ([h_c; h_r] = P_s^T h).\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n    h: stacked robot wrenches [f_1; t_1; ...], world components, shape (18,) [N | N m].\n\nReturns:\n    h_c: cooperative wrench [f_c; t_c] about p_c, world, shape (6,) [N | N m].\n    h_r: relative (internal) wrenches of the consecutive pairs, world, shape (12,) [N | N m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_subtask_wrenches(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "r3", "h"};
-  PyObject *values[5];
+  static const char *const names[] = {"M", "r1", "r2", "r3", "h", "out"};
+  PyObject *values[6];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -778,12 +1141,25 @@ static PyObject *hc_py_n3_subtask_wrenches(PyObject *self, PyObject *const *args
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_subtask_wrenches", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_subtask_wrenches", names, 5, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_subtask_wrenches", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_subtask_wrenches", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_subtask_wrenches", "r2", 0)) goto fail;
   if (hc_read(values[3], 1, 3, 1, in3, "n3_subtask_wrenches", "r3", 0)) goto fail;
   if (hc_read(values[4], 1, 18, 1, in4, "n3_subtask_wrenches", "h", 0)) goto fail;
+  if (values[5] != NULL && values[5] != Py_None) {
+    static const hc_port ports[] = {{1, 6, 1}, {1, 12, 1}};
+    PyArrayObject *arrays[2];
+    if (hc_out(values[5], "n3_subtask_wrenches", ports, 2, values, names, 5, arrays)) return NULL;
+    status = hc_team_n3_subtask_wrenches(in0, in1, in2, in3, in4, HC_OUT(arrays[0]), HC_OUT(arrays[1]));
+    if (status) {
+      hc_fail(status, "n3_subtask_wrenches", names, values, 5, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = values[5];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(6);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(12);
@@ -805,11 +1181,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_subtask_projection_rate[] = "n3_subtask_projection_rate(M, r1, r2, r3, Mdot, r1dot, r2dot, r3dot)\n--\n\nTime derivative dP_s/dt of the subtask projection.\n\nImplements docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n    Mdot: dM/dt of the stacked team inertia, symmetric (18, 18), shape (18, 18) [kg/s | kg m/s | kg m^2/s].\n    r1dot: dr_1/dt = pdot_1 - pdot_c, world, shape (3,) [m/s].\n    r2dot: dr_2/dt = pdot_2 - pdot_c, world, shape (3,) [m/s].\n    r3dot: dr_3/dt = pdot_3 - pdot_c, world, shape (3,) [m/s].\n\nReturns:\n    subtask_projection_rate: dP_s/dt along (Mdot, r_i dot), shape (18, 18) [1/s | m/s | 1/(m s)].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.";
+static const char hc_doc_n3_subtask_projection_rate[] = "n3_subtask_projection_rate(M, r1, r2, r3, Mdot, r1dot, r2dot, r3dot, *, out=None)\n--\n\nTime derivative dP_s/dt of the subtask projection.\n\nImplements docs/conventions.md#team; paper T eq. 13: vdot = P_s vdot_s + Pdot_s v_s.\n\nArgs:\n    M: stacked team inertia, symmetric positive definite (18, 18), robot blocks [pdot; omega] in world components; the Cholesky solves read its lower triangle, shape (18, 18) [kg | kg m | kg m^2].\n    r1: r_1 = p_1 - p_c, cooperative frame to robot 1, world components, shape (3,) [m].\n    r2: r_2 = p_2 - p_c, cooperative frame to robot 2, world components, shape (3,) [m].\n    r3: r_3 = p_3 - p_c, cooperative frame to robot 3, world components, shape (3,) [m].\n    Mdot: dM/dt of the stacked team inertia, symmetric (18, 18), shape (18, 18) [kg/s | kg m/s | kg m^2/s].\n    r1dot: dr_1/dt = pdot_1 - pdot_c, world, shape (3,) [m/s].\n    r2dot: dr_2/dt = pdot_2 - pdot_c, world, shape (3,) [m/s].\n    r3dot: dr_3/dt = pdot_3 - pdot_c, world, shape (3,) [m/s].\n\nReturns:\n    subtask_projection_rate: dP_s/dt along (Mdot, r_i dot), shape (18, 18) [1/s | m/s | 1/(m s)].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_subtask_projection_rate(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"M", "r1", "r2", "r3", "Mdot", "r1dot", "r2dot", "r3dot"};
-  PyObject *values[8];
+  static const char *const names[] = {"M", "r1", "r2", "r3", "Mdot", "r1dot", "r2dot", "r3dot", "out"};
+  PyObject *values[9];
   double in0[324];
   double in1[3];
   double in2[3];
@@ -822,7 +1198,7 @@ static PyObject *hc_py_n3_subtask_projection_rate(PyObject *self, PyObject *cons
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_subtask_projection_rate", names, 8, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_subtask_projection_rate", names, 8, 1, values)) return NULL;
   if (hc_read(values[0], 2, 18, 18, in0, "n3_subtask_projection_rate", "M", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "n3_subtask_projection_rate", "r1", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "n3_subtask_projection_rate", "r2", 0)) goto fail;
@@ -831,6 +1207,19 @@ static PyObject *hc_py_n3_subtask_projection_rate(PyObject *self, PyObject *cons
   if (hc_read(values[5], 1, 3, 1, in5, "n3_subtask_projection_rate", "r1dot", 0)) goto fail;
   if (hc_read(values[6], 1, 3, 1, in6, "n3_subtask_projection_rate", "r2dot", 0)) goto fail;
   if (hc_read(values[7], 1, 3, 1, in7, "n3_subtask_projection_rate", "r3dot", 0)) goto fail;
+  if (values[8] != NULL && values[8] != Py_None) {
+    static const hc_port ports[] = {{2, 18, 18}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[8], "n3_subtask_projection_rate", ports, 1, values, names, 8, arrays)) return NULL;
+    status = hc_team_n3_subtask_projection_rate(in0, in1, in2, in3, in4, in5, in6, in7, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "n3_subtask_projection_rate", names, values, 8, "M must be symmetric positive definite (6N x 6N), e.g. blockdiag of the robots' Cartesian inertias Lambda_i; a singular M (zero, or a robot's block rank-deficient) has no inverse");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(18, 18);
   if (out0 == NULL) goto fail;
   status = hc_team_n3_subtask_projection_rate(in0, in1, in2, in3, in4, in5, in6, in7, HC_OUT(out0));
@@ -884,8 +1273,9 @@ PyMODINIT_FUNC PyInit__team(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -140,6 +142,107 @@ done:
   Py_XDECREF(name_tuple);
   Py_XDECREF(value_tuple);
   return NULL;
+}
+
+
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
 }
 
 
@@ -210,11 +313,11 @@ static PyObject *hc_matrix_c(npy_intp rows, npy_intp cols) {
   return PyArray_SimpleNew(2, dims, NPY_DOUBLE);
 }
 
-static const char hc_doc_n2_controller_tick[] = "n2_controller_tick(state, q, qdot, tau, noise, cooperative_command, relative_command, gains)\n--\n\nThe fused 1 kHz control tick of 2 LWR 4+ arms.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick.\n\nArgs:\n    state: layout team_loop.n2_controller_state, shape (76,) [SI].\n    q: joint angles, arm-major, shape (14,) [rad].\n    qdot: joint rates, arm-major, shape (14,) [rad/s].\n    tau: torques held over the last period, shape (14,) [N m].\n    noise: standard-normal joint-torque sensor draws, shape (14,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (6,) [m/s | rad/s].\n    gains: layout team_loop.n2_gains, shape (87,) [SI].\n\nReturns:\n    next_state: controller state after the tick, shape (76,) [SI].\n    torques: servo torques held over the next period, shape (14,) [N m].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (12,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (12,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (6,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (3,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (1,) [N].\n    reference_relative_twist: J_sr v_ref, shape (6,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (6,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (4,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.";
+static const char hc_doc_n2_controller_tick[] = "n2_controller_tick(state, q, qdot, tau, noise, cooperative_command, relative_command, gains, *, out=None)\n--\n\nThe fused 1 kHz control tick of 2 LWR 4+ arms.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick.\n\nArgs:\n    state: layout team_loop.n2_controller_state, shape (76,) [SI].\n    q: joint angles, arm-major, shape (14,) [rad].\n    qdot: joint rates, arm-major, shape (14,) [rad/s].\n    tau: torques held over the last period, shape (14,) [N m].\n    noise: standard-normal joint-torque sensor draws, shape (14,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (6,) [m/s | rad/s].\n    gains: layout team_loop.n2_gains, shape (87,) [SI].\n\nReturns:\n    next_state: controller state after the tick, shape (76,) [SI].\n    torques: servo torques held over the next period, shape (14,) [N m].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (12,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (12,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (6,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (3,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (1,) [N].\n    reference_relative_twist: J_sr v_ref, shape (6,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (6,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (4,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_controller_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "q", "qdot", "tau", "noise", "cooperative_command", "relative_command", "gains"};
-  PyObject *values[8];
+  static const char *const names[] = {"state", "q", "qdot", "tau", "noise", "cooperative_command", "relative_command", "gains", "out"};
+  PyObject *values[9];
   double in0[76];
   double in1[14];
   double in2[14];
@@ -239,7 +342,7 @@ static PyObject *hc_py_n2_controller_tick(PyObject *self, PyObject *const *args,
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_controller_tick", names, 8, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_controller_tick", names, 8, 1, values)) return NULL;
   if (hc_read(values[0], 1, 76, 1, in0, "n2_controller_tick", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 14, 1, in1, "n2_controller_tick", "q", 0)) goto fail;
   if (hc_read(values[2], 1, 14, 1, in2, "n2_controller_tick", "qdot", 0)) goto fail;
@@ -248,6 +351,19 @@ static PyObject *hc_py_n2_controller_tick(PyObject *self, PyObject *const *args,
   if (hc_read(values[5], 1, 6, 1, in5, "n2_controller_tick", "cooperative_command", 0)) goto fail;
   if (hc_read(values[6], 1, 6, 1, in6, "n2_controller_tick", "relative_command", 0)) goto fail;
   if (hc_read(values[7], 1, 87, 1, in7, "n2_controller_tick", "gains", 0)) goto fail;
+  if (values[8] != NULL && values[8] != Py_None) {
+    static const hc_port ports[] = {{1, 76, 1}, {1, 14, 1}, {1, 12, 1}, {1, 12, 1}, {1, 6, 1}, {1, 6, 1}, {1, 6, 1}, {1, 6, 1}, {1, 3, 1}, {1, 1, 1}, {1, 6, 1}, {1, 6, 1}, {1, 4, 1}};
+    PyArrayObject *arrays[13];
+    if (hc_out(values[8], "n2_controller_tick", ports, 13, values, names, 8, arrays)) return NULL;
+    status = hc_team_loop_n2_controller_tick(in0, in1, in2, in3, in4, in5, in6, in7, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]));
+    if (status) {
+      hc_fail(status, "n2_controller_tick", names, values, 8, "a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step");
+      return NULL;
+    }
+    result = values[8];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(76);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(14);
@@ -324,11 +440,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n2_closed_loop_tick[] = "n2_closed_loop_tick(state, noise, cooperative_command, relative_command, gains, plant_parameters)\n--\n\nControl tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: [plant (layout team_plant.n2_state), tau (7N), controller (layout team_loop.n2_controller_state)], shape (187,) [SI].\n    noise: standard-normal joint-torque sensor draws, shape (14,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (6,) [m/s | rad/s].\n    gains: layout team_loop.n2_gains, shape (87,) [SI].\n    plant_parameters: layout team_plant.n2_parameters, shape (27,) [SI].\n\nReturns:\n    next_state: state after the period, shape (187,) [SI].\n    max_joint_speed: max |qdot| after the period, shape () [rad/s].\n    contact: [pad normal forces (N), pad slipping (N), table normal force] of the last step, slip latch of the period, shape (6,) [N | 1].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (12,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (12,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (6,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (3,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (1,) [N].\n    reference_relative_twist: J_sr v_ref, shape (6,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (6,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (4,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.";
+static const char hc_doc_n2_closed_loop_tick[] = "n2_closed_loop_tick(state, noise, cooperative_command, relative_command, gains, plant_parameters, *, out=None)\n--\n\nControl tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: [plant (layout team_plant.n2_state), tau (7N), controller (layout team_loop.n2_controller_state)], shape (187,) [SI].\n    noise: standard-normal joint-torque sensor draws, shape (14,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (6,) [m/s | rad/s].\n    gains: layout team_loop.n2_gains, shape (87,) [SI].\n    plant_parameters: layout team_plant.n2_parameters, shape (27,) [SI].\n\nReturns:\n    next_state: state after the period, shape (187,) [SI].\n    max_joint_speed: max |qdot| after the period, shape () [rad/s].\n    contact: [pad normal forces (N), pad slipping (N), table normal force] of the last step, slip latch of the period, shape (6,) [N | 1].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (12,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (12,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (6,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (3,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (1,) [N].\n    reference_relative_twist: J_sr v_ref, shape (6,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (6,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (4,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_closed_loop_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "noise", "cooperative_command", "relative_command", "gains", "plant_parameters"};
-  PyObject *values[6];
+  static const char *const names[] = {"state", "noise", "cooperative_command", "relative_command", "gains", "plant_parameters", "out"};
+  PyObject *values[7];
   double in0[187];
   double in1[14];
   double in2[6];
@@ -352,13 +468,26 @@ static PyObject *hc_py_n2_closed_loop_tick(PyObject *self, PyObject *const *args
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_closed_loop_tick", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_closed_loop_tick", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 187, 1, in0, "n2_closed_loop_tick", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 14, 1, in1, "n2_closed_loop_tick", "noise", 0)) goto fail;
   if (hc_read(values[2], 1, 6, 1, in2, "n2_closed_loop_tick", "cooperative_command", 0)) goto fail;
   if (hc_read(values[3], 1, 6, 1, in3, "n2_closed_loop_tick", "relative_command", 0)) goto fail;
   if (hc_read(values[4], 1, 87, 1, in4, "n2_closed_loop_tick", "gains", 0)) goto fail;
   if (hc_read(values[5], 1, 27, 1, in5, "n2_closed_loop_tick", "plant_parameters", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 187, 1}, {0, 1, 1}, {1, 6, 1}, {1, 12, 1}, {1, 12, 1}, {1, 6, 1}, {1, 6, 1}, {1, 6, 1}, {1, 6, 1}, {1, 3, 1}, {1, 1, 1}, {1, 6, 1}, {1, 6, 1}, {1, 4, 1}};
+    PyArrayObject *arrays[14];
+    if (hc_out(values[6], "n2_closed_loop_tick", ports, 14, values, names, 6, arrays)) return NULL;
+    status = hc_team_loop_n2_closed_loop_tick(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]), HC_OUT(arrays[13]));
+    if (status) {
+      hc_fail(status, "n2_closed_loop_tick", names, values, 6, "a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(187);
   if (out0 == NULL) goto fail;
   out2 = hc_vector(6);
@@ -472,7 +601,7 @@ static PyObject *hc_py_n2_closed_loop_tick_scan(PyObject *self, PyObject *const 
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_closed_loop_tick_scan", names, 7, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_closed_loop_tick_scan", names, 7, 0, values)) return NULL;
   if (hc_read_count(values[0], "n2_closed_loop_tick_scan", LONG_MAX / 14, &count)) return NULL;
   if (hc_read(values[1], 1, 187, 1, in0, "n2_closed_loop_tick_scan", "state", 0)) goto fail;
   steps1 = hc_read_sequence(values[2], count, 1, 14, "n2_closed_loop_tick_scan", "noise");
@@ -582,11 +711,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_controller_tick[] = "n3_controller_tick(state, q, qdot, tau, noise, cooperative_command, relative_command, gains)\n--\n\nThe fused 1 kHz control tick of 3 LWR 4+ arms.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick.\n\nArgs:\n    state: layout team_loop.n3_controller_state, shape (114,) [SI].\n    q: joint angles, arm-major, shape (21,) [rad].\n    qdot: joint rates, arm-major, shape (21,) [rad/s].\n    tau: torques held over the last period, shape (21,) [N m].\n    noise: standard-normal joint-torque sensor draws, shape (21,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (12,) [m/s | rad/s].\n    gains: layout team_loop.n3_gains, shape (116,) [SI].\n\nReturns:\n    next_state: controller state after the tick, shape (114,) [SI].\n    torques: servo torques held over the next period, shape (21,) [N m].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (18,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (18,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (12,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (12,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (6,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (2,) [N].\n    reference_relative_twist: J_sr v_ref, shape (12,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (12,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (6,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.";
+static const char hc_doc_n3_controller_tick[] = "n3_controller_tick(state, q, qdot, tau, noise, cooperative_command, relative_command, gains, *, out=None)\n--\n\nThe fused 1 kHz control tick of 3 LWR 4+ arms.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick.\n\nArgs:\n    state: layout team_loop.n3_controller_state, shape (114,) [SI].\n    q: joint angles, arm-major, shape (21,) [rad].\n    qdot: joint rates, arm-major, shape (21,) [rad/s].\n    tau: torques held over the last period, shape (21,) [N m].\n    noise: standard-normal joint-torque sensor draws, shape (21,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (12,) [m/s | rad/s].\n    gains: layout team_loop.n3_gains, shape (116,) [SI].\n\nReturns:\n    next_state: controller state after the tick, shape (114,) [SI].\n    torques: servo torques held over the next period, shape (21,) [N m].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (18,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (18,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (12,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (12,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (6,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (2,) [N].\n    reference_relative_twist: J_sr v_ref, shape (12,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (12,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (6,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_controller_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "q", "qdot", "tau", "noise", "cooperative_command", "relative_command", "gains"};
-  PyObject *values[8];
+  static const char *const names[] = {"state", "q", "qdot", "tau", "noise", "cooperative_command", "relative_command", "gains", "out"};
+  PyObject *values[9];
   double in0[114];
   double in1[21];
   double in2[21];
@@ -611,7 +740,7 @@ static PyObject *hc_py_n3_controller_tick(PyObject *self, PyObject *const *args,
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_controller_tick", names, 8, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_controller_tick", names, 8, 1, values)) return NULL;
   if (hc_read(values[0], 1, 114, 1, in0, "n3_controller_tick", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 21, 1, in1, "n3_controller_tick", "q", 0)) goto fail;
   if (hc_read(values[2], 1, 21, 1, in2, "n3_controller_tick", "qdot", 0)) goto fail;
@@ -620,6 +749,19 @@ static PyObject *hc_py_n3_controller_tick(PyObject *self, PyObject *const *args,
   if (hc_read(values[5], 1, 6, 1, in5, "n3_controller_tick", "cooperative_command", 0)) goto fail;
   if (hc_read(values[6], 1, 12, 1, in6, "n3_controller_tick", "relative_command", 0)) goto fail;
   if (hc_read(values[7], 1, 116, 1, in7, "n3_controller_tick", "gains", 0)) goto fail;
+  if (values[8] != NULL && values[8] != Py_None) {
+    static const hc_port ports[] = {{1, 114, 1}, {1, 21, 1}, {1, 18, 1}, {1, 18, 1}, {1, 6, 1}, {1, 12, 1}, {1, 6, 1}, {1, 12, 1}, {1, 6, 1}, {1, 2, 1}, {1, 12, 1}, {1, 12, 1}, {1, 6, 1}};
+    PyArrayObject *arrays[13];
+    if (hc_out(values[8], "n3_controller_tick", ports, 13, values, names, 8, arrays)) return NULL;
+    status = hc_team_loop_n3_controller_tick(in0, in1, in2, in3, in4, in5, in6, in7, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]));
+    if (status) {
+      hc_fail(status, "n3_controller_tick", names, values, 8, "a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step");
+      return NULL;
+    }
+    result = values[8];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(114);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(21);
@@ -696,11 +838,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_closed_loop_tick[] = "n3_closed_loop_tick(state, noise, cooperative_command, relative_command, gains, plant_parameters)\n--\n\nControl tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: [plant (layout team_plant.n3_state), tau (7N), controller (layout team_loop.n3_controller_state)], shape (258,) [SI].\n    noise: standard-normal joint-torque sensor draws, shape (21,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (12,) [m/s | rad/s].\n    gains: layout team_loop.n3_gains, shape (116,) [SI].\n    plant_parameters: layout team_plant.n3_parameters, shape (31,) [SI].\n\nReturns:\n    next_state: state after the period, shape (258,) [SI].\n    max_joint_speed: max |qdot| after the period, shape () [rad/s].\n    contact: [pad normal forces (N), pad slipping (N), table normal force] of the last step, slip latch of the period, shape (8,) [N | 1].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (18,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (18,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (12,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (12,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (6,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (2,) [N].\n    reference_relative_twist: J_sr v_ref, shape (12,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (12,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (6,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.";
+static const char hc_doc_n3_closed_loop_tick[] = "n3_closed_loop_tick(state, noise, cooperative_command, relative_command, gains, plant_parameters, *, out=None)\n--\n\nControl tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table.\n\nImplements paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: [plant (layout team_plant.n3_state), tau (7N), controller (layout team_loop.n3_controller_state)], shape (258,) [SI].\n    noise: standard-normal joint-torque sensor draws, shape (21,) [1].\n    cooperative_command: v_c^d, world, shape (6,) [m/s | rad/s].\n    relative_command: v_r^d, world, shape (12,) [m/s | rad/s].\n    gains: layout team_loop.n3_gains, shape (116,) [SI].\n    plant_parameters: layout team_plant.n3_parameters, shape (31,) [SI].\n\nReturns:\n    next_state: state after the period, shape (258,) [SI].\n    max_joint_speed: max |qdot| after the period, shape () [rad/s].\n    contact: [pad normal forces (N), pad slipping (N), table normal force] of the last step, slip latch of the period, shape (8,) [N | 1].\n    subtask_twist: measured [v_c; v_r] = P_s^-1 v (eq. 11), shape (18,) [m/s | rad/s].\n    flange_wrenches: estimated h_hat_i on each flange, world, shape (18,) [N | N m].\n    cooperative_wrench: h_c of P_s^T h_hat (eq. 14), world, shape (6,) [N | N m].\n    relative_wrench: h_r of P_s^T h_hat (eq. 14), world, shape (12,) [N | N m].\n    reference_cooperative: v_c,ref = v_c^d + edot_c (eq. 15), shape (6,) [m/s | rad/s].\n    reference_relative: v_r,ref = v_r^d + R_i edot_r, shape (12,) [m/s | rad/s].\n    flange_offsets: r_i,i+1 = p_i - p_i+1 at the start, world, shape (6,) [m].\n    grip_forces: f_r,i . r_i,i+1 / |r_i,i+1| per pair, shape (2,) [N].\n    reference_relative_twist: J_sr v_ref, shape (12,) [m/s | rad/s].\n    cooperative_reference_relative_twist: J_sr P_sc v_c,ref, shape (12,) [m/s | rad/s].\n    clipped: joint-limit flag per arm, then torque-limit flag per arm, shape (6,) [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_closed_loop_tick(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "noise", "cooperative_command", "relative_command", "gains", "plant_parameters"};
-  PyObject *values[6];
+  static const char *const names[] = {"state", "noise", "cooperative_command", "relative_command", "gains", "plant_parameters", "out"};
+  PyObject *values[7];
   double in0[258];
   double in1[21];
   double in2[6];
@@ -724,13 +866,26 @@ static PyObject *hc_py_n3_closed_loop_tick(PyObject *self, PyObject *const *args
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_closed_loop_tick", names, 6, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_closed_loop_tick", names, 6, 1, values)) return NULL;
   if (hc_read(values[0], 1, 258, 1, in0, "n3_closed_loop_tick", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 21, 1, in1, "n3_closed_loop_tick", "noise", 0)) goto fail;
   if (hc_read(values[2], 1, 6, 1, in2, "n3_closed_loop_tick", "cooperative_command", 0)) goto fail;
   if (hc_read(values[3], 1, 12, 1, in3, "n3_closed_loop_tick", "relative_command", 0)) goto fail;
   if (hc_read(values[4], 1, 116, 1, in4, "n3_closed_loop_tick", "gains", 0)) goto fail;
   if (hc_read(values[5], 1, 31, 1, in5, "n3_closed_loop_tick", "plant_parameters", 1)) goto fail;
+  if (values[6] != NULL && values[6] != Py_None) {
+    static const hc_port ports[] = {{1, 258, 1}, {0, 1, 1}, {1, 8, 1}, {1, 18, 1}, {1, 18, 1}, {1, 6, 1}, {1, 12, 1}, {1, 6, 1}, {1, 12, 1}, {1, 6, 1}, {1, 2, 1}, {1, 12, 1}, {1, 12, 1}, {1, 6, 1}};
+    PyArrayObject *arrays[14];
+    if (hc_out(values[6], "n3_closed_loop_tick", ports, 14, values, names, 6, arrays)) return NULL;
+    status = hc_team_loop_n3_closed_loop_tick(in0, in1, in2, in3, in4, in5, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]), HC_OUT(arrays[6]), HC_OUT(arrays[7]), HC_OUT(arrays[8]), HC_OUT(arrays[9]), HC_OUT(arrays[10]), HC_OUT(arrays[11]), HC_OUT(arrays[12]), HC_OUT(arrays[13]));
+    if (status) {
+      hc_fail(status, "n3_closed_loop_tick", names, values, 6, "a Cholesky pivot failed: an arm is at a kinematic singularity (J M^-1 J^T or J J^T + lambda^2 I not positive definite) or the state diverged; the numpy reference (TeamSimulationConfig(backend='numpy')) shows which step");
+      return NULL;
+    }
+    result = values[6];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(258);
   if (out0 == NULL) goto fail;
   out2 = hc_vector(8);
@@ -844,7 +999,7 @@ static PyObject *hc_py_n3_closed_loop_tick_scan(PyObject *self, PyObject *const 
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_closed_loop_tick_scan", names, 7, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_closed_loop_tick_scan", names, 7, 0, values)) return NULL;
   if (hc_read_count(values[0], "n3_closed_loop_tick_scan", LONG_MAX / 21, &count)) return NULL;
   if (hc_read(values[1], 1, 258, 1, in0, "n3_closed_loop_tick_scan", "state", 0)) goto fail;
   steps1 = hc_read_sequence(values[2], count, 1, 21, "n3_closed_loop_tick_scan", "noise");
@@ -977,8 +1132,9 @@ PyMODINIT_FUNC PyInit__team_loop(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -143,6 +145,107 @@ done:
 }
 
 
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
+}
+
+
 static PyObject *hc_vector(npy_intp rows) {
   return PyArray_SimpleNew(1, &rows, NPY_DOUBLE);
 }
@@ -185,11 +288,11 @@ static long hc_next_chunk(long chunk, double seconds) {
 /* Calls of at most this many steps keep the GIL (releasing it costs more than they take). */
 #define HC_SHORT_CALL 16
 
-static const char hc_doc_n2_step[] = "n2_step(state, joint_torques, step, parameters)\n--\n\nOne semi-implicit Euler step of 2 LWR 4+ arms, the box, its pads and the table.\n\nImplements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: layout team_plant.n2_state, shape (97,) [SI].\n    joint_torques: tau_1, ..., tau_N stacked, held over the step, shape (14,) [N m].\n    step: integration step dt, shape () [s].\n    parameters: layout team_plant.n2_parameters, shape (27,) [SI].\n\nReturns:\n    next_state: state after the step, shape (97,) [SI].\n    flange_wrenches: wrench of the box on each flange at the start of the step, world, shape (12,) [N | N m].\n    pad_normal_forces: total normal force of each pad, shape (2,) [N].\n    pad_slipping: 1 where a touching point of the pad slips, shape (2,) [1].\n    table_normal_force: total normal force of the table, shape () [N].\n    falling: 1 when the box falls in this step, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a non-finite state for finite inputs: M(q) is positive definite for every q, so the state diverged (a box size, mass or stiffness out of range, or a step too long for the contact stiffness: keep sqrt(k_n / m) dt well below 2).";
+static const char hc_doc_n2_step[] = "n2_step(state, joint_torques, step, parameters, *, out=None)\n--\n\nOne semi-implicit Euler step of 2 LWR 4+ arms, the box, its pads and the table.\n\nImplements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: layout team_plant.n2_state, shape (97,) [SI].\n    joint_torques: tau_1, ..., tau_N stacked, held over the step, shape (14,) [N m].\n    step: integration step dt, shape () [s].\n    parameters: layout team_plant.n2_parameters, shape (27,) [SI].\n\nReturns:\n    next_state: state after the step, shape (97,) [SI].\n    flange_wrenches: wrench of the box on each flange at the start of the step, world, shape (12,) [N | N m].\n    pad_normal_forces: total normal force of each pad, shape (2,) [N].\n    pad_slipping: 1 where a touching point of the pad slips, shape (2,) [1].\n    table_normal_force: total normal force of the table, shape () [N].\n    falling: 1 when the box falls in this step, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a non-finite state for finite inputs: M(q) is positive definite for every q, so the state diverged (a box size, mass or stiffness out of range, or a step too long for the contact stiffness: keep sqrt(k_n / m) dt well below 2).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n2_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "joint_torques", "step", "parameters"};
-  PyObject *values[4];
+  static const char *const names[] = {"state", "joint_torques", "step", "parameters", "out"};
+  PyObject *values[5];
   double in0[97];
   double in1[14];
   double in2[1];
@@ -203,11 +306,24 @@ static PyObject *hc_py_n2_step(PyObject *self, PyObject *const *args, Py_ssize_t
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_step", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_step", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 1, 97, 1, in0, "n2_step", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 14, 1, in1, "n2_step", "joint_torques", 0)) goto fail;
   if (hc_read(values[2], 0, 1, 1, in2, "n2_step", "step", 0)) goto fail;
   if (hc_read(values[3], 1, 27, 1, in3, "n2_step", "parameters", 1)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{1, 97, 1}, {1, 12, 1}, {1, 2, 1}, {1, 2, 1}, {0, 1, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[4], "n2_step", ports, 6, values, names, 4, arrays)) return NULL;
+    status = hc_team_plant_n2_step(in0, in1, in2, in3, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "n2_step", names, values, 4, "a non-finite state for finite inputs: M(q) is positive definite for every q, so the state diverged (a box size, mass or stiffness out of range, or a step too long for the contact stiffness: keep sqrt(k_n / m) dt well below 2)");
+      return NULL;
+    }
+    result = values[4];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(97);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(12);
@@ -273,7 +389,7 @@ static PyObject *hc_py_n2_step_repeat(PyObject *self, PyObject *const *args, Py_
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n2_step_repeat", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n2_step_repeat", names, 5, 0, values)) return NULL;
   if (hc_read_count(values[0], "n2_step_repeat", LONG_MAX, &count)) return NULL;
   if (hc_read(values[1], 1, 97, 1, in0, "n2_step_repeat", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 14, 1, in1, "n2_step_repeat", "joint_torques", 0)) goto fail;
@@ -339,11 +455,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_n3_step[] = "n3_step(state, joint_torques, step, parameters)\n--\n\nOne semi-implicit Euler step of 3 LWR 4+ arms, the box, its pads and the table.\n\nImplements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: layout team_plant.n3_state, shape (123,) [SI].\n    joint_torques: tau_1, ..., tau_N stacked, held over the step, shape (21,) [N m].\n    step: integration step dt, shape () [s].\n    parameters: layout team_plant.n3_parameters, shape (31,) [SI].\n\nReturns:\n    next_state: state after the step, shape (123,) [SI].\n    flange_wrenches: wrench of the box on each flange at the start of the step, world, shape (18,) [N | N m].\n    pad_normal_forces: total normal force of each pad, shape (3,) [N].\n    pad_slipping: 1 where a touching point of the pad slips, shape (3,) [1].\n    table_normal_force: total normal force of the table, shape () [N].\n    falling: 1 when the box falls in this step, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a non-finite state for finite inputs: M(q) is positive definite for every q, so the state diverged (a box size, mass or stiffness out of range, or a step too long for the contact stiffness: keep sqrt(k_n / m) dt well below 2).";
+static const char hc_doc_n3_step[] = "n3_step(state, joint_torques, step, parameters, *, out=None)\n--\n\nOne semi-implicit Euler step of 3 LWR 4+ arms, the box, its pads and the table.\n\nImplements paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step.\n\nArgs:\n    state: layout team_plant.n3_state, shape (123,) [SI].\n    joint_torques: tau_1, ..., tau_N stacked, held over the step, shape (21,) [N m].\n    step: integration step dt, shape () [s].\n    parameters: layout team_plant.n3_parameters, shape (31,) [SI].\n\nReturns:\n    next_state: state after the step, shape (123,) [SI].\n    flange_wrenches: wrench of the box on each flange at the start of the step, world, shape (18,) [N | N m].\n    pad_normal_forces: total normal force of each pad, shape (3,) [N].\n    pad_slipping: 1 where a touching point of the pad slips, shape (3,) [1].\n    table_normal_force: total normal force of the table, shape () [N].\n    falling: 1 when the box falls in this step, shape () [1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a non-finite state for finite inputs: M(q) is positive definite for every q, so the state diverged (a box size, mass or stiffness out of range, or a step too long for the contact stiffness: keep sqrt(k_n / m) dt well below 2).\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_n3_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"state", "joint_torques", "step", "parameters"};
-  PyObject *values[4];
+  static const char *const names[] = {"state", "joint_torques", "step", "parameters", "out"};
+  PyObject *values[5];
   double in0[123];
   double in1[21];
   double in2[1];
@@ -357,11 +473,24 @@ static PyObject *hc_py_n3_step(PyObject *self, PyObject *const *args, Py_ssize_t
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_step", names, 4, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_step", names, 4, 1, values)) return NULL;
   if (hc_read(values[0], 1, 123, 1, in0, "n3_step", "state", 0)) goto fail;
   if (hc_read(values[1], 1, 21, 1, in1, "n3_step", "joint_torques", 0)) goto fail;
   if (hc_read(values[2], 0, 1, 1, in2, "n3_step", "step", 0)) goto fail;
   if (hc_read(values[3], 1, 31, 1, in3, "n3_step", "parameters", 1)) goto fail;
+  if (values[4] != NULL && values[4] != Py_None) {
+    static const hc_port ports[] = {{1, 123, 1}, {1, 18, 1}, {1, 3, 1}, {1, 3, 1}, {0, 1, 1}, {0, 1, 1}};
+    PyArrayObject *arrays[6];
+    if (hc_out(values[4], "n3_step", ports, 6, values, names, 4, arrays)) return NULL;
+    status = hc_team_plant_n3_step(in0, in1, in2, in3, HC_OUT(arrays[0]), HC_OUT(arrays[1]), HC_OUT(arrays[2]), HC_OUT(arrays[3]), HC_OUT(arrays[4]), HC_OUT(arrays[5]));
+    if (status) {
+      hc_fail(status, "n3_step", names, values, 4, "a non-finite state for finite inputs: M(q) is positive definite for every q, so the state diverged (a box size, mass or stiffness out of range, or a step too long for the contact stiffness: keep sqrt(k_n / m) dt well below 2)");
+      return NULL;
+    }
+    result = values[4];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(123);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(18);
@@ -427,7 +556,7 @@ static PyObject *hc_py_n3_step_repeat(PyObject *self, PyObject *const *args, Py_
   double start;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "n3_step_repeat", names, 5, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "n3_step_repeat", names, 5, 0, values)) return NULL;
   if (hc_read_count(values[0], "n3_step_repeat", LONG_MAX, &count)) return NULL;
   if (hc_read(values[1], 1, 123, 1, in0, "n3_step_repeat", "state", 0)) goto fail;
   if (hc_read(values[2], 1, 21, 1, in1, "n3_step_repeat", "joint_torques", 0)) goto fail;
@@ -514,8 +643,9 @@ PyMODINIT_FUNC PyInit__team_plant(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

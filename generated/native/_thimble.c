@@ -20,6 +20,7 @@ static PyObject *hc_coerce;   /* coerce(value, shape, function, argument, parame
 static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, argument) */
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
+static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -82,21 +83,22 @@ static int hc_read(PyObject *value, int ndim, npy_intp rows, npy_intp cols, doub
   return 0;
 }
 
-/* Map positional and keyword arguments to call order; -1 with a TypeError. */
+/* Map positional and keyword arguments to call order; -1 with a TypeError. The `count`
+ * arguments are required; the `optional` ones after them are keyword-only (NULL if absent). */
 static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames,
                         const char *function, const char *const *names, Py_ssize_t count,
-                        PyObject **values) {
+                        Py_ssize_t optional, PyObject **values) {
   Py_ssize_t i, k, keywords = kwnames == NULL ? 0 : PyTuple_GET_SIZE(kwnames);
   if (nargs > count) {
     PyErr_Format(PyExc_TypeError, "%s() takes %zd arguments, got %zd", function, count, nargs);
     return -1;
   }
-  for (i = 0; i < count; ++i) values[i] = i < nargs ? args[i] : NULL;
+  for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count; ++i)
+    for (i = 0; i < count + optional; ++i)
       if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
-    if (i == count) {
+    if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
       return -1;
@@ -143,6 +145,107 @@ done:
 }
 
 
+/* The shape of one output as the call without out= returns it (a matrix in Fortran order). */
+typedef struct {
+  int ndim;
+  npy_intp rows, cols;
+} hc_port;
+
+/* Lowest and one-past-highest byte an array can touch. */
+static void hc_extent(PyArrayObject *array, const char **low, const char **high) {
+  const char *first = PyArray_BYTES(array), *last = first;
+  int d;
+  for (d = 0; d < PyArray_NDIM(array); ++d) {
+    npy_intp n = PyArray_DIM(array, d), stride = PyArray_STRIDE(array, d);
+    if (n == 0) {
+      *low = *high = first;
+      return;
+    }
+    if (stride < 0) first += stride * (n - 1); else last += stride * (n - 1);
+  }
+  *low = first;
+  *high = last + PyArray_ITEMSIZE(array);
+}
+
+static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
+  const char *a_low, *a_high, *b_low, *b_high;
+  hc_extent(a, &a_low, &a_high);
+  hc_extent(b, &b_low, &b_high);
+  return a_low < b_high && b_low < a_high;
+}
+
+/* Raise OutputArrayError (through _support.out_error); always -1. */
+static int hc_out_fail(const char *function, const char *problem, Py_ssize_t index,
+                       PyObject *value, const hc_port *ports, Py_ssize_t count,
+                       const char *detail) {
+  PyObject *shapes = PyTuple_New(count), *result;
+  Py_ssize_t i;
+  if (shapes == NULL) return -1;
+  for (i = 0; i < count; ++i) {
+    PyObject *shape = hc_shape(ports[i].ndim, ports[i].rows, ports[i].cols);
+    if (shape == NULL) {
+      Py_DECREF(shapes);
+      return -1;
+    }
+    PyTuple_SET_ITEM(shapes, i, shape);
+  }
+  result = PyObject_CallFunction(hc_out_error, "ssnOOs", function, problem, index, value, shapes,
+                                 detail);
+  Py_DECREF(shapes);
+  if (result != NULL) {
+    Py_DECREF(result);
+    PyErr_Format(PyExc_RuntimeError, "%s: out_error raised nothing", function);
+  }
+  return -1;
+}
+
+/* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
+ * output (or the array itself for one output) of the shape and layout the call returns, none
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
+                  PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
+                  PyArrayObject **arrays) {
+  Py_ssize_t i, j;
+  char detail[32];
+  if (count == 1 && PyArray_Check(out)) {
+    arrays[0] = (PyArrayObject *)out;
+  } else if (PyTuple_Check(out) && PyTuple_GET_SIZE(out) == count) {
+    for (i = 0; i < count; ++i) {
+      PyObject *item = PyTuple_GET_ITEM(out, i);
+      if (!PyArray_Check(item)) return hc_out_fail(function, "array", i, item, ports, count, "");
+      arrays[i] = (PyArrayObject *)item;
+    }
+  } else {
+    return hc_out_fail(function, "count", -1, out, ports, count, "");
+  }
+  for (i = 0; i < count; ++i) {
+    PyArrayObject *array = arrays[i];
+    const hc_port *port = ports + i;
+    const char *problem = NULL;
+    if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array)) problem = "dtype";
+    else if (PyArray_NDIM(array) != port->ndim
+             || (port->ndim >= 1 && PyArray_DIM(array, 0) != port->rows)
+             || (port->ndim == 2 && PyArray_DIM(array, 1) != port->cols)) problem = "shape";
+    else if (!PyArray_ISALIGNED(array) || !(port->ndim == 2 ? PyArray_IS_F_CONTIGUOUS(array)
+                                                           : PyArray_IS_C_CONTIGUOUS(array)))
+      problem = "layout";
+    else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
+    if (problem != NULL)
+      return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
+    for (j = 0; j < inputs_count; ++j)
+      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
+        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    for (j = 0; j < i; ++j) {
+      if (hc_overlap(array, arrays[j])) {
+        snprintf(detail, sizeof detail, "out[%zd]", j);
+        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+      }
+    }
+  }
+  return 0;
+}
+
+
 static PyObject *hc_vector(npy_intp rows) {
   return PyArray_SimpleNew(1, &rows, NPY_DOUBLE);
 }
@@ -157,20 +260,33 @@ static PyObject *hc_matrix(npy_intp rows, npy_intp cols) {
 }
 
 
-static const char hc_doc_cable_lengths[] = "cable_lengths(pose, p)\n--\n\nCable lengths of a platform pose.\n\nImplements docs/models.md#operator: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.";
+static const char hc_doc_cable_lengths[] = "cable_lengths(pose, p, *, out=None)\n--\n\nCable lengths of a platform pose.\n\nImplements docs/models.md#operator: l_i = |b_i - (R_y(pitch) R_x(roll) q_i + [0, 0, h0 - displacement])|.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_cable_lengths(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"pose", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"pose", "p", "out"};
+  PyObject *values[3];
   double in0[3];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "cable_lengths", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "cable_lengths", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "cable_lengths", "pose", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "cable_lengths", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{1, 3, 1}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "cable_lengths", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_thimble_cable_lengths(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "cable_lengths", names, values, 2, "a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(3);
   if (out0 == NULL) goto fail;
   status = hc_thimble_cable_lengths(in0, in1, HC_OUT(out0));
@@ -185,20 +301,33 @@ fail:
   return result;
 }
 
-static const char hc_doc_cable_jacobian[] = "cable_jacobian(pose, p)\n--\n\nJacobian dl/dpose of the cable lengths.\n\nImplements docs/models.md#operator, derivative of cable_lengths.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    cable_jacobian: dl_i/d(roll, pitch, displacement), shape (3, 3) [m/rad | m/rad | 1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.";
+static const char hc_doc_cable_jacobian[] = "cable_jacobian(pose, p, *, out=None)\n--\n\nJacobian dl/dpose of the cable lengths.\n\nImplements docs/models.md#operator, derivative of cable_lengths.\n\nArgs:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    cable_jacobian: dl_i/d(roll, pitch, displacement), shape (3, 3) [m/rad | m/rad | 1].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_cable_jacobian(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"pose", "p"};
-  PyObject *values[2];
+  static const char *const names[] = {"pose", "p", "out"};
+  PyObject *values[3];
   double in0[3];
   double in1[3];
   PyObject *out0 = NULL;
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "cable_jacobian", names, 2, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "cable_jacobian", names, 2, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "cable_jacobian", "pose", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "cable_jacobian", "p", 1)) goto fail;
+  if (values[2] != NULL && values[2] != Py_None) {
+    static const hc_port ports[] = {{2, 3, 3}};
+    PyArrayObject *arrays[1];
+    if (hc_out(values[2], "cable_jacobian", ports, 1, values, names, 2, arrays)) return NULL;
+    status = hc_thimble_cable_jacobian(in0, in1, HC_OUT(arrays[0]));
+    if (status) {
+      hc_fail(status, "cable_jacobian", names, values, 2, "a cable has zero length (platform attachment on its base exit); keep the displacement in [0, 8] mm and the lengths in p positive");
+      return NULL;
+    }
+    result = (PyObject *)arrays[0];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_matrix(3, 3);
   if (out0 == NULL) goto fail;
   status = hc_thimble_cable_jacobian(in0, in1, HC_OUT(out0));
@@ -213,11 +342,11 @@ fail:
   return result;
 }
 
-static const char hc_doc_inverse_kinematics[] = "inverse_kinematics(lengths, initial_pose, p)\n--\n\nPlatform pose of given cable lengths (8 Newton steps).\n\nImplements docs/models.md#operator: 8 unrolled steps x <- x - J(x)^-1 (l(x) - l*).\n\nArgs:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n    initial_pose: Newton's start: the previous pose, or zeros (rest), shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    residual: l(pose) - lengths after the last step, shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: Newton met a singular cable Jacobian or diverged; the lengths must come from a pose within 30 deg tilt and the displacement range; start from the previous pose (or rest, zeros) and check the residual output.";
+static const char hc_doc_inverse_kinematics[] = "inverse_kinematics(lengths, initial_pose, p, *, out=None)\n--\n\nPlatform pose of given cable lengths (8 Newton steps).\n\nImplements docs/models.md#operator: 8 unrolled steps x <- x - J(x)^-1 (l(x) - l*).\n\nArgs:\n    lengths: cable lengths l_1, l_2, l_3 (cables at 90, 210, 330 deg), shape (3,) [m].\n    initial_pose: Newton's start: the previous pose, or zeros (rest), shape (3,) [rad | rad | m].\n    p: geometry (r_base, r_platform, h0), order of PARAMETER_NAMES, shape (3,) [m].\n\nReturns:\n    pose: platform pose (roll, pitch, displacement along the pad normal z), base frame, shape (3,) [rad | rad | m].\n    residual: l(pose) - lengths after the last step, shape (3,) [m].\n\nRaises:\n    InputShapeError, ParameterError: an argument of the wrong shape.\n    NonFiniteInputError: an argument holding NaN or inf.\n    DomainError: Newton met a singular cable Jacobian or diverged; the lengths must come from a pose within 30 deg tilt and the displacement range; start from the previous pose (or rest, zeros) and check the residual output.\n\nout: optional, keyword only: a tuple of one preallocated array per output (0-d for a scalar, Fortran order for a matrix; or the array itself for one output), filled and returned instead of new arrays.";
 
 static PyObject *hc_py_inverse_kinematics(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  static const char *const names[] = {"lengths", "initial_pose", "p"};
-  PyObject *values[3];
+  static const char *const names[] = {"lengths", "initial_pose", "p", "out"};
+  PyObject *values[4];
   double in0[3];
   double in1[3];
   double in2[3];
@@ -226,10 +355,23 @@ static PyObject *hc_py_inverse_kinematics(PyObject *self, PyObject *const *args,
   int status = 0;
   PyObject *result = NULL;
   (void)self;
-  if (hc_arguments(args, nargs, kwnames, "inverse_kinematics", names, 3, values)) return NULL;
+  if (hc_arguments(args, nargs, kwnames, "inverse_kinematics", names, 3, 1, values)) return NULL;
   if (hc_read(values[0], 1, 3, 1, in0, "inverse_kinematics", "lengths", 0)) goto fail;
   if (hc_read(values[1], 1, 3, 1, in1, "inverse_kinematics", "initial_pose", 0)) goto fail;
   if (hc_read(values[2], 1, 3, 1, in2, "inverse_kinematics", "p", 1)) goto fail;
+  if (values[3] != NULL && values[3] != Py_None) {
+    static const hc_port ports[] = {{1, 3, 1}, {1, 3, 1}};
+    PyArrayObject *arrays[2];
+    if (hc_out(values[3], "inverse_kinematics", ports, 2, values, names, 3, arrays)) return NULL;
+    status = hc_thimble_inverse_kinematics(in0, in1, in2, HC_OUT(arrays[0]), HC_OUT(arrays[1]));
+    if (status) {
+      hc_fail(status, "inverse_kinematics", names, values, 3, "Newton met a singular cable Jacobian or diverged; the lengths must come from a pose within 30 deg tilt and the displacement range; start from the previous pose (or rest, zeros) and check the residual output");
+      return NULL;
+    }
+    result = values[3];
+    Py_INCREF(result);
+    return result;
+  }
   out0 = hc_vector(3);
   if (out0 == NULL) goto fail;
   out1 = hc_vector(3);
@@ -271,8 +413,9 @@ PyMODINIT_FUNC PyInit__thimble(void) {
   hc_sequence = PyObject_GetAttrString(support, "read_sequence");
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
+  hc_out_error = PyObject_GetAttrString(support, "out_error");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

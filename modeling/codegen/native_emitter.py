@@ -7,7 +7,9 @@ For a system ``<s>`` this writes
   from float64 ndarrays (numpy C API; anything else goes once through the same validation as the
   generated Python), copied into buffers on the C stack and passed to the call API
   ``hc_<s>_<quantity>`` of ``generated/c/<s>_api.c``; outputs are written in place into new
-  column-major ndarrays. No static buffers: the functions are re-entrant and thread-safe.
+  column-major ndarrays, or, with the keyword ``out=`` (plain functions only), into the
+  caller's preallocated arrays, checked once per call (:data:`templates.OUT`). No static
+  buffers: the functions are re-entrant and thread-safe.
   ``*_repeat`` and ``*_scan`` run in chunks of about 10 ms with the GIL released and check
   for Ctrl-C between chunks.
 * ``generated/native/<s>.py``: imports the extension through the loader (which checks the
@@ -80,6 +82,8 @@ class _Function:
         self.counted = variant in ("_repeat", "_scan")
         self.names = (["count"] if self.counted else []) + [port.name for port in exported.inputs]
         self.offset = 1 if self.counted else 0
+        # out= on the plain functions only (the _repeat and _scan calls are long anyway).
+        self.optional = [] if variant else ["out"]
 
     def is_sequence(self, port: Port) -> bool:
         return self.variant == "_scan" and port.name in self.exported.scan_inputs
@@ -95,13 +99,18 @@ class _Function:
             text = _plain_doc(scan_docstring(self.exported))
         else:
             text = _plain_doc(docstring(self.exported))
+        shown = self.names + (["*", "out=None"] if self.optional else [])
+        if self.optional:
+            text += ("\n\nout: optional, keyword only: a tuple of one preallocated array per "
+                     "output (0-d for a scalar, Fortran order for a matrix; or the array itself "
+                     "for one output), filled and returned instead of new arrays.")
         return (f"static const char hc_doc_{self.name}[] = "
-                f"{_c_string(_text_signature(self.name, self.names) + text)};")
+                f"{_c_string(_text_signature(self.name, shown) + text)};")
 
     def _declarations(self) -> list[str]:
-        names = ", ".join(f'"{name}"' for name in self.names)
+        names = ", ".join(f'"{name}"' for name in self.names + self.optional)
         lines = [f"  static const char *const names[] = {{{names}}};",
-                 f"  PyObject *values[{len(self.names)}];"]
+                 f"  PyObject *values[{len(self.names) + len(self.optional)}];"]
         for index, port in enumerate(self.exported.inputs):
             if self.is_sequence(port):
                 lines.append(f"  PyObject *steps{index} = NULL;")
@@ -165,11 +174,14 @@ class _Function:
             lines.append(f"  if (out{index} == NULL) goto fail;")
         return lines
 
-    def _call(self, count: str) -> str:
+    def _call(self, count: str, into: bool = False) -> str:
         arguments = [self._input_pointer(index, port)
                      for index, port in enumerate(self.exported.inputs)]
-        arguments += [self._output_pointer(index, port)
-                      for index, port in enumerate(self.exported.outputs)]
+        if into:
+            arguments += [f"HC_OUT(arrays[{index}])" for index in range(len(self.exported.outputs))]
+        else:
+            arguments += [self._output_pointer(index, port)
+                          for index, port in enumerate(self.exported.outputs)]
         prefix = [count] if self.counted else []
         return f"hc_{self.exported.name}{self.variant}({', '.join(prefix + arguments)})"
 
@@ -219,6 +231,30 @@ class _Function:
                 lines += [f"  PyTuple_SET_ITEM(result, {position}, {item});", f"  {item} = NULL;"]
         return lines
 
+    def _into(self) -> list[str]:
+        """The out= path: check the caller's arrays, call the kernel into them, return them."""
+        outputs = self.exported.outputs
+        count, inputs = len(outputs), len(self.exported.inputs)
+        ports = ", ".join("{%d, %d, %d}" % _dims(port) for port in outputs)
+        hint = _c_string(self.exported.domain_hint)
+        given = "values[{}]".format(inputs)
+        return [
+            f"  if ({given} != NULL && {given} != Py_None) {{",
+            f"    static const hc_port ports[] = {{{ports}}};",
+            f"    PyArrayObject *arrays[{count}];",
+            f'    if (hc_out({given}, "{self.name}", ports, {count}, values, names, {inputs}, '
+            "arrays)) return NULL;",
+            f"    status = {self._call('', into=True)};",
+            "    if (status) {",
+            f'      hc_fail(status, "{self.name}", names, values, {inputs}, {hint});',
+            "      return NULL;",
+            "    }",
+            f"    result = {'(PyObject *)arrays[0]' if count == 1 else given};",
+            "    Py_INCREF(result);",
+            "    return result;",
+            "  }",
+        ]
+
     def _cleanup(self) -> list[str]:
         owned = [f"steps{index}" for index, port in enumerate(self.exported.inputs)
                  if self.is_sequence(port)]
@@ -236,8 +272,9 @@ class _Function:
             "  PyObject *result = NULL;",
             "  (void)self;",
             f'  if (hc_arguments(args, nargs, kwnames, "{self.name}", names, {len(self.names)}, '
-            "values)) return NULL;",
+            f"{len(self.optional)}, values)) return NULL;",
             *self._reads(),
+            *(self._into() if self.optional else []),
             *self._allocations(),
         ]
         if self.counted:
@@ -283,7 +320,7 @@ def emit_extension_source(system: SystemExport, package: str = "haptic_codegen.g
     functions = _functions(system)
     variants = {function.variant for function in functions}
     ports = [port for exported in system.functions for port in exported.outputs]
-    parts = [templates.PRELUDE.format(system=system.name)]
+    parts = [templates.PRELUDE.format(system=system.name), templates.OUT]
     # Only the helpers this system uses: -Wall -Werror refuses an unused static function.
     if any(len(port.shape) == 1 for port in ports):
         parts.append(templates.VECTOR)

@@ -18,6 +18,7 @@ from haptic_codegen.generated.exceptions import (
     InputTypeError,
     NativeLibraryError,
     NonFiniteInputError,
+    OutputArrayError,
     ParameterError,
     StaleBuildError,
 )
@@ -33,6 +34,7 @@ __all__ = [
     "InputTypeError",
     "NativeLibraryError",
     "NonFiniteInputError",
+    "OutputArrayError",
     "ParameterError",
     "StaleBuildError",
     "StudyDesignError",

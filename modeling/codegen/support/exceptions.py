@@ -29,6 +29,7 @@ __all__ = [
     "InputTypeError",
     "NativeLibraryError",
     "NonFiniteInputError",
+    "OutputArrayError",
     "ParameterError",
     "StaleBuildError",
 ]
@@ -106,6 +107,25 @@ class InputTypeError(InputShapeError, TypeError):
             f"numbers, strings and None are refused: convert explicitly, e.g. "
             f"np.asarray(x, dtype=float), if that is what you mean)"
         )
+
+
+class OutputArrayError(InputShapeError):
+    """An ``out=`` of a native call is not arrays the call can write its results into.
+
+    Attributes:
+        argument: ``"out"`` or ``"out[i]"``, the offending entry.
+        shape: The shape that was received (``()`` if the entry is not an array).
+        expected: The shape of each output, in order.
+        problem: What is wrong: ``count``, ``array``, ``dtype``, ``shape``, ``layout``,
+            ``readonly``, ``alias`` (shares memory with an input) or ``overlap`` (with another
+            output).
+    """
+
+    def __init__(self, function: str, argument: str, shape: _Shape, expected: _Shape,
+                 problem: str, message: str) -> None:
+        self.argument, self.shape, self.expected = argument, shape, expected
+        self.problem = problem
+        HapticCodegenError.__init__(self, f"{function}: {argument} {message}")
 
 
 class ParameterError(InputShapeError):
