@@ -235,9 +235,9 @@ class _Function:
         """The out= path: check the caller's arrays, call the kernel into them, return them."""
         outputs = self.exported.outputs
         count, inputs = len(outputs), len(self.exported.inputs)
-        ports = ", ".join("{%d, %d, %d}" % _dims(port) for port in outputs)
+        ports = ", ".join("{" + ", ".join(map(str, _dims(port))) + "}" for port in outputs)
         hint = _c_string(self.exported.domain_hint)
-        given = "values[{}]".format(inputs)
+        given = f"values[{inputs}]"
         return [
             f"  if ({given} != NULL && {given} != Py_None) {{",
             f"    static const hc_port ports[] = {{{ports}}};",
