@@ -10,6 +10,7 @@ from typing import SupportsFloat
 from bench import (
     allocator_calls,
     arm_calls,
+    call_overhead,
     campaign_throughput,
     estimator_tick,
     feedback_calls,
@@ -40,6 +41,8 @@ def main() -> None:
         shown = f"{ns / 1000:.2f} us" if ns >= 1000 else f"{ns:.0f} ns"
         print(f"| {row['function']} | {row['form']} | {shown} | "
               f"{_number(row['speedup_vs_casadi']):.1f}x |")
+    print()
+    results["call_overhead"] = call_overhead.main()
     results["arm_calls"] = rows = arm_calls.measure()
     print("\n| operation | implementation | time per call |")
     print("|---|---|---:|")

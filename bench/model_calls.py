@@ -18,7 +18,7 @@ from haptic_codegen.generated.native import pantograph as native
 from haptic_codegen.modeling.codegen.driver import REPOSITORY
 from haptic_codegen.modeling.registry import casadi_functions
 
-__all__ = ["c_loop_ns", "measure"]
+__all__ = ["c_loop_ns", "measure", "preallocated"]
 
 
 def c_loop_ns() -> dict[str, float]:
@@ -28,6 +28,12 @@ def c_loop_ns() -> dict[str, float]:
     output = subprocess.run([str(binary)], capture_output=True, text=True, check=True).stdout
     pairs = (line.split() for line in output.splitlines() if not line.startswith("checksum"))
     return {name: float(value) for name, value in pairs}
+
+
+def preallocated(result: object) -> tuple[np.ndarray, ...]:
+    """The out= of a native call: one array per output, shaped and ordered like the result."""
+    values = result if isinstance(result, tuple) else (result,)
+    return tuple(np.empty(np.shape(value), order="F") for value in values)
 
 
 def measure() -> list[dict[str, object]]:
@@ -49,6 +55,9 @@ def measure() -> list[dict[str, object]]:
             "CasADi Function (numpy args)": per_call_ns(in_casadi, arguments, 5000),
             "generated Python": per_call_ns(in_python, arguments, 5000),
             "native (CPython extension)": per_call_ns(in_native, arguments, 100000),
+            "native with out= (preallocated)": per_call_ns(
+                in_native, arguments, 100000,
+                keywords={"out": preallocated(in_native(*arguments))}),
             "generated C in a C loop": loop[quantity],
         }
         reference = times["CasADi Function (numpy args)"]

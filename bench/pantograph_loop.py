@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 import haptic_codegen.generated.pantograph as generated_python
-from bench.model_calls import c_loop_ns
+from bench.model_calls import c_loop_ns, preallocated
 from bench.timing import per_call_ns
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.pantograph.controller import (
@@ -38,6 +38,10 @@ def measure() -> dict[str, list[dict[str, object]]]:
          "us_per_tick": c_loop_ns()["control_tick"] / 1000},
         {"form": "fused tick, native from Python", "us_per_tick": per_call_ns(
             pantograph.control_tick, (theta, state, force, gains, p), 20000) / 1000},
+        {"form": "fused tick, native from Python with out=", "us_per_tick": per_call_ns(
+            pantograph.control_tick, (theta, state, force, gains, p), 20000, keywords={
+                "out": preallocated(pantograph.control_tick(theta, state, force, gains, p))})
+         / 1000},
         {"form": "fused tick, generated Python", "us_per_tick": per_call_ns(
             generated_python.control_tick, (theta, state, force, gains, p), 500) / 1000},
         {"form": "step-by-step path (4 generated calls + numpy)", "us_per_tick": per_call_ns(
