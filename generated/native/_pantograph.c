@@ -21,6 +21,7 @@ static PyObject *hc_sequence; /* read_sequence(value, count, shape, function, ar
 static PyObject *hc_count;    /* check_count(value, function, maximum) -> int */
 static PyObject *hc_status;   /* raise_for_status(status, function, names, values, hint) */
 static PyObject *hc_out_error; /* out_error(function, problem, index, value, shapes, detail) */
+static PyObject *hc_out_name;  /* the interned "out", the one optional keyword */
 
 #define HC_OUT(array) ((double *)PyArray_DATA((PyArrayObject *)(array)))
 
@@ -96,8 +97,10 @@ static int hc_arguments(PyObject *const *args, Py_ssize_t nargs, PyObject *kwnam
   for (i = 0; i < count + optional; ++i) values[i] = i < nargs ? args[i] : NULL;
   for (k = 0; k < keywords; ++k) {
     PyObject *name = PyTuple_GET_ITEM(kwnames, k);
-    for (i = 0; i < count + optional; ++i)
-      if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
+    if (optional && name == hc_out_name) i = count; /* keyword names are interned */
+    else
+      for (i = 0; i < count + optional; ++i)
+        if (PyUnicode_CompareWithASCIIString(name, names[i]) == 0) break;
     if (i == count + optional) {
       PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", function,
                    name);
@@ -167,11 +170,9 @@ static void hc_extent(PyArrayObject *array, const char **low, const char **high)
   *high = last + PyArray_ITEMSIZE(array);
 }
 
-static int hc_overlap(PyArrayObject *a, PyArrayObject *b) {
-  const char *a_low, *a_high, *b_low, *b_high;
-  hc_extent(a, &a_low, &a_high);
-  hc_extent(b, &b_low, &b_high);
-  return a_low < b_high && b_low < a_high;
+/* Bytes of a checked (contiguous float64) output array. */
+static npy_intp hc_port_bytes(const hc_port *port) {
+  return (npy_intp)sizeof(double) * (port->ndim == 0 ? 1 : port->rows * port->cols);
 }
 
 /* Raise OutputArrayError (through _support.out_error); always -1. */
@@ -206,6 +207,7 @@ static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_
                   PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
                   PyArrayObject **arrays) {
   Py_ssize_t i, j;
+  const char *low, *high;
   char detail[32];
   if (count == 1 && PyArray_Check(out)) {
     arrays[0] = (PyArrayObject *)out;
@@ -232,14 +234,25 @@ static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_
     else if (!PyArray_ISWRITEABLE(array)) problem = "readonly";
     if (problem != NULL)
       return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
-    for (j = 0; j < inputs_count; ++j)
-      if (PyArray_Check(inputs[j]) && hc_overlap(array, (PyArrayObject *)inputs[j]))
-        return hc_out_fail(function, "alias", i, (PyObject *)array, ports, count, names[j]);
+    low = PyArray_BYTES(array);
+    high = low + hc_port_bytes(port);
     for (j = 0; j < i; ++j) {
-      if (hc_overlap(array, arrays[j])) {
+      const char *other = PyArray_BYTES(arrays[j]);
+      if (low < other + hc_port_bytes(ports + j) && other < high) {
         snprintf(detail, sizeof detail, "out[%zd]", j);
         return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
       }
+    }
+  }
+  /* Each input's extent once, against every output's (contiguous, checked above). */
+  for (j = 0; j < inputs_count; ++j) {
+    if (!PyArray_Check(inputs[j])) continue;
+    hc_extent((PyArrayObject *)inputs[j], &low, &high);
+    for (i = 0; i < count; ++i) {
+      const char *data = PyArray_BYTES(arrays[i]);
+      if (data < high && low < data + hc_port_bytes(ports + i))
+        return hc_out_fail(function, "alias", i, (PyObject *)arrays[i], ports, count,
+                           names[j]);
     }
   }
   return 0;
@@ -3068,8 +3081,10 @@ PyMODINIT_FUNC PyInit__pantograph(void) {
   hc_count = PyObject_GetAttrString(support, "check_count");
   hc_status = PyObject_GetAttrString(support, "raise_for_status");
   hc_out_error = PyObject_GetAttrString(support, "out_error");
+  hc_out_name = PyUnicode_InternFromString("out");
   Py_DECREF(support);
-  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error) return NULL;
+  if (!hc_coerce || !hc_sequence || !hc_count || !hc_status || !hc_out_error || !hc_out_name)
+    return NULL;
   module = PyModule_Create(&hc_module);
   if (module == NULL) return NULL;
   if (PyModule_AddStringConstant(module, "SYSTEM", HC_SYSTEM) < 0

@@ -194,7 +194,8 @@ def out_error(function: str, problem: str, index: int, value: object,
                  else f"is a {type(value).__name__}")
         every = ", ".join(f"np.empty({s}{', order=' + repr('F') if len(s) == 2 else ''})"
                           for s in shapes)
-        message = (f"{found}, expected a tuple of {len(shapes)} float64 arrays, one per output "
+        arrays = "one float64 array" if len(shapes) == 1 else f"{len(shapes)} float64 arrays"
+        message = (f"{found}, expected a tuple of {arrays}, one per output "
                    f"of shapes {', '.join(str(s) for s in shapes)}; pass out=({every},)")
         raise OutputArrayError(function, "out", shape, shapes, problem, message)
     messages = {
