@@ -33,7 +33,7 @@ import subprocess
 import sys
 import tempfile
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +59,7 @@ def _dispatched_cpu_features() -> str:
     return " ".join(name for name in umath.__cpu_dispatch__ if found.get(name, False))
 
 
+_BASELINE_SIMD = _dispatched_cpu_features()
 #: The environments every reference is re-run in, one fresh process each: OpenBLAS's
 #: kernels for four CPU families (read once, when OpenBLAS loads), and numpy's SIMD
 #: dispatch limited to its build baseline (alone and with the oldest kernel).
@@ -68,9 +69,9 @@ KERNELS: dict[str, dict[str, str]] = {
     "SkylakeX": {"OPENBLAS_CORETYPE": "SkylakeX"},
     "Zen": {"OPENBLAS_CORETYPE": "Zen"},
     "Prescott": {"OPENBLAS_CORETYPE": "Prescott"},
-    "baseline-simd": {"NPY_DISABLE_CPU_FEATURES": _dispatched_cpu_features()},
+    "baseline-simd": {"NPY_DISABLE_CPU_FEATURES": _BASELINE_SIMD},
     "Prescott-baseline-simd": {"OPENBLAS_CORETYPE": "Prescott",
-                               "NPY_DISABLE_CPU_FEATURES": _dispatched_cpu_features()},
+                               "NPY_DISABLE_CPU_FEATURES": _BASELINE_SIMD},
 }
 
 
@@ -100,8 +101,7 @@ def held_box_run(box_mass_kg: float = 1.0) -> dict[str, np.ndarray]:
     config = TeamSimulationConfig(duration_s=0.3, command=_team_command,
                                   box_position_m=(0.0, 0.0, 0.305), pad_gap_m=-24.0 / 2.0e4,
                                   grip_force_n=24.0, held=True, settle_s=0.05, seed=3,
-                                  backend="numpy")
-    config = replace(config, box=BoxConfig(mass_kg=box_mass_kg))
+                                  box=BoxConfig(mass_kg=box_mass_kg), backend="numpy")
     log = simulate(config).log
     return {name: np.asarray(log[name]) for name in log.names()}
 
@@ -125,6 +125,11 @@ def pick_and_place_run() -> dict[str, np.ndarray]:
     stored = {name: np.asarray(log[name])[::10] for name in PICK_AND_PLACE_COLUMNS}
     stored["rows"] = np.asarray(len(log["time"]))
     return stored
+
+
+def scale(column: np.ndarray) -> float:
+    """A stored column's scale: its largest magnitude (0 for an empty column)."""
+    return float(np.max(np.abs(column), initial=0.0))
 
 
 @dataclass(frozen=True)
@@ -226,10 +231,8 @@ def measure_spread(names: list[str]) -> dict[str, object]:
                 print(f"{name} {label:>16} ({kernels_seen[label]}): largest difference "
                       f"{max(seen.values()):.3g}", flush=True)
                 spread = {column: max(spread[column], seen[column]) for column in spread}
-            columns = {}
-            for column, expected in stored.items():
-                scale = float(np.max(np.abs(expected))) if expected.size else 0.0
-                columns[column] = {"spread": spread[column], "scale": scale}
+            columns = {column: {"spread": spread[column], "scale": scale(expected)}
+                       for column, expected in stored.items()}
             relative = max((entry["spread"] / entry["scale"] for entry in columns.values()
                             if entry["scale"] >= SMALLEST_SCALE), default=0.0)
             references[name] = {"file": REFERENCES[name].file,

@@ -27,9 +27,16 @@ moves the held-box log by orders of magnitude more, and is caught
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
-from references import REFERENCES, SPREAD_FACTOR, Tolerances, held_box_run, violations
+from references import (
+    REFERENCES,
+    SMALLEST_SCALE,
+    SPREAD_FACTOR,
+    Tolerances,
+    held_box_run,
+    scale,
+    violations,
+)
 
 
 @pytest.mark.slow
@@ -45,13 +52,13 @@ def test_the_run_equals_the_stored_log_within_the_measured_spread(name: str) -> 
 def test_the_tolerances_are_a_small_multiple_of_a_measured_spread() -> None:
     """Every column's tolerance comes from the spread file, none is zero, none is loose."""
     for name, reference in REFERENCES.items():
-        tolerances = Tolerances.of(name)
-        assert sorted(tolerances.absolute) == sorted(reference.stored())
+        tolerances, stored = Tolerances.of(name), reference.stored()
+        assert sorted(tolerances.absolute) == sorted(stored)
         for column, tolerance in tolerances.absolute.items():
-            scale = float(np.max(np.abs(reference.stored()[column]), initial=0.0))
+            size = scale(stored[column])
             assert tolerance >= SPREAD_FACTOR * tolerances.measured[column], column
             # Rounding-level: at most 1e-7 of the column's scale (the spread is ~1e-11 of it).
-            assert tolerance <= 1e-7 * max(scale, 1e-3), (name, column, tolerance, scale)
+            assert tolerance <= 1e-7 * max(size, SMALLEST_SCALE), (name, column, tolerance, size)
 
 
 @pytest.mark.slow
