@@ -34,8 +34,6 @@ from typing import Protocol
 
 import numpy as np
 
-from haptic_codegen.generated import layouts
-from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.native import team_loop, team_plant
 from haptic_codegen.runtime.core.arrays import snapshot
 from haptic_codegen.runtime.core.errors import DomainError, InputShapeError, NonFiniteInputError
@@ -48,7 +46,7 @@ from haptic_codegen.runtime.team.generated_loop import (
     controller_state,
     layouts_of,
 )
-from haptic_codegen.runtime.team.generated_plant import plant_parameters
+from haptic_codegen.runtime.team.generated_plant import plant_layouts, plant_parameters
 from haptic_codegen.runtime.team.plant.grasped_object import ContactReport
 from haptic_codegen.runtime.team.team_config import SafeStopError, TeamSimulationConfig, hold_still
 from haptic_codegen.runtime.team.team_log import new_team_log
@@ -85,11 +83,6 @@ class Simulation(TeamState, Protocol):
         ...
 
 
-def _plant_layouts(robots: int) -> tuple[Layout, Layout]:
-    return (getattr(layouts, f"TEAM_PLANT_N{robots}_STATE"),
-            getattr(layouts, f"TEAM_PLANT_N{robots}_PARAMETERS"))
-
-
 def plant_state(simulation: TeamState) -> np.ndarray:
     """The team plant's state (layout team_plant.n{N}_state) of a simulation, slip latch 0.
 
@@ -97,7 +90,7 @@ def plant_state(simulation: TeamState) -> np.ndarray:
         Joint angles and rates, the box's pose and velocities, the contacts' anchors and
         the drop flags, shape (layout size,), SI units (a resting box when there is none).
     """
-    state, _ = _plant_layouts(len(simulation.arms))
+    state, _ = plant_layouts(len(simulation.arms))
     box = simulation.box
     values: dict[str, object] = {"joint_positions": np.concatenate(simulation.q),
                                  "joint_rates": np.concatenate(simulation.qdot),
@@ -135,7 +128,7 @@ class FusedLoop:
         n = self.robots = len(simulation.arms)
         self.period = simulation.period
         self.state, self.gains, self.parameters = _loop_inputs(simulation)
-        layout = _plant_layouts(n)[0]
+        layout = plant_layouts(n)[0]
         self._plant_size = layout.size
         self._slices = layout.slices()
         self._kernel = getattr(team_loop, f"n{n}_closed_loop_tick")
@@ -382,7 +375,7 @@ def step_closed_loop(simulation: TeamState, noise: np.ndarray, cooperative: np.n
     """
     n = len(simulation.arms)
     state, gains, parameters = _loop_inputs(simulation)
-    plant_layout, _ = _plant_layouts(n)
+    plant_layout, _ = plant_layouts(n)
     size, joints = plant_layout.size, JOINTS * n
     tick = getattr(team_loop, f"n{n}_controller_tick")
     step = getattr(team_plant, f"n{n}_step")

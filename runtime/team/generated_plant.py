@@ -52,7 +52,12 @@ _CONTACT_FIELDS = ("normal_stiffness_n_per_m", "normal_damping_n_s_per_m",
                    "friction_coefficient")
 
 
-def _layouts(robots: int) -> tuple[Layout, Layout]:
+def plant_layouts(robots: int) -> tuple[Layout, Layout]:
+    """The state and parameter layouts of team_plant.n{N}_* for N = ``robots``.
+
+    Raises:
+        ConfigurationError: no generated plant step for this N.
+    """
     if robots not in ROBOT_COUNTS:
         raise ConfigurationError("arms", robots, f"a team of {ROBOT_COUNTS} arms (the sizes with "
                                  "a generated plant step; add N to "
@@ -77,7 +82,7 @@ def plant_parameters(arms: Sequence[ArmConfig], box: BoxConfig | None, pads: Con
     Raises:
         ConfigurationError: N has no generated step, or an entry is out of its range.
     """
-    _, parameters = _layouts(len(arms))
+    _, parameters = plant_layouts(len(arms))
     box_values = box or BoxConfig()
     table_values = table or TableConfig()
     values: dict[str, object] = {
@@ -120,7 +125,7 @@ class GeneratedPlant:
         if substeps < 1:
             raise ConfigurationError("substeps", substeps, "an integer >= 1")
         self.robots = len(arms)
-        self.layout, _ = _layouts(self.robots)
+        self.layout, _ = plant_layouts(self.robots)
         self.parameters = plant_parameters(arms, box, pads, table)
         self.step_s, self.substeps = float(step_s), int(substeps)
         self._repeat: Callable[..., tuple[np.ndarray, ...]] = getattr(
