@@ -21,7 +21,7 @@ from haptic_codegen.runtime.pantograph.controller import (
     step_by_step_tick,
 )
 from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
-from haptic_codegen.runtime.pantograph.hardware.hand import Sinusoid
+from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 __all__ = ["measure"]

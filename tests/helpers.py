@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from haptic_codegen.generated import pantograph
-from haptic_codegen.runtime.pantograph.hardware.safety import WORKSPACE_X_M as WORKSPACE_X
-from haptic_codegen.runtime.pantograph.hardware.safety import WORKSPACE_Y_M as WORKSPACE_Y
+from haptic_codegen.runtime.device.hardware.safety import WORKSPACE_X_M as WORKSPACE_X
+from haptic_codegen.runtime.device.hardware.safety import WORKSPACE_Y_M as WORKSPACE_Y
 
 
 def workspace_positions(count: int, seed: int) -> np.ndarray:

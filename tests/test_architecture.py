@@ -17,8 +17,9 @@ systems on disk (every ``export.py``).
 
 Inside ``runtime``: ``core`` imports no other runtime package, ``campaign`` (experiment
 campaigns: spec, store, executors) imports only ``core``, ``team`` imports only ``core``,
-``pantograph`` imports ``core`` and ``campaign``, ``study`` imports ``core``, ``team`` and
-``campaign``; ``fault_campaign`` (the command ``haptic-codegen faults``) imports ``core``,
+``device`` (the simulated hardware and closed loop of any generated device) imports ``core`` and
+``campaign``, ``pantograph`` imports ``core``, ``campaign`` and ``device``, ``study`` imports ``core``, ``team`` and
+``campaign``; ``fault_campaign`` (the command ``haptic-codegen faults``) imports ``core``, ``device``,
 ``pantograph`` and ``team``. Inside ``runtime/team`` (:data:`TEAM_DIRECTIONS`): ``plant`` and
 ``haptics`` import no other team subpackage (but the feedback chain reads a tick's result),
 ``control`` imports ``plant``, ``operator`` imports
@@ -44,11 +45,12 @@ from haptic_codegen.modeling.codegen.driver import REPOSITORY
 PACKAGE = "haptic_codegen"
 LAYERS = ("modeling", "generated", "runtime")
 #: Runtime package -> the runtime packages it may import.
-RUNTIME_DIRECTIONS = {"core": set(), "pantograph": {"core", "campaign"}, "team": {"core"},
+RUNTIME_DIRECTIONS = {"core": set(), "device": {"core", "campaign"},
+                      "pantograph": {"core", "campaign", "device"}, "team": {"core"},
                       "study": {"core", "team", "campaign"}, "embedded": set(),
                       "campaign": {"core"},
-                      "fault_campaign": {"core", "pantograph", "team"},
-                      "passivity": {"core", "pantograph"}}
+                      "fault_campaign": {"core", "device", "pantograph", "team"},
+                      "passivity": {"core", "device", "pantograph"}}
 #: The one upward import: the CLI entry point dispatching to the code generator.
 CLI_EXCEPTION = ("haptic_codegen.runtime.cli", "haptic_codegen.modeling.codegen")
 #: Modeling subpackage (or the registry) -> the modeling subpackages it may import.

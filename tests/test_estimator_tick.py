@@ -25,13 +25,13 @@ from haptic_codegen.runtime.pantograph.ekf import (
 )
 from haptic_codegen.runtime.pantograph.estimator import simulate_estimator
 from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
-from haptic_codegen.runtime.pantograph.hardware.drive import (
+from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifierConfig,
     DacConfig,
     EncoderConfig,
 )
-from haptic_codegen.runtime.pantograph.hardware.hand import HandConfig, Sinusoid
-from haptic_codegen.runtime.pantograph.hardware.safety import NOT_LATCHING, SafetyConfig
+from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
+from haptic_codegen.runtime.device.hardware.safety import NOT_LATCHING, SafetyConfig
 from haptic_codegen.runtime.pantograph.simulation import DeviceFaults, SimulationConfig, simulate
 
 HOME = np.array([-0.0125, 0.080])

@@ -37,6 +37,7 @@ from haptic_codegen.runtime.pantograph import (
     Sweep,
     counts_to_angle,
 )
+from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
 
 # ------------------------------------------------------------------------------- encoder
 
@@ -503,7 +504,11 @@ BAD_CONFIGURATIONS: list[tuple[str, Callable[[], object]]] = [
     ("channel", lambda: Fault(FaultKind.GLITCH, 0.0, 1.0, channel=-1)),
     ("kind", lambda: Fault("nan", 0.0, 1.0)),  # type: ignore[arg-type]
     ("faults[1]", lambda: FaultSchedule([Fault(FaultKind.NAN, 0.0, 1.0), "stale"])),  # type: ignore[list-item]
-    ("point", lambda: Stationary(np.array([0.0, 0.08, 0.0]))),
+    ("point", lambda: Stationary(np.array([[0.0, 0.08]]))),
+    ("point", lambda: Stationary(np.array([0.0, math.inf]))),
+    ("amplitude", lambda: Sinusoid(np.zeros(2), np.zeros(3), 0.5)),
+    ("hand_trajectory", lambda: SimulationConfig(
+        duration_s=0.1, hand_trajectory=Stationary(np.array([0.0, 0.08, 0.0])))),
     ("amplitude", lambda: Sinusoid(np.zeros(2), np.array([math.nan, 0.0]), 0.5)),
     ("frequency_hz", lambda: Sinusoid(np.zeros(2), np.ones(2), -0.5)),
     ("end", lambda: Sweep(np.zeros(2), np.zeros(2), 0.05)),

@@ -25,7 +25,7 @@ from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.pantograph import transparency
 from haptic_codegen.runtime.pantograph.estimator import simulate_estimator
 from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
-from haptic_codegen.runtime.pantograph.hardware.hand import HandConfig, Sinusoid
+from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph.hardware.rigid_hand import (
     rigid_hand_derivative,
     rigid_hand_step_repeat,

@@ -16,7 +16,7 @@ from haptic_codegen.runtime.core.faults import (
     SampleStream,
 )
 from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
-from haptic_codegen.runtime.pantograph.hardware.drive import (
+from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,
@@ -27,8 +27,8 @@ from haptic_codegen.runtime.pantograph.hardware.drive import (
     MotorConfig,
     counts_to_angle,
 )
-from haptic_codegen.runtime.pantograph.hardware.force_sensor import ForceSensor, ForceSensorConfig
-from haptic_codegen.runtime.pantograph.hardware.hand import (
+from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensor, ForceSensorConfig
+from haptic_codegen.runtime.device.hardware.hand import (
     HAND_MODELS,
     HandConfig,
     HandState,

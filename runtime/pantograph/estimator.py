@@ -28,7 +28,7 @@ from haptic_codegen.runtime.pantograph.fast_loop import (
     _hardware,
     require_grasp_hand,
 )
-from haptic_codegen.runtime.pantograph.hardware.safety import FAULT_NAMES
+from haptic_codegen.runtime.device.hardware.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FORCE_MODELS", "EstimatorConfig", "simulate_estimator"]

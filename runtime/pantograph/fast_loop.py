@@ -21,7 +21,7 @@ from haptic_codegen.generated.layouts import PANTOGRAPH_LOOP_STATE as LOOP_STATE
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.pantograph.hardware.safety import FAULT_NAMES
+from haptic_codegen.runtime.device.hardware.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FAST_PLANT_SUBSTEPS", "require_grasp_hand", "simulate_fast"]

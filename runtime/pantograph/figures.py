@@ -17,7 +17,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.figures import save_figure
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.pantograph.hardware.safety import WORKSPACE_X_M
+from haptic_codegen.runtime.device.hardware.safety import WORKSPACE_X_M
 
 __all__ = ["save_figures"]
 

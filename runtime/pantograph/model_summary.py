@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from haptic_codegen.generated.native import pantograph
-from haptic_codegen.runtime.pantograph.hardware.safety import WORKSPACE_X_M, WORKSPACE_Y_M
+from haptic_codegen.runtime.device.hardware.safety import WORKSPACE_X_M, WORKSPACE_Y_M
 
 __all__ = ["SummaryRow", "format_table", "pantograph_summary", "workspace_grid",
            "worst_direction_underestimate"]

@@ -39,7 +39,7 @@ from haptic_codegen.runtime.pantograph.ekf import (
     LoopEstimator,
 )
 from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
-from haptic_codegen.runtime.pantograph.hardware.drive import (
+from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
     Dac,
@@ -50,10 +50,10 @@ from haptic_codegen.runtime.pantograph.hardware.drive import (
     MotorConfig,
     counts_to_angle,
 )
-from haptic_codegen.runtime.pantograph.hardware.force_sensor import ForceSensor, ForceSensorConfig
-from haptic_codegen.runtime.pantograph.hardware.hand import HandConfig, HandTrajectory, Stationary
+from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensor, ForceSensorConfig
+from haptic_codegen.runtime.device.hardware.hand import HandConfig, HandTrajectory, Stationary
 from haptic_codegen.runtime.pantograph.hardware.rigid_hand import rigid_hand_step_repeat
-from haptic_codegen.runtime.pantograph.hardware.safety import SafetyConfig, Watchdog
+from haptic_codegen.runtime.device.hardware.safety import SafetyConfig, Watchdog
 
 __all__ = ["DeviceFaults", "SimulationConfig", "SimulationResult", "simulate"]
 
@@ -132,6 +132,12 @@ class SimulationConfig:
         start pose, so a bad parameter is named as such.
         """
         PARAMETERS.validate(np.asarray(self.parameters, dtype=np.float64))
+        if self.hand_trajectory is not None:
+            shape = np.shape(self.hand_trajectory.position(0.0))
+            if shape != (2,):
+                raise ConfigurationError(
+                    "hand_trajectory", f"a trajectory of shape {shape}",
+                    "a trajectory in the Pantograph's plane: positions of shape (2,), x and y")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ConfigurationError("duration_s", self.duration_s, "a finite time > 0 s")
         ratio = self.controller.period_s / self.plant_step_s

@@ -1,7 +1,7 @@
-"""The Pantograph's simulated hardware and its supervision (paper P section IV-A).
+"""What of the Pantograph's simulated hardware is its own (paper P section IV-A).
 
-See docs/hardware.md#pantograph: the drive chain of each joint (DAC, current amplifier,
-motor) and the encoders (:mod:`.drive`), the Nano17 force sensor (:mod:`.force_sensor`), the
-operator's hand and its trajectories (:mod:`.hand`), and the safety supervisor with the
-workspace guard and the velocity brake (:mod:`.safety`).
+The generic parts (encoders, DAC, amplifier, motor, force sensor, hand, safety) are in
+:mod:`haptic_codegen.runtime.device.hardware`; here: the rigid-hand plant on the Pantograph's
+own kinematics (:mod:`.rigid_hand`) and the hardware description its estimator takes
+(:mod:`.description`).
 """

@@ -1,4 +1,4 @@
-"""Argument checks of the simulated Pantograph devices: finite scalars and (2,) vectors."""
+"""Argument checks of the simulated devices: finite scalars and finite vectors."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.errors import InputShapeError, NonFiniteInputError
 
-__all__ = ["finite", "vector2"]
+__all__ = ["finite", "vector", "vector2"]
 
 
 def finite(function: str, argument: str, value: float) -> float:
@@ -17,6 +17,22 @@ def finite(function: str, argument: str, value: float) -> float:
     if not math.isfinite(number):
         raise NonFiniteInputError(function, argument, value)
     return number
+
+
+def vector(function: str, argument: str, value: object, size: int | None = None) -> np.ndarray:
+    """``value`` as a finite 1-D float64 array of ``size`` entries (any size when None).
+
+    Raises:
+        InputShapeError: not 1-D, or not ``size`` entries.
+        NonFiniteInputError: a NaN or infinite entry.
+    """
+    array = np.asarray(value, dtype=np.float64)
+    if array.ndim != 1 or (size is not None and array.shape != (size,)):
+        raise InputShapeError(function, argument, array.shape,
+                              (size,) if size is not None else ("n",))
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteInputError(function, argument, array)
+    return array
 
 
 def vector2(function: str, argument: str, value: object) -> np.ndarray:

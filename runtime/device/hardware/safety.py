@@ -1,4 +1,4 @@
-"""Safety supervision of the Pantograph: watchdog, current monitor, guards and brake.
+"""Safety supervision of a haptic device: watchdog, current monitor, guards and brake.
 
 See docs/hardware.md#safety.
 
@@ -126,6 +126,7 @@ class Watchdog:
         readings_plausible: Whether this tick's encoder readings were fresh, finite and
             plausible, latched or not (an estimator may track the device through a latched
             drive fault on them).
+        joints: Number of encoders (and drive channels) the watchdog supervises.
     """
 
     config: SafetyConfig
@@ -137,10 +138,18 @@ class Watchdog:
     latched: str | None = None
     time_s: float = 0.0
     readings_plausible: bool = False
+    joints: int = 2
     _outside: bool = False
-    _accepted: list[float | None] = field(default_factory=lambda: [None, None])
-    _rejected: list[bool] = field(default_factory=lambda: [False, False])
+    _accepted: list[float | None] = field(default_factory=list)
+    _rejected: list[bool] = field(default_factory=list)
     _ongoing: set[str] = field(default_factory=set)
+
+    def __post_init__(self) -> None:
+        """Size the glitch history to the device's ``joints`` encoders."""
+        if not (isinstance(self.joints, int) and self.joints >= 1):
+            raise ConfigurationError("joints", self.joints, "the number of encoders, >= 1")
+        self._accepted = [None] * self.joints
+        self._rejected = [False] * self.joints
 
     def _count(self, name: str) -> None:
         self.counts[name] += 1
@@ -250,17 +259,29 @@ class Watchdog:
         ``None`` arguments (the kinematics had no finite solution) count as outside.
         """
         (x0, x1), (y0, y1) = self.config.workspace_x_m, self.config.workspace_y_m
-        inside = (position is not None and transmission is not None
-                  and x0 <= position[0] <= x1 and y0 <= position[1] <= y1
-                  and float(np.rad2deg(transmission.min())) >= self.config.min_transmission_deg)
+        return self.check_inside(
+            position is not None and transmission is not None
+            and x0 <= position[0] <= x1 and y0 <= position[1] <= y1
+            and float(np.rad2deg(transmission.min())) >= self.config.min_transmission_deg)
+
+    def check_inside(self, inside: bool) -> bool:
+        """Record whether the device is inside its workspace this tick; return ``inside``.
+
+        The device-generic form of :meth:`check_workspace`: the caller decides (a box on the
+        task coordinates, a conditioning bound); leaving the workspace counts one
+        ``workspace`` episode.
+        """
         if not inside and not self._outside:
             self._count("workspace")
         self._outside = not inside
         return inside
 
     def brake_currents(self, theta: np.ndarray, theta_previous: np.ndarray,
-                       torque_constant_nm_per_a: float) -> np.ndarray:
-        """Currents (2,) [A] of the velocity brake: tau = -B thetadot, within the limit.
+                       torque_constant_nm_per_a: float | np.ndarray) -> np.ndarray:
+        """Currents (n,) [A] of the velocity brake: tau = -B thetadot, within the limit.
+
+        ``torque_constant_nm_per_a``: one K_t [N m/A] for all motors, or one per joint (n,),
+        the torque per ampere at the joint (times the gear ratio).
 
         thetadot is the finite difference of the last two accepted encoder angles; the torque
         opposes the joint motion, so it only removes kinetic energy.
@@ -271,8 +292,8 @@ class Watchdog:
         return np.clip(torque / torque_constant_nm_per_a, -limit, limit)
 
     def check_hand_force(self, force: np.ndarray) -> None:
-        """Latch when the interaction force (2,) [N] exceeds the limit."""
-        if not float(np.hypot(force[0], force[1])) <= self.config.hand_force_limit_n:
+        """Latch when the interaction force (m,) [N] exceeds the limit (by magnitude)."""
+        if not float(np.linalg.norm(force)) <= self.config.hand_force_limit_n:
             self._latch("hand_force_limit")
 
     def note_saturation(self, scale: float) -> None:
@@ -287,5 +308,5 @@ class Watchdog:
     def reset(self) -> None:
         """Clear the latch and the glitch history (the caller re-initialises the observer)."""
         self.latched = None
-        self._accepted = [None, None]
-        self._rejected = [False, False]
+        self._accepted = [None] * self.joints
+        self._rejected = [False] * self.joints

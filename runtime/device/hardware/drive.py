@@ -9,7 +9,7 @@ validated dataclass and takes an optional
 :class:`~haptic_codegen.runtime.core.faults.FaultSchedule`.
 The signal chain of one joint is DAC (V) -> linear current amplifier (A) -> Maxon RE 25 (N m);
 the encoders read the joint angles and the Nano17 the force at the handle point E. The
-operator's hand and its trajectories are in :mod:`haptic_codegen.runtime.pantograph.hardware.hand`.
+operator's hand and its trajectories are in :mod:`haptic_codegen.runtime.device.hardware.hand`.
 
 Everything is SI at the interfaces: V, A, N m, rad, m, N, s.
 """
@@ -24,7 +24,7 @@ from haptic_codegen.runtime.core.errors import (
 )
 from haptic_codegen.runtime.core.faults import FaultSchedule, Sample, SampleStream
 from haptic_codegen.runtime.core.validation import require, require_int
-from haptic_codegen.runtime.pantograph.checks import finite
+from haptic_codegen.runtime.core.checks import finite
 
 __all__ = [
     "CurrentAmplifier",

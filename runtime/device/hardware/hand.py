@@ -21,7 +21,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.pantograph.checks import vector2
+from haptic_codegen.runtime.core.checks import vector2
 
 __all__ = [
     "HAND_MODELS",
@@ -65,8 +65,8 @@ class Stationary:
         return self.point
 
     def velocity(self, time_s: float) -> np.ndarray:
-        """(2,) zeros [m/s]."""
-        return np.zeros(2)
+        """Zeros of the shape of ``point`` [m/s]."""
+        return np.zeros_like(self.point)
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,7 +84,7 @@ class Sinusoid:
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
         object.__setattr__(self, "centre", _frozen2("centre", self.centre))
-        object.__setattr__(self, "amplitude", _frozen2("amplitude", self.amplitude))
+        object.__setattr__(self, "amplitude", _frozen2("amplitude", self.amplitude, self.centre))
         require("frequency_hz", self.frequency_hz, self.frequency_hz >= 0.0, ">= 0 Hz")
         require("phase_rad", self.phase_rad, True, "a finite angle in rad")
 
@@ -99,7 +99,7 @@ class Sinusoid:
         return omega * self.amplitude * math.cos(omega * time_s + self.phase_rad)
 
     def sample(self, times_s: np.ndarray) -> np.ndarray:
-        """[r, r'] at many instants at once, (n, 4) [m, m/s] (the fast path's input)."""
+        """[r, r'] at many instants at once, (n, 2 m) [m, m/s] (the fast path's input)."""
         omega = 2.0 * math.pi * self.frequency_hz
         angle = omega * np.asarray(times_s)[:, None] + self.phase_rad
         return np.hstack([self.centre + self.amplitude * np.sin(angle),
@@ -125,7 +125,7 @@ class Sweep:
     def __post_init__(self) -> None:
         """Validate the fields, naming the offending one."""
         object.__setattr__(self, "start", _frozen2("start", self.start))
-        object.__setattr__(self, "end", _frozen2("end", self.end))
+        object.__setattr__(self, "end", _frozen2("end", self.end, self.start))
         length = float(np.linalg.norm(self.end - self.start))
         if length == 0.0:
             raise ConfigurationError("end", self.end.tolist(), "a point other than start")
@@ -174,11 +174,19 @@ class Sweep:
         return speed * (self.end - self.start) / np.linalg.norm(self.end - self.start)
 
 
-def _frozen2(name: str, value: object) -> np.ndarray:
-    """``value`` as a read-only finite (2,) array, or ConfigurationError naming ``name``."""
+def _frozen2(name: str, value: object, like: np.ndarray | None = None) -> np.ndarray:
+    """``value`` as a read-only finite 1-D array (the shape of ``like`` when given).
+
+    One entry per task axis of the device: (2,) on the Pantograph's x, y.
+
+    Raises:
+        ConfigurationError: naming ``name``, for a non-finite value or the wrong shape.
+    """
     array = np.array(value, dtype=np.float64)
-    if array.shape != (2,) or not np.all(np.isfinite(array)):
-        raise ConfigurationError(name, value, "a finite (2,) vector in SI units")
+    shape = "a finite 1-D vector" if like is None else f"a finite {like.shape} vector"
+    if (array.ndim != 1 or array.size == 0 or (like is not None and array.shape != like.shape)
+            or not np.all(np.isfinite(array))):
+        raise ConfigurationError(name, value, f"{shape} in SI units (one entry per task axis)")
     array.flags.writeable = False
     return array
 
