@@ -12,7 +12,9 @@
 
 With ``dobc=True`` (CLI ``--dobc``) the package also has the fused DOBC control ticks
 ``control_tick`` and ``control_tick_<law>_<observer>`` of
-:mod:`haptic_codegen.modeling.dobc.device` (docs/models.md#dobc).
+:mod:`haptic_codegen.modeling.dobc.device` (docs/models.md#dobc) and, for translational task
+axes, the simulated plant and closed loop of :mod:`haptic_codegen.modeling.dobc.device_simulation`
+(``haptic-codegen device simulate``).
 
 Support code: the package carries copies of ``haptic_codegen.generated.exceptions``,
 ``._arguments`` and ``.native._support`` (the templates ``make codegen`` writes them from,
@@ -48,6 +50,7 @@ from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
 from haptic_codegen.modeling.codegen.support import TEMPLATES
 from haptic_codegen.modeling.devices.model import DeviceModel, device_export
 from haptic_codegen.modeling.dobc.device import with_dobc, with_estimator
+from haptic_codegen.modeling.dobc.device_simulation import simulated, with_simulation
 from haptic_codegen.modeling.registry import CODEGEN_OPTIONS
 
 __all__ = ["build_extension", "check_package_name", "package_files", "write_package"]
@@ -99,8 +102,11 @@ def package_files(model: DeviceModel, out: Path, dobc: bool = False,
     """
     name = model.name
     system = device_export(model)
+    simulation = dobc and simulated(model)
     if dobc:
         system = with_dobc(system, model)
+    if simulation:
+        system = with_simulation(system, model)
     if estimator:
         system = with_estimator(system, model)
     stamp, entry = _system_manifest(system)
@@ -115,7 +121,8 @@ def package_files(model: DeviceModel, out: Path, dobc: bool = False,
         "codegen_options": CODEGEN_OPTIONS,
         "systems": {name: entry},
         "device": {"joint_names": list(model.joint_names), "task_axes": list(model.task_axes),
-                   "source": model.source, "dobc": dobc, "estimator": estimator},
+                   "source": model.source, "dobc": dobc, "estimator": estimator,
+                   "simulation": simulation},
     }
     root = out / name
     files = {root / file: text for file, text in compiled.items()}

@@ -13,7 +13,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.faults import FaultSchedule, Sample, SampleStream
 from haptic_codegen.runtime.core.validation import require, require_int
-from haptic_codegen.runtime.core.checks import vector2
+from haptic_codegen.runtime.core.checks import vector, vector2
 
 __all__ = ["ForceSensor", "ForceSensorConfig"]
 
@@ -45,17 +45,22 @@ class ForceSensorConfig:
 
 
 class ForceSensor:
-    """Two-axis (Fx, Fy) force sensor between the handle point E and a contact point.
+    """A force sensor between the handle point E and a contact point, ``axes`` components.
+
+    Two axes (Fx, Fy) for the Pantograph's Nano17; one per task axis of a device.
 
     Args:
         config: The sensor; default Nano17-like, noise-free.
-        schedule: Faults injected into the reading [N]; channel 0 = Fx, 1 = Fy.
+        schedule: Faults injected into the reading [N]; channel k = the k-th axis.
+        axes: Number of force components, >= 1.
     """
 
     def __init__(self, config: ForceSensorConfig | None = None,
-                 schedule: FaultSchedule | None = None) -> None:
+                 schedule: FaultSchedule | None = None, axes: int = 2) -> None:
         self.config = config if config is not None else ForceSensorConfig()
-        self._stream: SampleStream[np.ndarray] = SampleStream(schedule, channels=2)
+        require_int("axes", axes, 1, 6)
+        self.axes = axes
+        self._stream: SampleStream[np.ndarray] = SampleStream(schedule, channels=axes)
         self._rng = np.random.default_rng(self.config.noise_seed)
 
     def contact_force(self, handle_position: np.ndarray, handle_velocity: np.ndarray,
@@ -84,15 +89,15 @@ class ForceSensor:
         """Fault-free reading of a true force: noise, range clip, quantisation.
 
         Args:
-            force_n: (2,) true force [N].
+            force_n: (axes,) true force [N].
 
         Returns:
-            ((2,) reading, a multiple of ``resolution_n`` [N], whether the range clipped it).
+            ((axes,) reading, a multiple of ``resolution_n`` [N], whether the range clipped it).
         """
         c = self.config
-        force = vector2("ForceSensor.measure", "force_n", force_n)
+        force = vector("ForceSensor.measure", "force_n", force_n, self.axes)
         if c.noise_std_n > 0.0:
-            force = force + self._rng.normal(0.0, c.noise_std_n, size=2)
+            force = force + self._rng.normal(0.0, c.noise_std_n, size=self.axes)
         clipped = bool(np.any(np.abs(force) > c.range_n))
         force = np.clip(force, -c.range_n, c.range_n)
         return np.round(force / c.resolution_n) * c.resolution_n, clipped
