@@ -70,8 +70,11 @@ class ControllerSettings:
 
 @dataclass(frozen=True)
 class DeviceTick:
-    """Outputs of one tick (SI, root frame): currents (n,) [A], the next state, F_hat_h,
-    F_inertia and F_m (m,) [N], and the saturation scale."""
+    """Outputs of one DOBC tick (SI units, root frame).
+
+    Attributes: currents (n,) [A], the next state, F_hat_h, F_inertia and F_m (m,) [N],
+    and the saturation scale [1].
+    """
 
     currents: np.ndarray
     state: np.ndarray

@@ -26,6 +26,12 @@ from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.device.controller import ControllerSettings, DeviceController
+from haptic_codegen.runtime.device.ekf import DeviceEstimator
+from haptic_codegen.runtime.device.estimator import (
+    EstimatorConfig,
+    EstimatorTickResult,
+    LoopEstimator,
+)
 from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
@@ -77,6 +83,9 @@ class DeviceRun:
             comes from its package).
         viscous_friction, coulomb_friction: Joint friction of every joint [N m s/rad, N m].
         watchdog_reset_s: When an operator resets a latched watchdog, or None.
+        stop_outside_workspace: End the run when the tip leaves the workspace box.
+        estimator: The package's per-tick EKF and its ``inertia`` law instead of the DOBC
+            (the rate of ``controller`` kept), fed the measured current; or None.
     """
 
     package: DevicePackage
@@ -94,6 +103,8 @@ class DeviceRun:
     viscous_friction: float = 0.0
     coulomb_friction: float = 0.0
     watchdog_reset_s: float | None = None
+    stop_outside_workspace: bool = False
+    estimator: EstimatorConfig | None = None
 
     def __post_init__(self) -> None:
         """Reject a duration, substeps, start or hand that cannot run, naming the field."""
@@ -205,9 +216,11 @@ def _new_log(rows: int, n: int, m: int) -> RunLog:
 
 
 def _metadata(run: DeviceRun, path: str) -> dict[str, object]:
-    settings = run.controller
-    return {"device": run.package.name, "rate_hz": settings.rate_hz, "law": settings.law,
-            "observer": settings.observer, "hand_model": run.hand.model,
+    settings, estimator = run.controller, run.estimator
+    return {"device": run.package.name, "rate_hz": settings.rate_hz,
+            "law": settings.law if estimator is None else "inertia",
+            "observer": (settings.observer if estimator is None
+                         else f"ekf_{estimator.force_model}"), "hand_model": run.hand.model,
             "substeps": run.substeps, "path": path, "task_axes": list(run.package.task_axes),
             "joint_names": list(run.package.joint_names)}
 
@@ -247,6 +260,10 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
     trajectory = run.trajectory
     q_slice = package.layouts["plant_state"].slice("q")  # type: ignore[attr-defined]
     state = controller.initial_state(plant[q_slice])
+    qdot_slice = package.layouts["plant_state"].slice("qdot")  # type: ignore[attr-defined]
+    tracker = (None if run.estimator is None else LoopEstimator(
+        DeviceEstimator(run.estimator, package, run.controller.rate_hz), plant[q_slice],
+        plant[qdot_slice]))
     log = _new_log(ticks, n, m)
     zero_force = np.zeros(m)
     stop_cause: str | None = None
@@ -273,17 +290,27 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
         finite_reference = watchdog.check_reference(reference)
         rendering = usable and inside and finite_reference and watchdog.latched is None
         braking = usable and not inside and watchdog.latched is None
+        estimated: EstimatorTickResult | None = None
+        if tracker is not None and not watchdog.readings_plausible:
+            tracker.miss()  # restart at the next plausible reading
+        elif tracker is not None:  # in step, rendering or not
+            estimated = tracker.tick(q, time, reference if finite_reference else zero_force)
+            rendering = rendering and estimated is not None
+            if estimated is not None:
+                log["force_estimate"][k] = estimated.force_estimate
         if rendering:
-            result = controller.tick(q, state, reference)
-            currents, state = result.currents, result.state
+            result = estimated or controller.tick(q, state, reference)
+            currents = result.currents
+            if tracker is None:
+                state = result.state  # type: ignore[assignment]
+                log["force_estimate"][k] = result.force_estimate
             watchdog.note_saturation(result.saturation_scale)
-            log["force_estimate"][k] = result.force_estimate
             log["inertia_force"][k] = result.inertia_force
             log["motor_force"][k] = result.motor_force
         else:  # safe state; the observer restarts from rest when force resumes
             currents = (watchdog.brake_currents(q, q_previous, torque_constants) if braking
                         else np.zeros(n))
-            if usable:
+            if usable and tracker is None:
                 state = controller.initial_state(q)
         if usable:
             q_previous = q
@@ -293,6 +320,8 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
         measured = np.array([sample.value for sample in amplified])
         if not watchdog.check_drive(dac, amplified, currents, time):
             measured = np.zeros(n)
+        if tracker is not None:
+            tracker.measured = measured
         try:
             hand = np.concatenate([trajectory.position(time), trajectory.velocity(time)])
             plant, felt, sensor_force = package.native.plant_step_repeat(
@@ -319,6 +348,10 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
             reading = sensor.sample(-sensor_force, time)
             watchdog.check_force_sensor(reading, time)
             log["sensor_reading"][k] = reading.value
+        if run.stop_outside_workspace and not inside and k > 0:
+            stop_cause = "outside_workspace"
+            log.truncate(k + 1)
+            break
     log.metadata.update(_metadata(run, "reference") | {"stop_cause": stop_cause})
     return DeviceRunResult(log, dict(watchdog.counts), stop_cause is not None, stop_cause,
                            dict(watchdog.first_seen_s), watchdog.latched)

@@ -15,7 +15,6 @@ from haptic_codegen.runtime.core.faults import (
     Sample,
     SampleStream,
 )
-from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
 from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
@@ -38,6 +37,7 @@ from haptic_codegen.runtime.device.hardware.hand import (
     Stationary,
     Sweep,
 )
+from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
 
 __all__ = [
     "HAND_MODELS",

@@ -17,12 +17,12 @@ from haptic_codegen.runtime.core import options, results
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.pantograph import experiments
-from haptic_codegen.runtime.pantograph.controller import LAWS, OBSERVERS, ControllerConfig
-from haptic_codegen.runtime.pantograph.figures import save_figures
 from haptic_codegen.runtime.device.hardware.drive import EncoderConfig
 from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensorConfig
 from haptic_codegen.runtime.device.hardware.hand import HAND_MODELS
+from haptic_codegen.runtime.pantograph import experiments
+from haptic_codegen.runtime.pantograph.controller import LAWS, OBSERVERS, ControllerConfig
+from haptic_codegen.runtime.pantograph.figures import save_figures
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
 from haptic_codegen.runtime.pantograph.transparency import hand_models
 

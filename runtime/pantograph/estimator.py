@@ -22,13 +22,13 @@ import numpy as np
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
+from haptic_codegen.runtime.device.hardware.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.ekf import FORCE_MODELS, EstimatorConfig
 from haptic_codegen.runtime.pantograph.fast_loop import (
     FAST_PLANT_SUBSTEPS,
     _hardware,
     require_grasp_hand,
 )
-from haptic_codegen.runtime.device.hardware.safety import FAULT_NAMES
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, SimulationResult
 
 __all__ = ["FORCE_MODELS", "EstimatorConfig", "simulate_estimator"]

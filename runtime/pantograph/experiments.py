@@ -23,9 +23,9 @@ from dataclasses import replace
 import numpy as np
 
 from haptic_codegen.runtime.core.results import ExperimentResult
-from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.device.hardware.hand import Sinusoid, Sweep
 from haptic_codegen.runtime.device.hardware.safety import WORKSPACE_X_M
+from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.simulation import (
     SimulationConfig,
     simulate,

@@ -31,14 +31,6 @@ from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state
-from haptic_codegen.runtime.pantograph.ekf import (
-    Estimator,
-    EstimatorConfig,
-    EstimatorTickResult,
-    LoopEstimator,
-)
-from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
 from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifier,
     CurrentAmplifierConfig,
@@ -52,8 +44,16 @@ from haptic_codegen.runtime.device.hardware.drive import (
 )
 from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensor, ForceSensorConfig
 from haptic_codegen.runtime.device.hardware.hand import HandConfig, HandTrajectory, Stationary
-from haptic_codegen.runtime.pantograph.hardware.rigid_hand import rigid_hand_step_repeat
 from haptic_codegen.runtime.device.hardware.safety import SafetyConfig, Watchdog
+from haptic_codegen.runtime.pantograph.controller import Controller, ControllerConfig, initial_state
+from haptic_codegen.runtime.pantograph.ekf import (
+    Estimator,
+    EstimatorConfig,
+    EstimatorTickResult,
+    LoopEstimator,
+)
+from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
+from haptic_codegen.runtime.pantograph.hardware.rigid_hand import rigid_hand_step_repeat
 
 __all__ = ["DeviceFaults", "SimulationConfig", "SimulationResult", "simulate"]
 

@@ -44,9 +44,9 @@ from haptic_codegen.runtime.campaign.executors import Executor
 from haptic_codegen.runtime.campaign.runner import run_campaign
 from haptic_codegen.runtime.campaign.spec import CampaignSpec, Job
 from haptic_codegen.runtime.campaign.store import ResultStore, Schema
-from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.device.hardware.drive import EncoderConfig
 from haptic_codegen.runtime.device.hardware.hand import Sinusoid
+from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 __all__ = ["FREQUENCIES_HZ", "FULL_DURATION_S", "QUICK_DURATION_S", "QUICK_TOLERANCE_N",

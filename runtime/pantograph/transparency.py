@@ -49,11 +49,11 @@ from pathlib import Path
 import numpy as np
 
 from haptic_codegen.runtime.core import options
+from haptic_codegen.runtime.device.hardware.drive import EncoderConfig
+from haptic_codegen.runtime.device.hardware.hand import HAND_MODELS, HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.estimator import EstimatorConfig, simulate_estimator
 from haptic_codegen.runtime.pantograph.fast_loop import FAST_PLANT_SUBSTEPS, simulate_fast
-from haptic_codegen.runtime.device.hardware.drive import EncoderConfig
-from haptic_codegen.runtime.device.hardware.hand import HAND_MODELS, HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 __all__ = ["FREQUENCIES_HZ", "GRASPS_N_PER_M", "METHODS", "Case", "cases", "clamp_case",

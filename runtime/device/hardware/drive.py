@@ -19,12 +19,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from haptic_codegen.runtime.core.checks import finite
 from haptic_codegen.runtime.core.errors import (
     ConfigurationError,
 )
 from haptic_codegen.runtime.core.faults import FaultSchedule, Sample, SampleStream
 from haptic_codegen.runtime.core.validation import require, require_int
-from haptic_codegen.runtime.core.checks import finite
 
 __all__ = [
     "CurrentAmplifier",

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from haptic_codegen.runtime.core.checks import vector, vector2
 from haptic_codegen.runtime.core.faults import FaultSchedule, Sample, SampleStream
 from haptic_codegen.runtime.core.validation import require, require_int
-from haptic_codegen.runtime.core.checks import vector, vector2
 
 __all__ = ["ForceSensor", "ForceSensorConfig"]
 

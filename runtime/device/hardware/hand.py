@@ -19,9 +19,9 @@ from typing import Literal, Protocol
 
 import numpy as np
 
+from haptic_codegen.runtime.core.checks import vector2
 from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.core.validation import require
-from haptic_codegen.runtime.core.checks import vector2
 
 __all__ = [
     "HAND_MODELS",

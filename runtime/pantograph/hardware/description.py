@@ -17,6 +17,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from haptic_codegen.generated._layout import Layout
+from haptic_codegen.generated.layouts import PANTOGRAPH_ESTIMATOR_GAINS as GAINS
+from haptic_codegen.generated.layouts import PANTOGRAPH_ESTIMATOR_GAINS_PASSIVE as GAINS_PASSIVE
 from haptic_codegen.runtime.core.validation import require_above, require_int
 
 __all__ = ["PantographHardware"]
@@ -68,3 +71,7 @@ class PantographHardware:
     def encoder_step_rad(self) -> float:
         """One count in joint angle, delta = 2 pi / (N counts_per_turn) [rad]."""
         return 2.0 * math.pi / (self.gear_ratio * self.counts_per_turn)
+
+    def gains_layout(self, passive: bool) -> Layout:
+        """The Pantograph's estimator gains layout (``_PASSIVE`` with the passivity layer)."""
+        return GAINS_PASSIVE if passive else GAINS
