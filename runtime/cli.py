@@ -14,6 +14,9 @@ Subcommands::
     codegen --urdf PATH --tip LINK --name NAME --out DIR (or --model module:function): a
         self-contained package DIR/NAME for your own device.
     check NAME|DIR: the consistency suite of a device package or built-in device.
+    device simulate PACKAGE --experiment NAME --out DIR (and device faults PACKAGE --out DIR):
+        a generated device package simulated with its hardware: paper P's experiments, the
+        transparency table, the fault campaign.
     faults --out DIR: the fault campaign of both systems, as a table.
 
 Every option is validated when it is parsed: a bad value exits with status 2 and
@@ -126,6 +129,11 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=_HelpFormatter, allow_abbrev=False)
     faults_cli.add_arguments(faults)
     faults.set_defaults(run=faults_cli.main, parser=faults)
+    from haptic_codegen.runtime.device import cli as device_runtime_cli
+    device = commands.add_parser("device", help="simulate a generated device package",
+                                 formatter_class=_HelpFormatter, allow_abbrev=False)
+    device_runtime_cli.add_arguments(device)
+    device.set_defaults(run=device_runtime_cli.main, parser=device)
     from haptic_codegen.modeling.codegen import device_cli
 
     codegen = commands.add_parser("codegen", help="generate a package for your own device")

@@ -37,7 +37,8 @@ ONSET_S = 0.2  # [s] fault onset
 class FaultCase:
     """One injected fault: ``channel`` (``encoder``, ``dac``, ``amplifier``, ``force_sensor``,
     ``reference`` or ``coast``) of joint ``joint``, a fault kind, its magnitude (in the
-    channel's unit) and duration [s]."""
+    channel's unit) and duration [s].
+    """
 
     channel: str
     kind: str

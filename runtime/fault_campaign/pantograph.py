@@ -17,9 +17,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.device.hardware.safety import SafetyConfig
+from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.simulation import (
     DeviceFaults,
     SimulationConfig,

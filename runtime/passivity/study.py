@@ -40,9 +40,9 @@ from pathlib import Path
 import numpy as np
 
 from haptic_codegen.runtime.core import options
+from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.ekf import EstimatorConfig
-from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 __all__ = ["FREQUENCIES_HZ", "WALL_STIFFNESSES_N_PER_M", "clamp_run", "feel_run", "main",
