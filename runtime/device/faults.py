@@ -35,9 +35,11 @@ ONSET_S = 0.2  # [s] fault onset
 
 @dataclass(frozen=True)
 class FaultCase:
-    """One injected fault: ``channel`` (``encoder``, ``dac``, ``amplifier``, ``force_sensor``,
-    ``reference`` or ``coast``) of joint ``joint``, a fault kind, its magnitude (in the
-    channel's unit) and duration [s].
+    """One injected fault.
+
+    ``channel`` (``encoder``, ``dac``, ``amplifier``, ``force_sensor``, ``reference`` or
+    ``coast``) of joint ``joint``, a fault kind, its magnitude (in the channel's unit) and
+    duration [s].
     """
 
     channel: str
