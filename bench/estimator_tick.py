@@ -15,10 +15,10 @@ import numpy as np
 
 from bench.timing import per_call_ns
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig, initial_state
 from haptic_codegen.runtime.pantograph.estimator import EstimatorConfig, simulate_estimator
 from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
-from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
 
 __all__ = ["measure"]

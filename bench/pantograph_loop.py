@@ -15,13 +15,13 @@ import haptic_codegen.generated.pantograph as generated_python
 from bench.model_calls import c_loop_ns, preallocated
 from bench.timing import per_call_ns
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.controller import (
     ControllerConfig,
     initial_state,
     step_by_step_tick,
 )
 from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
-from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig, simulate
 
 __all__ = ["measure"]

@@ -17,12 +17,12 @@ systems on disk (every ``export.py``).
 
 Inside ``runtime``: ``core`` imports no other runtime package, ``campaign`` (experiment
 campaigns: spec, store, executors) imports only ``core``, ``team`` imports only ``core``,
-``device`` (the simulated hardware and closed loop of any generated device) imports ``core`` and
-``campaign``, ``pantograph`` imports ``core``, ``campaign`` and ``device``, ``study`` imports ``core``, ``team`` and
-``campaign``; ``fault_campaign`` (the command ``haptic-codegen faults``) imports ``core``, ``device``,
-``pantograph`` and ``team``. Inside ``runtime/team`` (:data:`TEAM_DIRECTIONS`): ``plant`` and
-``haptics`` import no other team subpackage (but the feedback chain reads a tick's result),
-``control`` imports ``plant``, ``operator`` imports
+``device`` (the simulated hardware and closed loop of any generated device) imports ``core``
+and ``campaign``, ``pantograph`` imports ``core``, ``campaign`` and ``device``, ``study``
+imports ``core``, ``team`` and ``campaign``; ``fault_campaign`` (the command ``haptic-codegen
+faults``) imports ``core``, ``device``, ``pantograph`` and ``team``. Inside ``runtime/team``
+(:data:`TEAM_DIRECTIONS`): ``plant`` and ``haptics`` import no other team subpackage (but the
+feedback chain reads a tick's result), ``control`` imports ``plant``, ``operator`` imports
 ``haptics``, the team simulation (the modules directly in ``runtime/team``) imports ``plant``
 and ``control``, ``experiments`` imports all of them, and the team CLI the experiments;
 ``rotations`` (a leaf) is shared by all. Runtime code imports its errors from

@@ -18,13 +18,6 @@ from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeEr
 from haptic_codegen.generated.layouts import PANTOGRAPH_ESTIMATOR_GAINS as GAINS
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.pantograph.ekf import (
-    FORCE_OUTPUT_SECTION_RATIO,
-    Estimator,
-    EstimatorConfig,
-)
-from haptic_codegen.runtime.pantograph.estimator import simulate_estimator
-from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
 from haptic_codegen.runtime.device.hardware.drive import (
     CurrentAmplifierConfig,
     DacConfig,
@@ -32,6 +25,13 @@ from haptic_codegen.runtime.device.hardware.drive import (
 )
 from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
 from haptic_codegen.runtime.device.hardware.safety import NOT_LATCHING, SafetyConfig
+from haptic_codegen.runtime.pantograph.ekf import (
+    FORCE_OUTPUT_SECTION_RATIO,
+    Estimator,
+    EstimatorConfig,
+)
+from haptic_codegen.runtime.pantograph.estimator import simulate_estimator
+from haptic_codegen.runtime.pantograph.hardware.description import PantographHardware
 from haptic_codegen.runtime.pantograph.simulation import DeviceFaults, SimulationConfig, simulate
 
 HOME = np.array([-0.0125, 0.080])

@@ -19,13 +19,13 @@ from haptic_codegen.generated import layouts
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.native import pantograph
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
 from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.device.hardware.safety import (
     FAULT_NAMES,
     NOT_LATCHING,
     SafetyConfig,
 )
+from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
 from haptic_codegen.runtime.pantograph.simulation import (
     DeviceFaults,
     SimulationConfig,

@@ -177,8 +177,8 @@ def test_cli_writes_summary_log_and_figures(tmp_path: Path) -> None:
 
 def test_fast_path_equals_the_device_loop_bit_for_bit() -> None:
     """closed_loop_tick_scan (one C call) == the device-object loop, same plant step."""
-    from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
     from haptic_codegen.runtime.device.hardware.hand import Sinusoid
+    from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
 
     config = SimulationConfig(
         duration_s=1.5, plant_step_s=2.5e-4,

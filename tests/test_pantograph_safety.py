@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
-from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.device.hardware.safety import SafetyConfig
+from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.simulation import DeviceFaults, SimulationConfig, simulate
 
 HOME = (-0.0125, 0.080)

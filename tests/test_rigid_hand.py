@@ -22,10 +22,10 @@ import pytest
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.generated.layouts import PANTOGRAPH_PLANT_ENVIRONMENT as ENVIRONMENT
 from haptic_codegen.generated.native import pantograph
+from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph import transparency
 from haptic_codegen.runtime.pantograph.estimator import simulate_estimator
 from haptic_codegen.runtime.pantograph.fast_loop import simulate_fast
-from haptic_codegen.runtime.device.hardware.hand import HandConfig, Sinusoid
 from haptic_codegen.runtime.pantograph.hardware.rigid_hand import (
     rigid_hand_derivative,
     rigid_hand_step_repeat,

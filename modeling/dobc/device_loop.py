@@ -100,13 +100,16 @@ def build_device_loop(system: str, n: int, m: int, tick: ca.Function, controller
 
     Args:
         system: The device's name (the layouts' prefix).
-        n, m: Joint and task dimensions.
+        n: Number of joints.
+        m: Number of task axes.
         tick: The exported control tick: inputs (theta, state, force_reference, gains),
             outputs currents, next_state, force_estimate, saturation_scale.
-        controller, gains: The tick's state and gains layouts (``theta_previous``,
-            ``control_period_s``, ``torque_constant_nm_per_a``, ``current_limit_a``).
+        controller: The tick's state layout (``theta_previous``).
+        gains: The tick's gains layout (``control_period_s``, ``torque_constant_nm_per_a``,
+            ``current_limit_a``).
         plant: The exported plant step (:mod:`haptic_codegen.modeling.dobc.device_plant`).
-        plant_layout, environment_layout: Its state and environment layouts.
+        plant_layout: Its state layout.
+        environment_layout: Its environment layout.
         task_position: q (n) -> x (m), the tip's task coordinates.
 
     Returns:
@@ -130,7 +133,7 @@ def build_device_loop(system: str, n: int, m: int, tick: ca.Function, controller
     resolution = h["encoder_resolution"]
     theta = (ca.floor(plant_state[:n] / resolution) + 0.5) * resolution
     position = task_position(theta)
-    inside = 1
+    inside = ca.SX(1)
     for axis in range(m):
         inside = inside * (position[axis] >= h["workspace_min_m"][axis]) * (
             position[axis] <= h["workspace_max_m"][axis])

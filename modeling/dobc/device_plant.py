@@ -144,7 +144,8 @@ def _rate_kernel(model: DeviceModel, environment_layout: Layout) -> ca.Function:
                                      + e["grasp_damping_n_s_per_m"] * (velocity - hand_velocity))
     pull = engaged * rigid * (e["hand_stiffness_n_per_m"] * (reference[:m] - position)
                               + e["hand_damping_n_s_per_m"] * (reference[m:] - velocity))
-    sensor = -e["sensor_engaged"] * (e["sensor_stiffness_n_per_m"] * (position - e["sensor_anchor_m"])
+    anchor = e["sensor_anchor_m"]
+    sensor = -e["sensor_engaged"] * (e["sensor_stiffness_n_per_m"] * (position - anchor)
                                      + e["sensor_damping_n_s_per_m"] * velocity)
     friction = -(e["viscous_friction"] * qdot
                  + e["coulomb_friction"] * ca.tanh(qdot / e["friction_velocity_scale"]))
@@ -189,8 +190,8 @@ def build_device_plant(model: DeviceModel) -> DevicePlant:
     step = ca.SX.sym("step")
 
     def evaluate(x: ca.SX) -> list[ca.SX]:
-        return rate(x[:n], x[n:2 * n], x[2 * n:2 * n + m], x[2 * n + m:], torque, reference,
-                    environment)
+        return list(rate(x[:n], x[n:2 * n], x[2 * n:2 * n + m], x[2 * n + m:], torque,
+                         reference, environment))
 
     k1 = evaluate(state)[0]
     k2 = evaluate(state + 0.5 * step * k1)[0]

@@ -19,6 +19,7 @@ import argparse
 import csv
 from dataclasses import asdict
 from pathlib import Path
+from typing import cast
 
 from haptic_codegen.runtime.core import options, results
 from haptic_codegen.runtime.core.errors import ConfigurationError
@@ -137,21 +138,11 @@ def _simulate(arguments: argparse.Namespace) -> int:
 
 
 def _write_table(result: ExperimentResult, path: Path) -> None:
-    """The transparency table, one row per method, hand and frequency (and the clamp)."""
+    """The transparency table (:func:`experiments.transparency_table`) as CSV."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["method", "case", "felt_force_rms_N", "clamp_stable",
-                         "clamp_force_error_max_step_mean_N"])
-        for method in result.summary["methods"]:  # type: ignore[attr-defined]
-            row = result.summary[method]
-            clamp = row["clamp"]  # type: ignore[index]
-            writer.writerow([method, "clamp", "", clamp["stable"],
-                             clamp["force_error_max_step_mean_N"]])
-            for hand, values in row.items():  # type: ignore[attr-defined]
-                if hand != "clamp":
-                    for key, value in values.items():
-                        writer.writerow([method, f"{hand} {key.split('_')[2]} Hz", value, "",
-                                         ""])
+        writer.writerow(["method", "case", "frequency_hz_or_metric", "value_SI"])
+        writer.writerows(experiments.transparency_table(result))
 
 
 def _faults(arguments: argparse.Namespace) -> int:
@@ -161,16 +152,16 @@ def _faults(arguments: argparse.Namespace) -> int:
     out = options.prepare_output(parser, Path(arguments.out), "device faults",
                                  arguments.overwrite)
     result = fault_campaign(base)
-    rows = result.summary["cases"]
+    rows = cast(list[dict[str, object]], result.summary["cases"])
     with (out / "faults.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))  # type: ignore[index]
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
-        writer.writerows(rows)  # type: ignore[arg-type]
+        writer.writerows(rows)
     path = _write(result, base, out)
     columns = ("channel", "joint", "fault", "magnitude", "detected_tick",
                "max_motor_current_A", "current_within_limit", "no_reversed_force", "outcome")
     print("  ".join(columns))
-    for row in rows:  # type: ignore[attr-defined]
+    for row in rows:
         print("  ".join(str(row[column]) for column in columns))
     print(f"\n{len(rows)} cases; within limit: {result.summary['all_within_limit']}; no "
           f"reversed force: {result.summary['no_reversed_force']}; written to {path}")

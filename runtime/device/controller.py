@@ -105,7 +105,7 @@ class DeviceController:
                                      f"generate it with --dobc)")
         self._tick = getattr(package.native, name)
         drives = package.drives
-        self.gains: np.ndarray = package.layouts["control_gains"].pack(  # type: ignore[attr-defined]
+        self.gains: np.ndarray = package.layouts["control_gains"].pack(
             control_period_s=settings.period_s, observer_gain_radps=settings.observer_gain_radps,
             velocity_cutoff_hz=settings.velocity_cutoff_hz,
             acceleration_cutoff_hz=settings.acceleration_cutoff_hz,
@@ -115,8 +115,8 @@ class DeviceController:
 
     def initial_state(self, theta: np.ndarray) -> np.ndarray:
         """The controller state at rest at the measured joint coordinates theta (n,)."""
-        state = np.zeros(self._layout.size)  # type: ignore[attr-defined]
-        state[self._layout.slice("theta_previous")] = theta  # type: ignore[attr-defined]
+        state = np.zeros(self._layout.size)
+        state[self._layout.slice("theta_previous")] = theta
         return state
 
     def tick(self, theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray

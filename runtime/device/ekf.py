@@ -14,7 +14,6 @@ from typing import Literal
 
 import numpy as np
 
-from haptic_codegen.generated._layout import Layout
 from haptic_codegen.runtime.core.checks import vector
 from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
 from haptic_codegen.runtime.device.estimator import (
@@ -22,7 +21,7 @@ from haptic_codegen.runtime.device.estimator import (
     EstimatorConfig,
     EstimatorTickResult,
 )
-from haptic_codegen.runtime.device.package import DevicePackage
+from haptic_codegen.runtime.device.package import DevicePackage, PackageLayout
 
 __all__ = ["DeviceEstimator", "DeviceHardware"]
 
@@ -63,9 +62,9 @@ class DeviceHardware:
         """The finest current step of the joints' DAC and amplifier [A]."""
         return min(drive.amplifier_gain * drive.dac_step_v for drive in self.package.drives)
 
-    def gains_layout(self, passive: bool) -> Layout:
+    def gains_layout(self, passive: bool) -> PackageLayout:
         """The package's ``estimator_gains[_passive]`` layout."""
-        return self.package.layouts[  # type: ignore[return-value]
+        return self.package.layouts[
             f"estimator_gains{'_passive' if passive else ''}"]
 
 
@@ -99,7 +98,7 @@ class DeviceEstimator:
         self.hardware = DeviceHardware(package, rate_hz)
         self.gains = config.gains(self.hardware)
         suffix = "_passive" if passive else ""
-        self.layout: Layout = package.layouts[  # type: ignore[assignment]
+        self.layout: PackageLayout = package.layouts[
             f"estimator_state_{config.force_model}{suffix}"]
         self._torque = self.layout.slice("torque_applied_previous")
         self._tick: Callable[..., tuple[np.ndarray, ...]] = getattr(

@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
-from haptic_codegen.generated._layout import Layout
 from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 
 __all__ = ["FORCE_MODELS", "FORCE_OUTPUT_SECTION_RATIO", "PASSIVITY_MODES", "EstimatorConfig",
@@ -71,11 +70,28 @@ class EstimatorHardware(Protocol):
         """One DAC code through the amplifier [A]."""
         ...
 
-    def gains_layout(self, passive: bool) -> Layout:
+    def gains_layout(self, passive: bool) -> Packable:
         """The device's estimator gains layout (``_passive`` with the passivity layer)."""
         ...
 
 
+class _Sliced(Protocol):
+    """A layout's field lookup (the toolkit's or a device package's layout)."""
+
+    def slice(self, name: str) -> slice:
+        """The entries of one field."""
+        ...
+
+
+class Packable(Protocol):
+    """A layout (the toolkit's or a device package's copy): packs gains by name."""
+
+    def pack(self, values: Any = None, **named: object) -> np.ndarray:
+        """A vector from every field's value, by name."""
+        ...
+
+
+@runtime_checkable
 class HasHardware(Protocol):
     """Anything that describes its hardware (e.g. a simulation configuration)."""
 
@@ -83,6 +99,8 @@ class HasHardware(Protocol):
         """The hardware the estimator's gains are derived from."""
         ...
 
+
+_Describes = HasHardware
 
 @dataclass(frozen=True)
 class EstimatorConfig:
@@ -194,7 +212,8 @@ class EstimatorConfig:
             ConfigurationError: f_c, the output bandwidth or f_p at or above the Nyquist rate.
         """
         if not hasattr(hardware, "gains_layout"):
-            hardware = hardware.hardware_description()  # type: ignore[union-attr]
+            hardware = hardware.hardware_description()
+        assert not isinstance(hardware, _Describes)
         nyquist = 0.5 * hardware.rate_hz
         for name in ("compensation_cutoff_hz", "force_output_bandwidth_hz",
                      "passivity_band_hz"):
@@ -208,7 +227,7 @@ class EstimatorConfig:
             passivity_damping_limit_n_s_per_m=self.passivity_damping_limit_n_s_per_m,
             passivity_band_hz=self.passivity_band_hz,
             passivity_refill_n_s_per_m=self.passivity_refill_n_s_per_m))
-        return hardware.gains_layout(self.passivity != "off").pack(  # type: ignore[union-attr]
+        return hardware.gains_layout(self.passivity != "off").pack(
             extra, control_period_s=period, encoder_step=hardware.encoder_step_rad,
             torque_constant_nm_per_a=hardware.joint_torque_constant_nm_per_a,
             current_limit_a=hardware.current_limit_a,
@@ -254,7 +273,7 @@ class TickEstimator(Protocol):
         ...
 
     @property
-    def layout(self) -> Layout:
+    def layout(self) -> _Sliced:
         """The generated tick's state layout."""
         ...
 

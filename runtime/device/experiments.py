@@ -27,17 +27,31 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import replace
+from typing import Literal, cast
 
 import numpy as np
 
+from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.device.controller import ControllerSettings
 from haptic_codegen.runtime.device.estimator import EstimatorConfig
 from haptic_codegen.runtime.device.hardware.hand import HAND_MODELS, HandConfig, Sinusoid
+from haptic_codegen.runtime.device.package import DevicePackage
 from haptic_codegen.runtime.device.simulation import DeviceRun, simulate
 
-__all__ = ["CLAMP_LEVELS_N", "FREQUENCIES_HZ", "METHODS", "clamp_metrics", "force_feeling",
-           "force_generation", "method_run", "observer_without_operator", "transparency"]
+__all__ = [
+    "CLAMP_LEVELS_N",
+    "FREQUENCIES_HZ",
+    "METHODS",
+    "clamp_metrics",
+    "default_run",
+    "force_feeling",
+    "force_generation",
+    "method_run",
+    "observer_without_operator",
+    "transparency",
+    "transparency_table",
+]
 
 CLAMP_LEVELS_N = (0.0, 0.03, 0.07, 0.12, 0.05, 0.0)
 _HOLD_S = 0.5
@@ -60,6 +74,13 @@ def _along(run: DeviceRun, axis: int, magnitude: float) -> np.ndarray:
     return vector
 
 
+def _constant(force: np.ndarray) -> Callable[[float, np.ndarray | None], np.ndarray]:
+    def profile(_time: float, _position: np.ndarray | None) -> np.ndarray:
+        return force
+
+    return profile
+
+
 def _steps(run: DeviceRun, axis: int) -> Callable[[float, np.ndarray | None], np.ndarray]:
     def profile(time: float, _: np.ndarray | None) -> np.ndarray:
         index = min(int(time / _HOLD_S), len(CLAMP_LEVELS_N) - 1)
@@ -68,9 +89,9 @@ def _steps(run: DeviceRun, axis: int) -> Callable[[float, np.ndarray | None], np
     return profile
 
 
-def clamp_metrics(log: object, axis: int, saturated_ticks: int) -> dict[str, object]:
+def clamp_metrics(log: RunLog, axis: int, saturated_ticks: int) -> dict[str, object]:
     """Force generation's metrics of a clamp run along ``axis`` (module docstring)."""
-    time, reading = log["time"], log["sensor_reading"][:, axis]  # type: ignore[index]
+    time, reading = log["time"], log["sensor_reading"][:, axis]
     errors, responses, ripples = [], [], []
     for index in range(1, len(CLAMP_LEVELS_N)):
         start = index * _HOLD_S
@@ -137,7 +158,7 @@ def observer_without_operator(base: DeviceRun) -> ExperimentResult:
                                              observer=observer),
                           hand_trajectory=None, sensor_contact=False, estimator=None,
                           stop_outside_workspace=True,
-                          force_reference=lambda _t, _x, f=reference: _along(base, 0, f))
+                          force_reference=_constant(_along(base, 0, reference)))
             log = result.record(f"{observer}_{reference:.2f}N", simulate(run))
             settled = log["time"] >= 0.1
             bias = np.nanmean(log["force_estimate"][settled], axis=0)
@@ -159,8 +180,8 @@ def _feeling(result: ExperimentResult, base: DeviceRun, label: str, frequency: f
     run = replace(base, duration_s=max(3.0, 2.0 / frequency + _SETTLE_S),
                   start_position_m=tuple(centre),
                   hand_trajectory=Sinusoid(centre, amplitude, frequency),
-                  hand=replace(base.hand, model=hand), sensor_contact=False,
-                  force_reference=lambda _t, _x: _along(base, 0, _FORCE_N))
+                  hand=replace(base.hand, model=cast(Literal["grasp", "rigid"], hand)),
+                  sensor_contact=False, force_reference=_constant(_along(base, 0, _FORCE_N)))
     log = result.record(label, simulate(run))
     settled = log["time"] >= _SETTLE_S
     return _rms(log["felt_force"][settled] - log["force_reference"][settled])
@@ -200,8 +221,28 @@ def transparency(base: DeviceRun, hands: Iterable[str] = HAND_MODELS,
     return result
 
 
-def default_run(package: object, controller: ControllerSettings | None = None,
+def default_run(package: DevicePackage, controller: ControllerSettings | None = None,
                 hand: HandConfig | None = None) -> DeviceRun:
     """The base run of the CLI: the package's defaults, 1 s (each experiment sets its own)."""
-    return DeviceRun(package, 1.0,  # type: ignore[arg-type]
-                     controller=controller or ControllerSettings(), hand=hand or HandConfig())
+    return DeviceRun(package, 1.0, controller=controller or ControllerSettings(),
+                     hand=hand or HandConfig())
+
+
+def transparency_table(result: ExperimentResult) -> list[tuple[str, str, str, float]]:
+    """The transparency result as rows (method, hand or ``clamp``, frequency or metric, value).
+
+    The felt-force RMS [N] per method, hand model and hand frequency [Hz]; per method the
+    clamp's largest step mean error [N] and its stability (1 stable, 0 not).
+    """
+    rows: list[tuple[str, str, str, float]] = []
+    for method in cast(list[str], result.summary["methods"]):
+        row = cast(dict[str, dict[str, object]], result.summary[method])
+        clamp = row["clamp"]
+        rows.append((method, "clamp", "force_error_max_step_mean_N",
+                     float(cast(float, clamp["force_error_max_step_mean_N"]))))
+        rows.append((method, "clamp", "stable", float(bool(clamp["stable"]))))
+        for hand, values in row.items():
+            if hand != "clamp":
+                rows += [(method, hand, key.split("_")[2], float(cast(float, value)))
+                         for key, value in values.items()]
+    return rows

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 
@@ -101,7 +102,12 @@ def _faults(case: FaultCase) -> DeviceFaults:
                                     case.magnitude)])
     if case.channel == "force_sensor":
         return DeviceFaults(force_sensor=schedule)
-    return DeviceFaults(**{case.channel: {case.joint: schedule}})
+    per_joint = {case.joint: schedule}
+    if case.channel == "encoder":
+        return DeviceFaults(encoder=per_joint)
+    if case.channel == "dac":
+        return DeviceFaults(dac=per_joint)
+    return DeviceFaults(amplifier=per_joint)
 
 
 def _outcome(result: DeviceRunResult, counted: dict[str, int]) -> str:
@@ -156,5 +162,5 @@ def fault_campaign(base: DeviceRun) -> ExperimentResult:
         "cases": rows, "cases_run": len(rows),
         "all_within_limit": all(row["current_within_limit"] for row in rows),
         "no_reversed_force": all(row["no_reversed_force"] for row in rows),
-        "logs_kept": all(int(row["log_rows"]) > 0 for row in rows)})  # type: ignore[call-overload]
+        "logs_kept": all(cast(int, row["log_rows"]) > 0 for row in rows)})
     return result

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import cast
 
 import matplotlib
 
@@ -76,14 +77,15 @@ def _felt(result: ExperimentResult, folder: Path, name: str) -> list[Path]:
 
 def _transparency(result: ExperimentResult, folder: Path) -> list[Path]:
     """Felt-force RMS against the hand frequency, per method, one panel per hand model."""
-    methods = [m for m in result.summary["methods"]]  # type: ignore[attr-defined]
-    first = result.summary[methods[0]]
-    hands = [key for key in first if key != "clamp"]  # type: ignore[union-attr]
+    methods = cast(list[str], result.summary["methods"])
+    table = {method: cast(dict[str, dict[str, float]], result.summary[method])
+             for method in methods}
+    hands = [key for key in table[methods[0]] if key != "clamp"]
     figure, axes = plt.subplots(1, len(hands), figsize=(5.0 * len(hands), 3.8), squeeze=False,
                                 sharey=True)
     for axis, hand in zip(axes[0], hands, strict=True):
         for method in methods:
-            row = result.summary[method][hand]  # type: ignore[index]
+            row = table[method][hand]
             frequencies = [float(key.split("_")[2]) for key in row]
             axis.semilogy(frequencies, [value * _MN for value in row.values()], "o-",
                           label=method)

@@ -9,6 +9,7 @@ never imports CasADi: everything it evaluates is the package's generated C.
 
 from __future__ import annotations
 
+import builtins
 import importlib
 import json
 import math
@@ -16,16 +17,43 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import Any, Protocol
 
 import numpy as np
 
 from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 
-__all__ = ["DevicePackage", "JointDrive", "load_device"]
+__all__ = ["DevicePackage", "JointDrive", "PackageLayout", "load_device"]
 
 #: Workspace bound of a task axis the description leaves open [m] (finite for the layouts).
 OPEN_BOUND_M = 1e3
 _AXES = ("x", "y", "z")
+
+
+class PackageLayout(Protocol):
+    """A layout of a device package (its own copy of the toolkit's ``Layout`` class)."""
+
+    @property
+    def name(self) -> str:
+        """``<package>.<layout>``."""
+        ...
+
+    @property
+    def size(self) -> int:
+        """Number of entries."""
+        ...
+
+    def pack(self, values: object = None, **named: object) -> np.ndarray:
+        """A vector from every field's value, by name."""
+        ...
+
+    def slice(self, name: str) -> builtins.slice:
+        """The entries of one field."""
+        ...
+
+    def slices(self) -> dict[str, builtins.slice]:
+        """Every field's entries, by name."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -67,25 +95,27 @@ class JointDrive:
         return (high - low) / 2**self.dac_bits
 
 
-def _drive(joint: str, entry: dict[str, object]) -> JointDrive:
-    counts = float(entry["counts_per_turn"]) * (4 if entry["quadrature_x4"] else 1)  # type: ignore[arg-type]
-    decoded = counts * float(entry["gear_ratio"])  # type: ignore[arg-type]
+def _drive(joint: str, entry: dict[str, Any]) -> JointDrive:
+    counts = float(entry["counts_per_turn"]) * (4 if entry["quadrature_x4"] else 1)
+    decoded = counts * float(entry["gear_ratio"])
     if abs(decoded - round(decoded)) > 1e-6 * decoded:
         raise ConfigurationError(
             f"hardware.{joint}.gear_ratio", entry["gear_ratio"],
             f"a gear ratio that gives a whole number of encoder counts per joint turn "
             f"({counts:g} counts per motor turn x G = {decoded:g})")
-    low, high = entry["dac_range"]  # type: ignore[misc]
+    dac_range = entry["dac_range"]
+    assert isinstance(dac_range, list | tuple)
+    low, high = float(dac_range[0]), float(dac_range[1])
     if not math.isclose(low, -high):
         raise ConfigurationError(f"hardware.{joint}.dac_range", entry["dac_range"],
                                  "a symmetric range [-V, V] (bipolar current command)")
     return JointDrive(
-        torque_constant=float(entry["torque_constant"]),  # type: ignore[arg-type]
-        gear_ratio=float(entry["gear_ratio"]),  # type: ignore[arg-type]
-        current_limit=float(entry["current_limit"]),  # type: ignore[arg-type]
-        decoded_counts=round(decoded), dac_bits=int(entry["dac_bits"]),  # type: ignore[call-overload]
-        dac_range=(float(low), float(high)),
-        amplifier_gain=float(entry["amplifier_gain"]))  # type: ignore[arg-type]
+        torque_constant=float(entry["torque_constant"]),
+        gear_ratio=float(entry["gear_ratio"]),
+        current_limit=float(entry["current_limit"]),
+        decoded_counts=round(decoded), dac_bits=int(entry["dac_bits"]),
+        dac_range=(low, high),
+        amplifier_gain=float(entry["amplifier_gain"]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +142,7 @@ class DevicePackage:
     name: str
     folder: Path
     native: ModuleType
-    layouts: dict[str, object]
+    layouts: dict[str, PackageLayout]
     joint_names: tuple[str, ...]
     task_axes: tuple[str, ...]
     drives: tuple[JointDrive, ...]

@@ -147,7 +147,7 @@ class DeviceRun:
         """The plant environment vector (layout ``<name>.plant_environment``)."""
         package, hand, sensor = self.package, self.hand, self.force_sensor
         layout = package.layouts["plant_environment"]
-        return layout.pack(  # type: ignore[attr-defined, no-any-return]
+        return layout.pack(
             hand_engaged=0.0 if self.hand_trajectory is None else 1.0,
             hand_rigid=1.0 if hand.model == "rigid" else 0.0,
             hand_mass_kg=hand.mass_kg, hand_stiffness_n_per_m=hand.stiffness_n_per_m,
@@ -165,7 +165,7 @@ class DeviceRun:
         """The closed loop's hardware vector (layout ``<name>.loop_hardware``)."""
         package = self.package
         drives = package.drives
-        return package.layouts["loop_hardware"].pack(  # type: ignore[attr-defined, no-any-return]
+        return package.layouts["loop_hardware"].pack(
             encoder_resolution=[d.resolution for d in drives],
             dac_step_v=[d.dac_step_v for d in drives],
             dac_half_range_codes=[2.0 ** (d.dac_bits - 1) for d in drives],
@@ -186,7 +186,7 @@ class DeviceRun:
             rows = ["xyz".index(axis) for axis in package.task_axes]
             jacobian = package.native.jacobian(q)[rows]
             qdot = np.linalg.lstsq(jacobian, hand_velocity, rcond=None)[0]
-        return package.layouts["plant_state"].pack(  # type: ignore[attr-defined, no-any-return]
+        return package.layouts["plant_state"].pack(
             q=q, qdot=qdot, hand_position=hand, hand_velocity=hand_velocity)
 
 
@@ -258,9 +258,9 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
     environment, step = run.environment(), period / run.substeps
     plant = run.initial_plant()
     trajectory = run.trajectory
-    q_slice = package.layouts["plant_state"].slice("q")  # type: ignore[attr-defined]
+    q_slice = package.layouts["plant_state"].slice("q")
     state = controller.initial_state(plant[q_slice])
-    qdot_slice = package.layouts["plant_state"].slice("qdot")  # type: ignore[attr-defined]
+    qdot_slice = package.layouts["plant_state"].slice("qdot")
     tracker = (None if run.estimator is None else LoopEstimator(
         DeviceEstimator(run.estimator, package, run.controller.rate_hz), plant[q_slice],
         plant[qdot_slice]))
@@ -302,7 +302,7 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
             result = estimated or controller.tick(q, state, reference)
             currents = result.currents
             if tracker is None:
-                state = result.state  # type: ignore[assignment]
+                state = result.state
                 log["force_estimate"][k] = result.force_estimate
             watchdog.note_saturation(result.saturation_scale)
             log["inertia_force"][k] = result.inertia_force
@@ -387,8 +387,8 @@ def simulate_scan(run: DeviceRun, force_reference: np.ndarray | None = None) -> 
                      for t in times])
     controller = DeviceController(package, settings)
     plant = run.initial_plant()
-    q_slice = package.layouts["plant_state"].slice("q")  # type: ignore[attr-defined]
-    state = package.layouts["loop_state"].pack(  # type: ignore[attr-defined]
+    q_slice = package.layouts["plant_state"].slice("q")
+    state = package.layouts["loop_state"].pack(
         plant=plant, controller=controller.initial_state(plant[q_slice]), latched=0.0)
     outputs = package.native.closed_loop_tick_scan(
         ticks, state, references, hand, run.environment(), controller.gains, run.hardware())
