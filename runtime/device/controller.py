@@ -113,10 +113,17 @@ class DeviceController:
             current_limit_a=[d.current_limit for d in drives])
         self._layout = package.layouts["control_state"]
 
-    def initial_state(self, theta: np.ndarray) -> np.ndarray:
-        """The controller state at rest at the measured joint coordinates theta (n,)."""
+    def initial_state(self, theta: np.ndarray, thetadot: np.ndarray | None = None
+                      ) -> np.ndarray:
+        """The controller state at the measured joint coordinates theta (n,) [rad or m].
+
+        At rest, or with the rate estimate at ``thetadot`` (n,) [rad/s or m/s] (a device
+        grasped while moving, as the Pantograph's simulation starts).
+        """
         state = np.zeros(self._layout.size)
         state[self._layout.slice("theta_previous")] = theta
+        if thetadot is not None:
+            state[self._layout.slice("thetadot_estimate")] = thetadot
         return state
 
     def tick(self, theta: np.ndarray, state: np.ndarray, force_reference: np.ndarray

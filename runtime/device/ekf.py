@@ -95,6 +95,8 @@ class DeviceEstimator:
         if passive and law != "inertia":
             raise ConfigurationError("law", law, "'inertia' with passivity='tank'")
         self.config, self.package, self.law = config, package, law
+        #: What the package's functions raise where the model cannot be evaluated.
+        self.domain_errors = package.domain_errors
         self.hardware = DeviceHardware(package, rate_hz)
         self.gains = config.gains(self.hardware)
         suffix = "_passive" if passive else ""

@@ -344,7 +344,7 @@ class LoopEstimator:
         self._last = (theta, time_s)
         try:
             result = self.estimator.tick(theta, self.state, force_reference, self.measured)
-        except DomainError:
+        except getattr(self.estimator, "domain_errors", (DomainError,)):
             self.valid = False
             return None
         self.state, self.valid = result.state, True

@@ -3,17 +3,19 @@
 See docs/devices.md#experiments. The Pantograph's experiments (docs/experiments.md#paper-p) on
 a device package and its hardware, along the device's own task axes:
 
-* ``force-generation``: the handle clamped to a stiff force sensor at the workspace centre,
+* ``force-generation``: the handle clamped to a stiff force sensor at the start position,
   F_ref steps 0, 30, 70, 120, 50, 0 mN (0.5 s each) along every task axis in turn, with the
   law ``none`` (F_m = F_ref, as paper P renders it) and the configured law; per step the mean
   |reading - F_ref| over its second half, the response time to 90 %, and ``stable``: every
   step's mean error under paper P's 7 mN and no saturated tick;
 * ``observer``: no operator, law ``coriolis`` (paper P eq. 24), F_ref = 10, 50, 100 mN along the
-  first task axis from near the box's low side until the tip leaves it: the observer's bias
+  first task axis from the start position (default: near the box's low side) until the tip
+  leaves the box, at most 0.3 s: the observer's bias
   (the true F_h is 0) and F_inertia / F_ref (expected 1), the corrected observer beside paper
   P eq. 22 as printed;
-* ``force-feeling``: the operator's hand moves along the first task axis (amplitude the
-  smaller of 20 mm and a fifth of the box) at 0.5, 2 and 3 Hz, F_ref = 50 mN along it, with
+* ``force-feeling``: the operator's hand moves about the start position (default the
+  workspace centre) along the first task axis (amplitude the smaller of 20 mm and a fifth of
+  the box) at 0.5, 2 and 3 Hz for max(4 s, 2 periods + 1 s), F_ref = 50 mN along it, with
   the grasp spring and with the rigid hand; laws ``none``, the configured law and
   ``literal``: the TRUE felt force minus F_ref, RMS after the first second;
 * ``transparency``: the table of methods (``none``, ``paper_dobc`` = literal law and printed
@@ -124,7 +126,7 @@ def method_run(base: DeviceRun, method: str) -> DeviceRun:
 
 def _clamp(result: ExperimentResult, base: DeviceRun, label: str, axis: int
            ) -> dict[str, object]:
-    run = replace(base, duration_s=_HOLD_S * len(CLAMP_LEVELS_N), start_position_m=None,
+    run = replace(base, duration_s=_HOLD_S * len(CLAMP_LEVELS_N),
                   hand_trajectory=None, sensor_contact=True, force_reference=_steps(base, axis))
     outcome = simulate(run)
     log = result.record(label, outcome)
@@ -150,6 +152,8 @@ def observer_without_operator(base: DeviceRun) -> ExperimentResult:
     low, high = package.workspace_min_m[0], package.workspace_max_m[0]
     start = package.workspace_centre_m.copy()
     start[0] = low + 0.1 * (high - low)
+    if base.start_position_m is not None:
+        start = np.asarray(base.start_position_m, dtype=float)
     for reference in (0.01, 0.05, 0.10):
         row: dict[str, object] = {}
         for observer in dict.fromkeys((base.controller.observer, "printed")):
@@ -174,10 +178,10 @@ def _feeling(result: ExperimentResult, base: DeviceRun, label: str, frequency: f
              hand: str) -> float:
     """One force-feeling run; the RMS of the TRUE felt force minus F_ref after 1 s [N]."""
     package = base.package
-    centre = package.workspace_centre_m
+    centre = base.start
     width = package.workspace_max_m[0] - package.workspace_min_m[0]
     amplitude = _along(base, 0, min(0.02, 0.2 * width))
-    run = replace(base, duration_s=max(3.0, 2.0 / frequency + _SETTLE_S),
+    run = replace(base, duration_s=max(4.0, 2.0 / frequency + _SETTLE_S),
                   start_position_m=tuple(centre),
                   hand_trajectory=Sinusoid(centre, amplitude, frequency),
                   hand=replace(base.hand, model=cast(Literal["grasp", "rigid"], hand)),

@@ -137,6 +137,8 @@ class DevicePackage:
             URDF device) [rad or m], the start of :meth:`joint_coordinates`.
         estimator: Whether the package has the EKF ticks.
         revolute: Per joint, whether it is revolute (its angle is wrapped to (-pi, pi]).
+        domain_errors: The DomainError classes its functions raise (the package's own copy
+            of the toolkit's, and the toolkit's), for ``except``.
     """
 
     name: str
@@ -151,6 +153,7 @@ class DevicePackage:
     reference_q: np.ndarray
     estimator: bool
     revolute: np.ndarray
+    domain_errors: tuple[type[Exception], ...] = (DomainError,)
 
     @property
     def n(self) -> int:
@@ -191,7 +194,7 @@ class DevicePackage:
         if hasattr(self.native, "inverse_kinematics"):
             try:
                 return np.asarray(self.native.inverse_kinematics(target))
-            except DomainError as error:
+            except self.domain_errors as error:
                 raise ConfigurationError("start_position_m", target.tolist(),
                                          "a position the device reaches") from error
         best: np.ndarray | None = None
@@ -298,6 +301,7 @@ def load_device(folder: str | Path) -> DevicePackage:
     try:
         native = importlib.import_module(f"{name}.native")
         layout_module = importlib.import_module(f"{name}.layouts")
+        exceptions = importlib.import_module(f"{name}.exceptions")
     finally:
         sys.path.remove(str(folder.parent))
     prefix = f"{name.upper()}_"
@@ -308,4 +312,5 @@ def load_device(folder: str | Path) -> DevicePackage:
         task_axes=axes, drives=tuple(_drive(joint, hardware[joint]) for joint in joints),
         workspace_min_m=low, workspace_max_m=high,
         reference_q=_reference(source, joints), estimator=bool(device.get("estimator")),
-        revolute=_revolute(source, joints))
+        revolute=_revolute(source, joints),
+        domain_errors=(DomainError, exceptions.DomainError))

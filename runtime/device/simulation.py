@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
+from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.faults import FaultSchedule
 from haptic_codegen.runtime.core.log import RunLog
 from haptic_codegen.runtime.device.controller import ControllerSettings, DeviceController
@@ -259,8 +259,8 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
     plant = run.initial_plant()
     trajectory = run.trajectory
     q_slice = package.layouts["plant_state"].slice("q")
-    state = controller.initial_state(plant[q_slice])
     qdot_slice = package.layouts["plant_state"].slice("qdot")
+    state = controller.initial_state(plant[q_slice], plant[qdot_slice])
     tracker = (None if run.estimator is None else LoopEstimator(
         DeviceEstimator(run.estimator, package, run.controller.rate_hz), plant[q_slice],
         plant[qdot_slice]))
@@ -282,7 +282,7 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
         if usable:
             try:
                 position = package.native.task_position(q)
-            except DomainError:
+            except package.domain_errors:
                 position = None
         inside = watchdog.check_inside(package.inside(position)) if usable else False
         reference = (zero_force if run.force_reference is None
@@ -327,7 +327,7 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
             plant, felt, sensor_force = package.native.plant_step_repeat(
                 run.substeps, plant, torque_constants * measured, hand, environment, step)
             true_position = package.native.task_position(plant[q_slice])
-        except DomainError:
+        except package.domain_errors:
             watchdog.note_unassemblable()
             stop_cause = "chain_unassemblable"
             log.truncate(k)
@@ -389,7 +389,8 @@ def simulate_scan(run: DeviceRun, force_reference: np.ndarray | None = None) -> 
     plant = run.initial_plant()
     q_slice = package.layouts["plant_state"].slice("q")
     state = package.layouts["loop_state"].pack(
-        plant=plant, controller=controller.initial_state(plant[q_slice]), latched=0.0)
+        plant=plant, controller=controller.initial_state(
+            plant[q_slice], plant[package.layouts["plant_state"].slice("qdot")]), latched=0.0)
     outputs = package.native.closed_loop_tick_scan(
         ticks, state, references, hand, run.environment(), controller.gains, run.hardware())
     _, felt, estimate, currents, position, flags = outputs
