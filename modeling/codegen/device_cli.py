@@ -46,12 +46,14 @@ def add_codegen_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="folder that receives NAME/")
     parser.add_argument("--mimic", choices=("refuse", "independent"), default="refuse",
                         help="URDF mimic joints: refuse (default) or independent coordinates")
-    parser.add_argument("--task-axes", help="translational task axes, e.g. xy (default: the "
-                        "axes the tip moves along)")
+    parser.add_argument("--task-axes", help="task axes among x y z (translational) and rx ry "
+                        "rz (rotational), e.g. xy, xyz or xyzrxryrz; at most as many as "
+                        "joints (default: the translational axes the tip moves along)")
     parser.add_argument("--no-build", action="store_true", help="write the sources only")
     parser.add_argument("--dobc", action="store_true", help="also generate the fused DOBC "
                         "control ticks control_tick[_<law>_<observer>] and their layouts "
-                        "(needs as many task axes as joints)")
+                        "(task axes: at most as many as joints, docs/models.md#rotational-and-"
+                        "redundant-task-spaces)")
     parser.add_argument("--estimator", action="store_true", help="also generate the fused "
                         "EKF estimator ticks estimator_tick_<law>_<force_model> and their "
                         "layouts (docs/models.md#estimator; needs as many task axes as joints)")
@@ -66,9 +68,16 @@ def add_check_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _model(arguments: argparse.Namespace) -> object:
-    from haptic_codegen.modeling.devices.model import DeviceModel, device_from_urdf
+    from haptic_codegen.modeling.devices.model import (
+        DeviceModel,
+        device_from_urdf,
+        parse_task_axes,
+    )
 
-    axes = tuple(arguments.task_axes) if arguments.task_axes else None
+    try:
+        axes = parse_task_axes(arguments.task_axes) if arguments.task_axes else None
+    except ConfigurationError as error:
+        raise UsageError("--task-axes", str(error)) from error
     if arguments.urdf is not None:
         if not arguments.tip:
             raise UsageError("--tip", "the tip link is required with --urdf")
@@ -153,8 +162,9 @@ def codegen_main(arguments: argparse.Namespace) -> int:
         except ConfigurationError as error:
             if error.field != "task_axes":
                 raise
-            raise UsageError("--dobc" if arguments.dobc else "--estimator",
-                             str(error)) from error
+            estimator = getattr(arguments, "estimator", False) and (
+                not arguments.dobc or "--estimator" in str(error))
+            raise UsageError("--estimator" if estimator else "--dobc", str(error)) from error
     except UsageError as error:
         print(error, file=sys.stderr)
         return 2

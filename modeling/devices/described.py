@@ -93,6 +93,13 @@ def device_from_description(path: str | Path, text: str | None = None,
                                            unknown[0])
         return replace(model, source={**model.source, "hardware": hardware,
                                       "workspace": description.workspace})
+    rotational = [a for a in description.task_axes or () if a.startswith("r")]
+    if rotational:
+        raise description.source.error(
+            ("device", "task_axes"), "device.task_axes",
+            "translational axes among 'x', 'y', 'z' for a closed chain (its inverse "
+            "kinematics solves task positions, not orientations); rotational task axes "
+            f"{rotational} need a serial device: name a URDF in [device] urdf")
     chain = build_chain(description)
     reduced = reduced_chain(chain)
     m = len(chain.actuated)

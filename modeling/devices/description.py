@@ -32,6 +32,7 @@ __all__ = ["BodySpec", "Description", "JointHardware", "JointSpec", "LoopSpec", 
            "SolverSpec", "load_description"]
 
 _AXES = ("x", "y", "z")
+_TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 @dataclass(frozen=True)
@@ -392,9 +393,10 @@ def load_description(path: str | Path, text: str | None = None) -> Description:
     gravity = reader.vector(device, ("device",), "device", "gravity", (0.0, 0.0, -9.81))
     axes = device.get("task_axes")
     if axes is not None and (not isinstance(axes, list) or not axes or len(set(axes)) != len(
-            axes) or any(a not in _AXES for a in axes)):
+            axes) or any(a not in _TASK_AXES for a in axes)):
         raise reader.fail(("device", "task_axes"), "device.task_axes",
-                          "distinct root axes among 'x', 'y', 'z', e.g. ['x', 'y']")
+                          "distinct root axes among 'x', 'y', 'z' (and 'rx', 'ry', 'rz' "
+                          "for a URDF device), e.g. ['x', 'y']")
     task_axes = tuple(axes) if axes is not None else None
     solver_table = reader.table(data.get("solver", {}), ("solver",), "solver")
     reader.known(solver_table, ("solver",), "solver", {"continuation_steps", "newton_steps",

@@ -13,9 +13,10 @@ A :class:`DeviceModel` is what every generated device package exports, from one 
 Every model has the same quantities, in SI units, gravity along the root z axis: the tip pose
 T(q) (4, 4); its geometric Jacobian J(q) (6, n), rows [linear; angular], world-aligned at the
 tip origin; M(q); the bias forces c(q, qdot) + g(q) (Pinocchio's ``nle``); g(q); and the
-translational operational-space inertia (J_v M^-1 J_v^T)^-1 at the tip (Khatib, "A unified
-approach for motion and force control of robot manipulators: the operational space
-formulation", eq. 51), on the task axes that the device moves along.
+operational-space inertia (J_t M^-1 J_t^T)^-1 at the tip (Khatib, "A unified approach for
+motion and force control of robot manipulators: the operational space formulation", eq. 51)
+on the task axes: translational ``x y z`` (rows of J_v) and rotational ``rx ry rz`` (rows of
+J_omega), m <= n of them (docs/models.md#rotational-and-redundant-task-spaces).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from haptic_codegen.modeling.mechanics.rigid_body import (
 from haptic_codegen.modeling.registry import ExportedFunction, Port, SystemExport, exported
 
 __all__ = [
+    "TASK_AXIS_NAMES",
     "DeviceModel",
     "check_name",
     "device_export",
@@ -50,9 +52,13 @@ __all__ = [
     "device_from_lagrangian",
     "device_from_tree",
     "device_from_urdf",
+    "orientation_error",
+    "parse_task_axes",
 ]
 
 _AXIS_NAMES = ("x", "y", "z")
+#: Every task axis, in the order of the rows of :attr:`DeviceModel.jacobian` ([v; omega]).
+TASK_AXIS_NAMES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 @dataclass(frozen=True)
@@ -69,7 +75,8 @@ class DeviceModel:
         mass_matrix: M(q), SX (n, n).
         bias_forces: c(q, qdot) + g(q), SX (n, 1) [N m or N].
         gravity_torques: g(q), SX (n, 1) [N m or N].
-        task_axes: Root axes of the translational task space, e.g. ("x", "y", "z").
+        task_axes: Task axes of the root frame among :data:`TASK_AXIS_NAMES`, e.g.
+            ("x", "y", "z") or ("x", "y", "z", "rx", "ry", "rz"); m <= n of them.
         source: The description, for ``haptic-codegen check``: {"kind": "tree", ...} with the
             tree and tip, or {"kind": "lagrangian"} (checked from the energies).
         kinetic_energy: T(q, qdot), SX scalar [J] (the tree's from M).
@@ -97,12 +104,101 @@ class DeviceModel:
         return len(self.joint_names)
 
     @property
+    def rotational(self) -> bool:
+        """True if a task axis is rotational (``rx``, ``ry`` or ``rz``)."""
+        return any(axis not in _AXIS_NAMES for axis in self.task_axes)
+
+    @property
+    def task_jacobian(self) -> ca.SX:
+        """J_t, the rows of :attr:`jacobian` on :attr:`task_axes`, SX (m, n) [m/rad, 1].
+
+        Rows ``x y z`` are J_v (the tip's linear velocity), rows ``rx ry rz`` J_omega (its
+        angular velocity in the root frame), both world-aligned at the tip origin.
+        """
+        rows = [TASK_AXIS_NAMES.index(axis) for axis in self.task_axes]
+        return self.jacobian[rows, :]
+
+    @property
     def task_inertia(self) -> ca.SX:
-        """(J_v M^-1 J_v^T)^-1 on :attr:`task_axes`, SX (m, m) [kg]."""
-        rows = [_AXIS_NAMES.index(axis) for axis in self.task_axes]
-        linear = self.jacobian[rows, :]
+        """(J_t M^-1 J_t^T)^-1 on :attr:`task_axes`, SX (m, m) [kg, kg m, kg m^2].
+
+        Khatib, "A unified approach for motion and force control of robot manipulators: the
+        operational space formulation", eq. 51, on the mixed Jacobian :attr:`task_jacobian`:
+        kg between translational axes, kg m^2 between rotational axes, kg m between a
+        translational and a rotational axis. Translational axes only: unchanged from the
+        translational operational-space inertia.
+        """
+        linear = self.task_jacobian
         operational = ca.mtimes(linear, spd_solve(self.mass_matrix, linear.T))
         return spd_inverse(0.5 * (operational + operational.T))
+
+    def task_position(self, reference_rotation: ca.SX) -> ca.SX:
+        """The task coordinates of the tip: positions and orientation error, SX (m, 1).
+
+        Entries ``x y z``: the tip position in the root frame [m]; entries ``rx ry rz``: the
+        rotation vector of the tip orientation w.r.t. ``reference_rotation``
+        (:func:`orientation_error`) [rad], so that x_t - x_t,ref with x_t,ref = [p_ref, 0]
+        renders a translational and rotational spring F = -K (x_t - x_t,ref) (torques in
+        N m on the rotational axes) and d x_t / dt = J_t qdot at the reference (first
+        order on the rotational axes).
+
+        Args:
+            reference_rotation: R_ref, SX (3, 3), the root-frame orientation where the
+                rotational entries are zero.
+        """
+        error = orientation_error(self.pose[:3, :3], reference_rotation)
+        coordinates = ca.vertcat(self.pose[:3, 3], error)
+        return ca.vertcat(*[coordinates[TASK_AXIS_NAMES.index(axis)]
+                            for axis in self.task_axes])
+
+
+def orientation_error(rotation: ca.SX, reference_rotation: ca.SX) -> ca.SX:
+    """Rotation vector of R R_ref^T in the root frame, SX (3, 1) [rad].
+
+    Convention: the relative rotation R_e = R R_ref^T = Rot(u, phi) (axis u in the root
+    frame, 0 <= phi < pi) takes the reference orientation to the tip's; the error is
+    e = phi u = log(R_e)^vee, with sin(phi) u = vee((R_e - R_e^T) / 2) and
+    cos(phi) = (tr R_e - 1) / 2, phi = atan2(|sin(phi) u|, cos(phi)). Positive when the tip
+    has turned positively (right hand) about a root axis from the reference; de/dt = omega
+    (the root-frame angular velocity, rows ``rx ry rz`` of J) at e = 0, and to first order
+    about it. Below |sin(phi)| = 1e-6 the factor phi / sin(phi) is its series
+    1 + sin(phi)^2 / 6 (no 0/0 at the reference). Undefined at phi = pi (the axis flips).
+    Siciliano et al., "Robotics: Modelling, Planning and Control", section 3.7.3 (axis-angle
+    orientation error; their e_O = r sin(theta) of R_d R_e^T has the opposite sign and stays
+    first-order only).
+
+    Args:
+        rotation: R, the tip orientation, SX (3, 3).
+        reference_rotation: R_ref, SX (3, 3).
+    """
+    relative = ca.mtimes(rotation, reference_rotation.T)
+    sine = 0.5 * ca.vertcat(relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
+                            relative[1, 0] - relative[0, 1])
+    cosine = 0.5 * (relative[0, 0] + relative[1, 1] + relative[2, 2] - 1.0)
+    size = ca.sqrt(ca.sumsqr(sine))
+    factor = ca.if_else(size < 1e-6, 1.0 + size**2 / 6.0,
+                        ca.atan2(size, cosine) / ca.fmax(size, 1e-300))
+    return factor * sine
+
+
+def parse_task_axes(text: str) -> tuple[str, ...]:
+    """Task axes from a CLI value: ``xy``, ``xyzrxryrz`` or ``x,y,z,rx`` (``--task-axes``).
+
+    Raises:
+        ConfigurationError: field ``--task-axes``, a name not among :data:`TASK_AXIS_NAMES`.
+    """
+    parts = [part for part in text.replace(",", " ").split() if part]
+    names: list[str] = []
+    for part in parts:
+        k = 0
+        while k < len(part):
+            size = 2 if part[k] == "r" else 1
+            names.append(part[k:k + size])
+            k += size
+    if not names or any(name not in TASK_AXIS_NAMES for name in names):
+        raise ConfigurationError("--task-axes", text, f"names among {TASK_AXIS_NAMES}, e.g. "
+                                 "xy, xyz or xyzrxryrz (or x,y,z,rx,ry,rz)")
+    return tuple(names)
 
 
 def check_name(name: str) -> str:
@@ -121,14 +217,17 @@ def _task_axes(jacobian: ca.SX, dof: int, task_axes: Sequence[str] | None) -> tu
     """The task axes given, or those the tip moves along (rows of J_v not structurally 0)."""
     if task_axes is not None:
         axes = tuple(task_axes)
-        if not axes or len(set(axes)) != len(axes) or not set(axes) <= set(_AXIS_NAMES):
-            raise ConfigurationError("task_axes", axes, "distinct names among 'x', 'y', 'z'")
+        if not axes or len(set(axes)) != len(axes) or not set(axes) <= set(TASK_AXIS_NAMES):
+            raise ConfigurationError("task_axes", axes, "distinct names among 'x', 'y', 'z' "
+                                     "(translational) and 'rx', 'ry', 'rz' (rotational)")
     else:
         axes = tuple(name for k, name in enumerate(_AXIS_NAMES)
                      if not ca.SX(jacobian[k, :]).is_zero())
     if not 1 <= len(axes) <= dof:
         raise ConfigurationError("task_axes", axes, f"at most n = {dof} axes the tip moves "
-                                 "along (pass task_axes=..., CLI --task-axes xy)")
+                                 "along (pass task_axes=..., CLI --task-axes xy): a device "
+                                 "with fewer joints than task axes is under-actuated, and "
+                                 "its task force cannot be rendered")
     return axes
 
 
@@ -260,10 +359,11 @@ def device_export(model: DeviceModel) -> SystemExport:
 
     Returns:
         ``forward_kinematics``, ``jacobian``, ``mass_matrix``, ``bias_forces``,
-        ``gravity_torques``, ``task_inertia`` and the constants ``JOINT_NAMES`` and
-        ``TASK_AXES``.
+        ``gravity_torques``, ``task_inertia`` (on the task axes, translational and
+        rotational), ``task_position`` and the constants ``JOINT_NAMES`` and ``TASK_AXES``.
     """
     n, m = model.dof, len(model.task_axes)
+    reference_rotation = ca.SX.sym("reference_rotation", 3, 3)
     q = (Port("q", (n,), "rad or m", "joint coordinates in the order of JOINT_NAMES"), model.q)
     qdot = (Port("qdot", (n,), "rad/s or m/s", "joint rates"), model.qdot)
 
@@ -290,11 +390,24 @@ def device_export(model: DeviceModel) -> SystemExport:
                "RNEA with qdot = qddot = 0", (q,),
                (Port("gravity_torques", (n,), "N m or N", "g(q)"), model.gravity_torques),
                _DOMAIN),
-        export("task_inertia", "Translational operational-space inertia at the tip.",
-               "(J_v M^-1 J_v^T)^-1, Khatib, A unified approach for motion and force control "
+        export("task_inertia", "Translational operational-space inertia at the tip."
+               if not model.rotational else "Operational-space inertia at the tip on the "
+               "task axes (translational and rotational).",
+               "(J_t M^-1 J_t^T)^-1, Khatib, A unified approach for motion and force control "
                "of robot manipulators, eq. 51", (q,),
-               (Port("task_inertia", (m, m), "kg", f"on the root axes {model.task_axes}"),
+               (Port("task_inertia", (m, m), "kg" if not model.rotational else
+                     "kg, kg m, kg m^2", f"on the root axes {model.task_axes}"),
                 model.task_inertia), _SINGULAR),
+        export("task_position", "Task coordinates: tip position and orientation error.",
+               "docs/models.md#rotational-and-redundant-task-spaces; the rotation vector of "
+               "R R_ref^T (Siciliano et al., Robotics: Modelling, Planning and Control, "
+               "section 3.7.3)",
+               (q, (Port("reference_rotation", (3, 3), "1", "R_ref, root frame: the "
+                         "orientation where the rotational entries are zero"),
+                    reference_rotation)),
+               (Port("task_position", (m,), "m or rad", "x y z of the tip [m], rotation "
+                     f"vector of R R_ref^T [rad], root axes {model.task_axes}"),
+                model.task_position(reference_rotation)), _FINITE),
     )
     if model.inverse_kinematics is not None:
         position, solution = model.inverse_kinematics
