@@ -54,7 +54,7 @@ def _numeric(expression: ca.SX, symbols: list[ca.SX], *values: np.ndarray) -> np
 def _configurations(count: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
     """Away from the wrist singularity (q5 = 0) and the stretched elbow."""
     rng = np.random.default_rng(seed)
-    samples = []
+    samples: list[tuple[np.ndarray, np.ndarray]] = []
     while len(samples) < count:
         q = rng.uniform(-1.5, 1.5, 6)
         if abs(np.sin(q[4])) > 0.3 and abs(np.cos(q[2])) > 0.3:
@@ -89,7 +89,7 @@ def test_task_inertia_is_the_operational_space_inertia(
 
 def test_task_coriolis_is_christoffel_consistent(puma: tuple[DeviceModel, ca.Function]) -> None:
     """dM_n/dt by central differences of M_n along qdot: = the tick's, and - 2 C_n is skew."""
-    model, task = puma
+    _, task = puma
     step = 1e-6
     for q, qd in _configurations(4, 2):
         _, _, coriolis, rate, _ = (np.array(v) for v in task(q, qd))

@@ -277,12 +277,14 @@ def test_package_with_dobc_has_the_ticks_and_layouts(tmp_path: Path) -> None:
     np.testing.assert_allclose(json.loads(done.stdout), expected, rtol=1e-12, atol=1e-15)
 
 
-def test_a_redundant_or_mis_sized_model_is_refused() -> None:
-    one_axis = device_from_dh("flat", a=[0.08, 0.07], d=[0, 0], alpha=[0, 0],
-                              inertial=np.tile([0.05, -0.04, 0, 0, 1e-6, 0, 0, 1e-5, 0, 1e-5], 2),
-                              task_axes=("x",))
-    with pytest.raises(ConfigurationError, match="m = n") as raised:
-        device_dobc_model(one_axis)
+def test_a_singular_or_mis_sized_model_is_refused() -> None:
+    """A task axis the tip never moves along (a redundant one, m < n, is supported since
+    issue 25: tests/test_device_redundant.py)."""
+    still_axis = device_from_dh("flat", a=[0.08, 0.07], d=[0, 0], alpha=[0, 0],
+                                inertial=np.tile([0.05, -0.04, 0, 0, 1e-6, 0, 0, 1e-5, 0, 1e-5],
+                                                 2), task_axes=("x", "z"))
+    with pytest.raises(ConfigurationError, match="never moves along") as raised:
+        device_dobc_model(still_axis)
     assert raised.value.field == "task_axes"
     with pytest.raises(ConfigurationError, match="laws"):
         dobc_functions(_paddle(), laws=("pid",))  # type: ignore[arg-type]
@@ -305,7 +307,7 @@ def test_a_redundant_or_mis_sized_model_is_refused() -> None:
         build_dobc_tick(DobcModel(**good), "inertia", "kalman")  # type: ignore[arg-type]
 
 
-def test_cli_dobc_refuses_fewer_task_axes_than_joints(
+def test_cli_dobc_refuses_a_singular_task_jacobian(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
         capsys: pytest.CaptureFixture[str]) -> None:
     from haptic_codegen.runtime.cli import main
@@ -316,9 +318,9 @@ def test_cli_dobc_refuses_fewer_task_axes_than_joints(
         "def flat():\n"
         "    link = [0.05, -0.04, 0, 0, 1e-6, 0, 0, 1e-5, 0, 1e-5]\n"
         "    return device_from_dh('flat', a=[0.08, 0.07], d=[0, 0], alpha=[0, 0],\n"
-        "                          inertial=np.array(link * 2), task_axes=('x',))\n")
+        "                          inertial=np.array(link * 2), task_axes=('x', 'z'))\n")
     monkeypatch.chdir(tmp_path)
     status = main(["codegen", "--model", "dobc_flat_model:flat", "--dobc", "--no-build",
                    "--out", str(tmp_path / "out")])
     error = capsys.readouterr().err
-    assert status == 2 and error.startswith("--dobc: ") and "m = n" in error, error
+    assert status == 2 and error.startswith("--dobc: ") and "never moves along" in error, error

@@ -44,7 +44,8 @@ from haptic_codegen.modeling.dobc.estimator import (
     initial_estimator_state,
 )
 from haptic_codegen.modeling.dobc.layouts import JointWords
-from haptic_codegen.modeling.dobc.operational import check_rank, operational_space
+from haptic_codegen.modeling.dobc.operational import Redundancy, check_rank, operational_space
+from haptic_codegen.modeling.dobc.redundant import REDUNDANT_LAWS, build_redundant_tick
 from haptic_codegen.modeling.dobc.tick import (
     LAWS,
     OBSERVERS,
@@ -53,7 +54,6 @@ from haptic_codegen.modeling.dobc.tick import (
     ObserverName,
     build_dobc_tick,
 )
-from haptic_codegen.modeling.dobc.redundant import REDUNDANT_LAWS, build_redundant_tick
 from haptic_codegen.modeling.mechanics.lagrange import (
     JointSpaceModel,
     christoffel_coriolis,
@@ -82,7 +82,8 @@ def device_dobc_model(model: DeviceModel) -> DobcModel:
     Translational task axes with m = n: the square projection above (unchanged graphs). Any
     rotational axis or m < n: the operational-space formulas on the mixed Jacobian J_t
     (rows [v; omega] of the task axes, :attr:`DeviceModel.task_jacobian`) of
-    :func:`~haptic_codegen.modeling.dobc.operational.operational_space` (docs/models.md#rotational-and-redundant-task-spaces).
+    :func:`~haptic_codegen.modeling.dobc.operational.operational_space`
+    (docs/models.md#rotational-and-redundant-task-spaces).
 
     Args:
         model: A device with n joints and m <= n task axes (``task_axes=...``, CLI
@@ -124,15 +125,14 @@ def device_dobc_model(model: DeviceModel) -> DobcModel:
     joint_gravity = None if gravity.is_zero() else model.gravity_torques
     task_gravity = (None if joint_gravity is None
                     else ca.mtimes(space.generalised_inverse.T, joint_gravity))
-    redundant = {} if m == n else {
-        "joint_inertia": model.mass_matrix, "joint_coriolis": coriolis,
-        "joint_gravity": joint_gravity, "generalised_inverse": space.generalised_inverse,
-        "task_bias": space.task_bias}
+    redundancy = None if m == n else Redundancy(
+        joint_inertia=model.mass_matrix, joint_coriolis=coriolis, joint_gravity=joint_gravity,
+        generalised_inverse=space.generalised_inverse, task_bias=space.task_bias)
     return DobcModel(
         system=model.name, theta=model.q, thetadot=model.qdot, parameters=ca.SX(0, 1),
         jacobian=jacobian, task_inertia=space.inertia, task_coriolis=space.coriolis,
         task_inertia_rate=space.coriolis + space.coriolis.T, task_gravity=task_gravity,
-        per_joint_motors=True, words=_WORDS, **redundant,
+        per_joint_motors=True, words=_WORDS, redundancy=redundancy,
     )
 
 

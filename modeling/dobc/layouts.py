@@ -100,7 +100,8 @@ def redundant_control_state_layout(system: str, n: int, m: int,
         Field("torque_applied_previous", n, "N m or N", "K_t I of the last tick"),
         Field("torque_estimate_previous", n, "N m or N",
               "tau_hat_h = J^T F_h estimated at the last tick"),
-        Field("force_estimate_previous", m, "N or N m", "F_hat_h = Jbar^T tau_hat_h of the last tick"),
+        Field("force_estimate_previous", m, "N or N m",
+              "F_hat_h = Jbar^T tau_hat_h of the last tick"),
     ))
 
 

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from haptic_codegen.generated.exceptions import ConfigurationError
+from haptic_codegen.generated.exceptions import ConfigurationError, InputShapeError
 from haptic_codegen.modeling.devices.model import TASK_AXIS_NAMES, DeviceModel
 from haptic_codegen.modeling.mechanics.lagrange import time_derivative
 from haptic_codegen.modeling.mechanics.linalg import spd_inverse, spd_solve
 
-__all__ = ["OperationalSpace", "check_rank", "operational_space"]
+__all__ = ["OperationalSpace", "Redundancy", "check_rank", "operational_space"]
 
 
 def check_rank(model: DeviceModel, jacobian: ca.SX) -> None:
@@ -51,6 +51,43 @@ def check_rank(model: DeviceModel, jacobian: ca.SX) -> None:
                                  f"m = {m} at every sampled q (the tip cannot move along "
                                  f"them independently, so J_t M^-1 J_t^T is singular); "
                                  f"{advice}")
+
+
+@dataclass(frozen=True)
+class Redundancy:
+    """The joint-space model of a redundant device (n > m) for its DOBC tick.
+
+    SX of theta and thetadot (:mod:`haptic_codegen.modeling.dobc.redundant`).
+
+    Attributes:
+        joint_inertia: M(theta), (n, n).
+        joint_coriolis: Christoffel C(theta, thetadot), (n, n).
+        joint_gravity: g(theta), (n, 1) [N m or N], or None for no gravity.
+        generalised_inverse: The dynamically consistent Jbar = M^-1 J^T M_n, (n, m) (Khatib,
+            "A unified approach for motion and force control of robot manipulators: the
+            operational space formulation", eq. 41).
+        task_bias: mu = (Jbar^T C - M_n Jdot) thetadot, (m, 1) [N or N m] (Khatib, ibid.,
+            eq. 52): the task Coriolis force including the null-space motion.
+    """
+
+    joint_inertia: ca.SX
+    joint_coriolis: ca.SX
+    joint_gravity: ca.SX | None
+    generalised_inverse: ca.SX
+    task_bias: ca.SX
+
+    def check(self, n: int, m: int) -> None:
+        """Check the shapes above for n joints and m task axes.
+
+        Raises:
+            InputShapeError: an expression of another shape.
+        """
+        shapes = {"joint_inertia": (n, n), "joint_coriolis": (n, n),
+                  "generalised_inverse": (n, m), "task_bias": (m, 1), "joint_gravity": (n, 1)}
+        for name, shape in shapes.items():
+            value = getattr(self, name)
+            if value is not None and tuple(value.shape) != shape:
+                raise InputShapeError("Redundancy", name, tuple(value.shape), shape)
 
 
 @dataclass(frozen=True)

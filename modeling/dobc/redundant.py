@@ -37,6 +37,7 @@ square tick.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import casadi as ca
 
 from haptic_codegen.generated.exceptions import ConfigurationError
@@ -71,22 +72,48 @@ class RedundantQuantities:
     joint_gravity: ca.SX | None
 
 
+# One kernel per model (the model holds SX, so it is keyed by identity and kept alive).
+_TASK_MODELS: dict[int, tuple[DobcModel, ca.Function]] = {}
+
+
 def redundant_task_model(model: DobcModel) -> ca.Function:
     """The kernel ``<system>_redundant_task_model`` of a redundant device's ticks.
 
     (theta (n,), thetadot (n,), parameters (p,)) -> (J (m, n), M_n (m, m), Jbar (n, m),
-    mu (m,), G_n (m,), M (n, n), C (n, n), g (n,)); G_n and g zero without gravity.
-    Built once per model (:attr:`DobcModel.joint_task_model`).
+    mu (m,), G_n (m,), M (n, n), C (n, n), g (n,)); G_n and g zero without gravity. Built
+    once per model and shared by its ticks.
+
+    Raises:
+        ConfigurationError: a square model (it has no redundancy).
     """
-    return model.joint_task_model
+    cached = _TASK_MODELS.get(id(model))
+    if cached is not None and cached[0] is model:
+        return cached[1]
+    m, n, joint = model.task_dimension, model.dof, model.redundancy
+    if not model.redundant or joint is None:
+        raise ConfigurationError("model", (model.dof, model.task_dimension),
+                                 "a redundant model (m < n) with its redundancy")
+    task_gravity = ca.SX.zeros(m, 1) if model.task_gravity is None else model.task_gravity
+    gravity = ca.SX.zeros(n, 1) if joint.joint_gravity is None else joint.joint_gravity
+    function = kernel(f"{model.system}_redundant_task_model",
+                      [("theta", model.theta), ("thetadot", model.thetadot),
+                       ("parameters", model.parameters)],
+                      [("jacobian", model.jacobian), ("task_inertia", model.task_inertia),
+                       ("generalised_inverse", joint.generalised_inverse),
+                       ("task_bias", joint.task_bias), ("task_gravity", task_gravity),
+                       ("joint_inertia", joint.joint_inertia),
+                       ("joint_coriolis", joint.joint_coriolis), ("joint_gravity", gravity)])
+    _TASK_MODELS[id(model)] = (model, function)
+    return function
 
 
 def _quantities(model: DobcModel, theta: ca.SX, thetadot: ca.SX) -> RedundantQuantities:
     values = redundant_task_model(model)(theta, thetadot, model.parameters)
     jacobian, inertia, inverse, bias, task_gravity, mass, coriolis, gravity = values
+    joint_gravity = model.redundancy.joint_gravity if model.redundancy is not None else None
     return RedundantQuantities(
         jacobian, inertia, inverse, bias, None if model.task_gravity is None else task_gravity,
-        mass, coriolis, None if model.joint_gravity is None else gravity)
+        mass, coriolis, None if joint_gravity is None else gravity)
 
 
 def build_redundant_tick(model: DobcModel, law: LawName = "inertia",
@@ -94,7 +121,7 @@ def build_redundant_tick(model: DobcModel, law: LawName = "inertia",
     """One control tick of a redundant device as an SX graph (module docstring).
 
     Args:
-        model: A redundant device's model (n > m, with its joint-space fields).
+        model: A redundant device's model (n > m, with ``redundancy``).
         law: One of :data:`REDUNDANT_LAWS`.
         observer: One of :data:`~haptic_codegen.modeling.dobc.tick.OBSERVERS`.
 

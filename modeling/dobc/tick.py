@@ -16,9 +16,8 @@ force G_n (m,), and the motor torque constants. Supported: J square (m = n) and 
 the workspace, every joint driven by its own motor. A redundant (m < n) or under-actuated
 device is refused with :class:`~haptic_codegen.generated.exceptions.ConfigurationError`: the
 force J^-T K_t I applied by the motors and the exact literal solve need an invertible J.
-A redundant device (n > m) carries its joint-space model too (:class:`DobcModel`'s
-``joint_*`` fields) and gets the tick of :mod:`haptic_codegen.modeling.dobc.redundant`
-(docs/models.md#rotational-and-redundant-task-spaces); :func:`build_dobc_tick` refuses it.
+A redundant device (n > m, with ``DobcModel.redundancy``) has the tick of
+:mod:`haptic_codegen.modeling.dobc.redundant`, which :func:`build_dobc_tick` refuses.
 
 Sign convention (docs/models.md#dobc): M_n xddot + C_n xdot + G_n = F_m - F_h, F_h the force the
 handle exerts on the operator's hand (what the operator feels). Goal: F_h = F_ref.
@@ -64,6 +63,7 @@ from haptic_codegen.modeling.dobc.layouts import (
     control_state_layout,
     redundant_control_state_layout,
 )
+from haptic_codegen.modeling.dobc.operational import Redundancy
 from haptic_codegen.modeling.registry import kernel
 
 __all__ = [
@@ -120,19 +120,12 @@ class DobcModel:
         task_gravity: G_n = J^-T g of theta, SX (m, 1) [N], or None for no gravity force.
         per_joint_motors: One K_t and I_max per motor (True) or one shared (False).
         words: Descriptions and units of the joint entries of the layouts.
-        joint_inertia: M(theta), SX (n, n): with the next three, a redundant device (n > m).
-        joint_coriolis: Christoffel C(theta, thetadot), SX (n, n).
-        joint_gravity: g(theta), SX (n, 1) [N m or N], or None for no gravity.
-        generalised_inverse: The dynamically consistent Jbar = M^-1 J^T M_n, SX (n, m)
-            (Khatib, "A unified approach for motion and force control of robot
-            manipulators: the operational space formulation", eq. 41).
-        task_bias: mu = (Jbar^T C - M_n Jdot) thetadot, SX (m, 1) [N or N m] (Khatib, ibid.,
-            eq. 52): the task Coriolis force including the null-space motion.
+        redundancy: The joint-space model of a redundant device (n > m), or None.
 
     Raises:
         InputShapeError: an expression has another shape than the one above.
-        ConfigurationError: m > n (under-actuated device), m < n without the joint-space
-            model, or theta, thetadot or parameters are not purely symbolic.
+        ConfigurationError: m > n (under-actuated device), m < n without ``redundancy``,
+            or theta, thetadot or parameters are not purely symbolic.
     """
 
     system: str
@@ -146,11 +139,7 @@ class DobcModel:
     task_gravity: ca.SX | None = None
     per_joint_motors: bool = True
     words: JointWords = field(default_factory=JointWords)
-    joint_inertia: ca.SX | None = None
-    joint_coriolis: ca.SX | None = None
-    joint_gravity: ca.SX | None = None
-    generalised_inverse: ca.SX | None = None
-    task_bias: ca.SX | None = None
+    redundancy: Redundancy | None = None
 
     def __post_init__(self) -> None:
         """Check the sizes (see the class docstring)."""
@@ -163,22 +152,15 @@ class DobcModel:
                 raise ConfigurationError(name, value, "a purely symbolic SX column vector")
         m = self.jacobian.shape[0]
         _shape("jacobian", self.jacobian, (m, n))
-        joint = (self.joint_inertia, self.joint_coriolis, self.generalised_inverse,
-                 self.task_bias)
-        if m < n and all(value is not None for value in joint):
-            for name, shape in (("joint_inertia", (n, n)), ("joint_coriolis", (n, n)),
-                                ("generalised_inverse", (n, m)), ("task_bias", (m, 1))):
-                _shape(name, getattr(self, name), shape)
-            if self.joint_gravity is not None:
-                _shape("joint_gravity", self.joint_gravity, (n, 1))
+        if m < n and self.redundancy is not None:
+            self.redundancy.check(n, m)
         elif m != n:
             raise ConfigurationError(
                 "jacobian", self.jacobian.shape,
-                f"a square task Jacobian (m = n = {n}), or m < n with the joint-space "
-                f"model (joint_inertia, joint_coriolis, generalised_inverse, task_bias) "
-                f"of a redundant device: an under-actuated device (m > n) cannot render "
-                f"m task forces with n motors; choose at most n task axes, e.g. "
-                f"task_axes=...")
+                f"a square task Jacobian (m = n = {n}), or m < n with the redundancy "
+                f"(joint-space model) of a redundant device: an under-actuated device "
+                f"(m > n) cannot render m task forces with n motors; choose at most n "
+                f"task axes, e.g. task_axes=...")
         for name in ("task_inertia", "task_coriolis", "task_inertia_rate"):
             _shape(name, getattr(self, name), (m, m))
         if self.task_gravity is not None:
@@ -207,32 +189,6 @@ class DobcModel:
                        ("task_inertia_rate", self.task_inertia_rate),
                        ("task_gravity", gravity)])
 
-    @cached_property
-    def joint_task_model(self) -> ca.Function:
-        """The kernel ``<system>_redundant_task_model`` of a redundant device's ticks.
-
-        (theta (n,), thetadot (n,), parameters (p,)) -> (J (m, n), M_n (m, m), Jbar (n, m),
-        mu (m,), G_n (m,), M (n, n), C (n, n), g (n,)); G_n and g zero without gravity
-        (:mod:`haptic_codegen.modeling.dobc.redundant`).
-
-        Raises:
-            ConfigurationError: a square model (it has no joint-space fields).
-        """
-        if not self.redundant:
-            raise ConfigurationError("model", (self.dof, self.task_dimension),
-                                     "a redundant model (m < n) with its joint-space fields")
-        m, n = self.task_dimension, self.dof
-        task_gravity = ca.SX.zeros(m, 1) if self.task_gravity is None else self.task_gravity
-        gravity = ca.SX.zeros(n, 1) if self.joint_gravity is None else self.joint_gravity
-        return kernel(f"{self.system}_redundant_task_model",
-                      [("theta", self.theta), ("thetadot", self.thetadot),
-                       ("parameters", self.parameters)],
-                      [("jacobian", self.jacobian), ("task_inertia", self.task_inertia),
-                       ("generalised_inverse", self.generalised_inverse),
-                       ("task_bias", self.task_bias), ("task_gravity", task_gravity),
-                       ("joint_inertia", self.joint_inertia),
-                       ("joint_coriolis", self.joint_coriolis), ("joint_gravity", gravity)])
-
     def task_quantities(self, theta: ca.SX, thetadot: ca.SX) -> TaskQuantities:
         """J, M_n, C_n, dM_n/dt and G_n at (theta, thetadot), one call of :attr:`task_model`."""
         jacobian, inertia, coriolis, rate, gravity = self.task_model(theta, thetadot,
@@ -257,8 +213,7 @@ class DobcModel:
 
     @property
     def state_layout(self) -> Layout:
-        """Layout ``<system>.control_state`` of the tick: size 2 n + 6 m, or 5 n + 3 m for a
-        redundant device (:func:`~haptic_codegen.modeling.dobc.layouts.redundant_control_state_layout`)."""
+        """Layout ``<system>.control_state``: size 2 n + 6 m (5 n + 3 m if redundant)."""
         if self.redundant:
             return redundant_control_state_layout(self.system, self.dof, self.task_dimension,
                                                   self.words)
@@ -266,8 +221,7 @@ class DobcModel:
 
     @property
     def gains_layout(self) -> Layout:
-        """Layout ``<system>.control_gains`` of the tick (a redundant device's has the
-        null-space damping last)."""
+        """Layout ``<system>.control_gains`` (null-space damping last if redundant)."""
         return control_gains_layout(self.system, self.dof, self.per_joint_motors, self.words,
                                     null_space=self.redundant)
 
