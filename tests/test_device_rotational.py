@@ -280,3 +280,46 @@ def test_task_axes_refusals(capsys: pytest.CaptureFixture[str]) -> None:
                    "--task-axes", "xw", "--out", "unused"])
     error = capsys.readouterr().err
     assert status == 2 and error.startswith("--task-axes: "), error
+
+
+def test_a_closed_chain_description_refuses_rotational_axes() -> None:
+    """The delta's description with task_axes ["x", "y", "rz"]: refused at its line."""
+    from haptic_codegen.modeling.devices.described import device_from_description
+    from haptic_codegen.modeling.devices.description_file import DescriptionError
+
+    path = Path(__file__).resolve().parents[1] / "devices" / "delta.toml"
+    text = path.read_text().replace('task_axes = ["x", "y", "z"]', 'task_axes = ["x", "y", "rz"]')
+    with pytest.raises(DescriptionError, match="need a serial device") as raised:
+        device_from_description(path, text)
+    assert "device.task_axes" in str(raised.value)
+
+
+def _planar_urdf() -> str:
+    link = ('<link name="{0}"><inertial><origin xyz="0.04 0 0"/><mass value="0.05"/>'
+            '<inertia ixx="1e-6" ixy="0" ixz="0" iyy="3e-5" iyz="0" izz="3e-5"/></inertial>'
+            '</link>')
+    joint = ('<joint name="j{0}" type="revolute"><parent link="l{1}"/><child link="l{0}"/>'
+             '<origin xyz="{2} 0 0"/><axis xyz="0 0 1"/>'
+             '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>')
+    links = "".join(link.format(f"l{k}") for k in range(4))
+    joints = "".join(joint.format(k, k - 1, 0.0 if k == 1 else 0.08) for k in range(1, 4))
+    return f'<robot name="planar">{links}{joints}</robot>'
+
+
+def test_cli_urdf_with_rotational_task_axes(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """``--task-axes x,y,rz --dobc`` writes the package; four axes on three joints and an axis
+    the tip never moves along are refused naming the flag."""
+    pytest.importorskip("pinocchio")
+    urdf = tmp_path / "planar.urdf"
+    urdf.write_text(_planar_urdf())
+    common = ["codegen", "--urdf", str(urdf), "--tip", "l3", "--name", "planar_urdf",
+              "--no-build", "--dobc", "--out", str(tmp_path / "out")]
+    assert main([*common, "--task-axes", "x,y,rz"]) == 0, capsys.readouterr().err
+    manifest = json.loads((tmp_path / "out" / "planar_urdf" / "MANIFEST.json").read_text())
+    assert manifest["device"]["task_axes"] == ["x", "y", "rz"]
+    for axes, flag, words in (("xyzrz", "--task-axes", "under-actuated"),
+                              ("xyrx", "--dobc", "never moves along")):
+        status = main([*common, "--task-axes", axes])
+        error = capsys.readouterr().err
+        assert status == 2 and error.startswith(f"{flag}: ") and words in error, error

@@ -91,6 +91,7 @@ def _model(arguments: argparse.Namespace) -> object:
                                     arguments.mimic, axes)
         except HapticCodegenError as error:
             flag = str(getattr(error, "field", ""))
+            flag = "--task-axes" if flag == "task_axes" else flag
             raise UsageError(flag if flag.startswith("--") else "--urdf", str(error)) from error
     if getattr(arguments, "description", None) is not None:
         return _described(arguments)

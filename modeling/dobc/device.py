@@ -71,7 +71,7 @@ DEFAULT_TICK: TickCombination = ("control_tick", "inertia", "corrected")
 _WORDS = JointWords(coordinates="joint coordinates", rates="joint rates",
                     coordinate_unit="rad or m", rate_unit="rad/s or m/s",
                     torque_constant_unit="N m/A or N/A", frame="root frame")
-_SINGULAR = ("the task Jacobian J_v on the task axes or M(q) is singular: keep the device "
+_SINGULAR = ("the task Jacobian J_t on the task axes or M(q) is singular: keep the device "
              "away from its kinematic singularities (e.g. a stretched elbow) and check the "
              "inertial parameters")
 
