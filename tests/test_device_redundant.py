@@ -4,8 +4,9 @@ The dynamically consistent generalised inverse (Khatib, "A unified approach for 
 force control of robot manipulators: the operational space formulation") against numpy:
 projector identities, no task acceleration from null-space torques, the task dynamics with
 a finite-difference Jdot, the Christoffel consistency of C_n; the tick's static torques; the
-joint-space observer's estimate of a constant hand force in a simulated closed loop; the
-package; the refusals."""
+joint-space observer's estimate of a constant hand force in a simulated closed loop; the EKF
+(its joint-space prediction, its torques, its estimate in closed loop with quantised
+encoders); the packages; the refusals."""
 
 from __future__ import annotations
 
@@ -22,10 +23,12 @@ import pytest
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling.codegen.package import package_files
 from haptic_codegen.modeling.devices.model import DeviceModel, device_from_lagrangian
-from haptic_codegen.modeling.dobc.device import (
-    device_dobc_model,
-    dobc_functions,
-    estimator_functions,
+from haptic_codegen.modeling.dobc.device import device_dobc_model, dobc_functions
+from haptic_codegen.modeling.dobc.estimator import (
+    _accelerations,
+    build_estimator_tick,
+    estimator_gains_layout,
+    initial_estimator_state,
 )
 from haptic_codegen.modeling.dobc.redundant import (
     REDUNDANT_LAWS,
@@ -230,7 +233,7 @@ def test_joint_space_observers_estimate_a_constant_hand_force(
 
 
 def test_refusals(arm: tuple[DeviceModel, DobcModel, ca.Function, ca.Function]) -> None:
-    """literal and the EKF on m < n, the square builder, more task axes than joints."""
+    """literal on m < n, the square builder, more task axes than joints."""
     model, dobc, _, _ = arm
     with pytest.raises(ConfigurationError, match="literal"):
         build_redundant_tick(dobc, "literal", "corrected")
@@ -239,17 +242,15 @@ def test_refusals(arm: tuple[DeviceModel, DobcModel, ca.Function, ca.Function]) 
     with pytest.raises(ConfigurationError, match="literal"):
         dobc_functions(model, laws=("literal",))
     assert len(dobc_functions(model)) == 1 + len(REDUNDANT_LAWS) * len(OBSERVERS)
-    with pytest.raises(ConfigurationError, match="J\\^-1") as raised:
-        estimator_functions(model)
-    assert raised.value.field == "task_axes"
     with pytest.raises(ConfigurationError, match="under-actuated"):
         device_dobc_model(DeviceModel(**{**model.__dict__,
                                          "task_axes": ("x", "y", "z", "rx")}))
 
 
+@pytest.mark.slow
 def test_cli_redundant_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                capsys: pytest.CaptureFixture[str]) -> None:
-    """``codegen --dobc`` writes the redundant ticks; with ``--estimator`` it is refused."""
+    """``codegen --dobc --estimator`` on m < n: the ticks and the damping in both gains."""
     (tmp_path / "arm3_model.py").write_text(
         "import sys\n"
         f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
@@ -257,8 +258,101 @@ def test_cli_redundant_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     monkeypatch.chdir(tmp_path)
     status = main(["codegen", "--model", "arm3_model:_arm", "--dobc", "--estimator",
                    "--no-build", "--out", str(tmp_path / "out")])
-    error = capsys.readouterr().err
-    assert status == 2 and error.startswith("--estimator: ") and "redundant" in error, error
+    assert status == 0, capsys.readouterr().err
+    code = ("import arm3\n"
+            "assert arm3.CONTROL_GAIN_NAMES[-1] == arm3.ESTIMATOR_GAIN_NAMES[-1] =="
+            " arm3.ESTIMATOR_GAIN_PASSIVE_NAMES[-1] == 'null_space_damping'\n"
+            "assert callable(arm3.estimator_tick_inertia_passive_integrated)\n")
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path / "out", check=True)
+
+
+# --- the EKF on a redundant device -------------------------------------------------------------
+
+def _estimator(dobc: DobcModel, law: str, force_model: str, damping: float,
+               noise: float) -> tuple[ca.Function, ca.Function, np.ndarray]:
+    """(tick, initial state, gains): 40000 counts per turn, K_t 0.02 N m/A per joint."""
+    tick = build_estimator_tick(dobc, law, force_model)  # type: ignore[arg-type]
+    function = ca.Function("e", [tick.theta, tick.state, tick.force_reference, tick.gains],
+                           [tick.currents, tick.next_state, tick.force_estimate])
+    gains = estimator_gains_layout("arm3", 3, True, null_space=True).pack(
+        control_period_s=1e-3, encoder_step=[2 * math.pi / 40000] * 3,
+        torque_constant_nm_per_a=[0.02] * 3, current_limit_a=[1e6] * 3,
+        torque_constant_tolerance=0.02, current_resolution_a=1e-4,
+        force_noise_intensity=noise, compensation_cutoff_hz=16.0, compensation_damping=0.7,
+        compensation_lead_s=1e-3, null_space_damping=[damping] * 3)
+    theta, symbols = ca.SX.sym("theta", 3), ca.SX.sym("gains", gains.size)
+    start = ca.Function("start", [theta, symbols], [initial_estimator_state(
+        dobc, force_model, theta, symbols)])  # type: ignore[arg-type]
+    return function, start, gains
+
+
+def test_estimator_prediction_and_torques_on_a_redundant_device(
+        arm: tuple[DeviceModel, DobcModel, ca.Function, ca.Function]) -> None:
+    """The EKF's model: thetaddot = M^-1 (tau - J^T f - c - g); its torques (law ``none``)
+    K_t I = J^T F_ref + g - N^T D thetadot_hat at the posterior (theta_hat, thetadot_hat)."""
+    model, dobc, joint, task = arm
+    torque, force = ca.SX.sym("tau", 3), ca.SX.sym("f", 2)
+    acceleration, _ = _accelerations(dobc, model.q, model.qdot, torque, force)
+    predict = ca.Function("a", [model.q, model.qdot, torque, force], [acceleration])
+    rng = np.random.default_rng(8)
+    for q, qd in _configurations(3, 8):
+        tau, f = rng.normal(0, 0.05, 3), rng.normal(0, 0.1, 2)
+        mass, bias, _, jacobian = _values(joint, q, qd)
+        expected = np.linalg.solve(mass, tau - jacobian.T @ f - bias.ravel())
+        np.testing.assert_allclose(np.array(predict(q, qd, tau, f)).ravel(), expected,
+                                   rtol=0, atol=1e-10 * np.max(np.abs(expected)))
+    function, start, gains = _estimator(dobc, "none", "random_walk", 0.01, 1e-4)
+    request = np.array([0.3, -0.2])
+    for q, _ in _configurations(3, 9):
+        state = np.array(start(q, gains)).ravel()
+        currents, following, _ = (np.array(v).ravel() for v in function(
+            q + 1e-4, state, request, gains))
+        theta_hat, thetadot_hat = following[:3], following[3:6]
+        _, _, gravity, jacobian = _values(joint, theta_hat, thetadot_hat)
+        inverse = _values(task, theta_hat, thetadot_hat)[2]
+        projector = np.eye(3) - inverse @ jacobian
+        expected = (jacobian.T @ request + gravity.ravel()
+                    - projector.T @ (0.01 * thetadot_hat))
+        assert np.linalg.norm(thetadot_hat) > 0.01  # the damping term is exercised
+        np.testing.assert_allclose(0.02 * currents, expected, rtol=0,
+                                   atol=1e-10 * np.max(np.abs(expected)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("force_model", "noise"), [("random_walk", 1e-4), ("integrated", 0.1)])
+def test_estimator_estimates_a_constant_hand_force(
+        arm: tuple[DeviceModel, DobcModel, ca.Function, ca.Function], force_model: str,
+        noise: float) -> None:
+    """Law ``none``, F_ref = F_h + a ripple, quantised encoders (40000 counts per turn), RK4
+    plant, 0.5 s: the mean |F_hat_h - F_h| / |F_h| over the last 0.1 s below 1.5 % (measured
+    0.75 % random walk, 0.83 % integrated), from above 50 % over the first 50 ms."""
+    _, dobc, joint, _ = arm
+    function, start, gains = _estimator(dobc, "none", force_model, 2e-3, noise)
+    felt, k_t, step = np.array([0.05, -0.03]), 0.02, 2 * math.pi / 40000
+    position, rate = np.array([0.4, 1.0, -0.9]), np.array([0.3, -0.4, 0.5])
+    state = np.array(start(position, gains)).ravel()
+
+    def derivative(x: np.ndarray, currents: np.ndarray) -> np.ndarray:
+        mass, bias, _, jacobian = _values(joint, x[:3], x[3:])
+        torque = k_t * currents - jacobian.T @ felt
+        return np.concatenate([x[3:], np.linalg.solve(mass, torque - bias.ravel())])
+
+    errors = []
+    for k in range(500):
+        reference = felt + 0.004 * np.array([math.sin(k / 30), 0.5 * math.cos(k / 45)])
+        currents, state, estimate = (np.array(v).ravel() for v in function(
+            np.round(position / step) * step, state, reference, gains))
+        x, h = np.concatenate([position, rate]), 1e-3 / 4
+        for _ in range(4):
+            k1 = derivative(x, currents)
+            k2 = derivative(x + h / 2 * k1, currents)
+            k3 = derivative(x + h / 2 * k2, currents)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + derivative(x + h * k3, currents))
+        position, rate = x[:3], x[3:]
+        errors.append(float(np.linalg.norm(estimate - felt) / np.linalg.norm(felt)))
+    assert np.max(np.abs(rate)) > 0.05  # still moving
+    assert np.mean(errors[:50]) > 0.5 and np.mean(errors[400:]) < 0.015, (
+        np.mean(errors[:50]), np.mean(errors[400:]))
 
 
 @pytest.mark.slow

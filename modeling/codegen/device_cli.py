@@ -56,7 +56,7 @@ def add_codegen_arguments(parser: argparse.ArgumentParser) -> None:
                         "redundant-task-spaces)")
     parser.add_argument("--estimator", action="store_true", help="also generate the fused "
                         "EKF estimator ticks estimator_tick_<law>_<force_model> and their "
-                        "layouts (docs/models.md#estimator; needs as many task axes as joints)")
+                        "layouts (docs/models.md#estimator; task axes: at most as many as joints)")
 
 
 def add_check_arguments(parser: argparse.ArgumentParser) -> None:

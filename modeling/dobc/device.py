@@ -240,23 +240,13 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
     :func:`haptic_codegen.modeling.dobc.estimator.build_estimator_tick` on the device's
     task-space model (one K_t, I_max and encoder step per joint).
 
-    Square devices (m = n), translational or rotational axes (the task-space model of
-    :func:`device_dobc_model`).
+    Any m <= n task axes, translational or rotational (the model of
+    :func:`device_dobc_model`); a redundant device's gains end with ``null_space_damping``.
 
     Raises:
-        ConfigurationError: field ``task_axes``: m < n (redundant: the EKF's prediction
-            thetaddot = J^-1 (...) inverts J, and a joint-space EKF is not generated; use
-            ``--dobc``, whose ticks support m < n, or n task axes), or as
-            :func:`device_dobc_model`.
+        ConfigurationError: as :func:`device_dobc_model`.
     """
     n, m = model.dof, len(model.task_axes)
-    if m < n:
-        raise ConfigurationError(
-            "task_axes", model.task_axes,
-            f"{n} task axes for the {n} joints with --estimator: the EKF predicts the joint "
-            f"accelerations through J^-1, which a redundant device (m = {m} < n = {n}) does "
-            f"not have; generate --dobc alone (its ticks support m < n) or pass task_axes= "
-            f"/ --task-axes with {n} axes")
     dobc = device_dobc_model(model)
     axes = (" " if model.rotational else "").join(model.task_axes)
     force = "N or N m" if model.rotational else "N"
@@ -264,7 +254,8 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
     for force_model in FORCE_MODELS:
         for law, passive in [*((law, False) for law in ESTIMATOR_LAWS), ("inertia", True)]:
             size = estimator_state_layout(model.name, n, m, force_model, _WORDS, passive).size
-            gains_size = estimator_gains_layout(model.name, n, True, _WORDS, passive).size
+            gains_size = estimator_gains_layout(model.name, n, True, _WORDS, passive,
+                                                dobc.redundant).size
             names = "_PASSIVE" if passive else ""
             state_names = f"ESTIMATOR_STATE_{force_model.upper()}{names}_NAMES"
             tick = build_estimator_tick(dobc, law, force_model, passive)
@@ -296,7 +287,8 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
             ))
         for passive in (False, True):
             size = estimator_state_layout(model.name, n, m, force_model, _WORDS, passive).size
-            gains_size = estimator_gains_layout(model.name, n, True, _WORDS, passive).size
+            gains_size = estimator_gains_layout(model.name, n, True, _WORDS, passive,
+                                                dobc.redundant).size
             theta = ca.SX.sym("theta", n)
             gains = ca.SX.sym("gains", gains_size)
             functions.append(exported(
@@ -324,7 +316,7 @@ def with_estimator(system: SystemExport, model: DeviceModel) -> SystemExport:
     """
     functions = estimator_functions(model)
     n, m = model.dof, len(model.task_axes)
-    gains = [estimator_gains_layout(model.name, n, True, _WORDS, passive)
+    gains = [estimator_gains_layout(model.name, n, True, _WORDS, passive, m < n)
              for passive in (False, True)]
     states = [estimator_state_layout(model.name, n, m, force_model, _WORDS, passive)
               for force_model in FORCE_MODELS for passive in (False, True)]

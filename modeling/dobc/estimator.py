@@ -43,6 +43,11 @@ tick k:
 4. currents I = J^T F_m / K_t, scaled by the largest s <= 1 within the current limits (as the
    DOBC tick), torques tau_k = K_t I stored for the next prediction.
 
+A redundant device (n > m, docs/models.md#rotational-and-redundant-task-spaces): the
+prediction in joint space, thetaddot = M^-1 (tau - J^T f - C thetadot - g) (the same EKF
+state: the joint state and the task force), F_hat_inertia = M_n xddot_hat + mu, and the
+torques J^T F_m + N^T (g - D thetadot_hat), D the last gain ``null_space_damping``.
+
 The force state absorbs whatever the model does not know (joint friction, a contact such as
 the Nano17 clamp): F_hat_h is the force the model needs to explain the encoder motion.
 """
@@ -50,19 +55,22 @@ the Nano17 clamp): F_hat_h is the force the model needs to explain the encoder m
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import casadi as ca
 
-from haptic_codegen.generated._layout import Field, Layout
+from haptic_codegen.generated._layout import Layout
 from haptic_codegen.generated.exceptions import ConfigurationError
 from haptic_codegen.modeling.dobc.compensation import FILTER_ORDER, compensation_filter
-from haptic_codegen.modeling.dobc.layouts import JointWords
-from haptic_codegen.modeling.dobc.passivity import (
-    PASSIVITY_GAIN_FIELDS,
-    passivity_layer,
-    passivity_state_fields,
+from haptic_codegen.modeling.dobc.estimator_layouts import (
+    ESTIMATOR_LAWS,
+    FORCE_MODELS,
+    EstimatorLawName,
+    ForceModelName,
+    estimator_gains_layout,
+    estimator_state_layout,
+    force_model_order,
 )
+from haptic_codegen.modeling.dobc.passivity import passivity_layer
 from haptic_codegen.modeling.dobc.tick import DobcModel, flush_tiny
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
 from haptic_codegen.modeling.registry import kernel
@@ -79,98 +87,6 @@ __all__ = [
     "force_model_order",
     "initial_estimator_state",
 ]
-
-EstimatorLawName = Literal["none", "inertia"]
-ForceModelName = Literal["random_walk", "integrated"]
-ESTIMATOR_LAWS: tuple[EstimatorLawName, ...] = ("none", "inertia")
-FORCE_MODELS: tuple[ForceModelName, ...] = ("random_walk", "integrated")
-
-
-def force_model_order(force_model: str) -> int:
-    """1 for ``random_walk`` (f' white), 2 for ``integrated`` (f'' white).
-
-    Raises:
-        ConfigurationError: an unknown force model.
-    """
-    if force_model not in FORCE_MODELS:
-        raise ConfigurationError("force_model", force_model, f"one of {FORCE_MODELS}")
-    return FORCE_MODELS.index(force_model) + 1
-
-
-def estimator_state_layout(system: str, n: int, m: int, force_model: str,
-                           words: JointWords | None = None, passivity: bool = False) -> Layout:
-    """Layout ``<system>.estimator_state_<force_model>[_passive]`` of the estimator tick.
-
-    Args:
-        system: System name, the layout's prefix.
-        n: Number of joint coordinates.
-        m: Number of task coordinates (m = n).
-        force_model: ``random_walk`` or ``integrated``.
-        words: Descriptions and units of the joint entries.
-        passivity: The layout of the passive tick (``_passive``): the same, then the states
-            of :func:`~haptic_codegen.modeling.dobc.passivity.passivity_state_fields`.
-
-    Returns:
-        theta_estimate (n), thetadot_estimate (n), force_estimate (m), [force_rate_estimate
-        (m) for ``integrated``], covariance (N^2, row-major, N = 2 n + order m) and
-        torque_applied_previous (n) and compensation_filter (FILTER_ORDER m) [, the
-        layer's tank_level, kinetic_energy_previous, layer_force_previous,
-        compensation_lowpass and velocity_lowpass (m each)].
-    """
-    order = force_model_order(force_model)
-    if not (isinstance(n, int) and isinstance(m, int) and n >= 1 and m >= 1):
-        raise ConfigurationError("n, m", (n, m), "joint and task dimensions >= 1")
-    w = words or JointWords()
-    size = 2 * n + order * m
-    fields = [Field("theta_estimate", n, w.coordinate_unit, f"EKF estimate of the {w.coordinates}"),
-              Field("thetadot_estimate", n, w.rate_unit, f"EKF estimate of the {w.rates}"),
-              Field("force_estimate", m, "N", f"EKF estimate of F_h, {w.frame}")]
-    if order == 2:
-        fields.append(Field("force_rate_estimate", m, "N/s", f"EKF estimate of dF_h/dt, {w.frame}"))
-    fields += [Field("covariance", size * size, "SI", f"P ({size} x {size}, row-major)"),
-               Field("torque_applied_previous", n, "N m or N", "K_t I of the last tick"),
-               Field("compensation_filter", FILTER_ORDER * m, "N",
-                     "the states of the filter H, per state all axes (transposed direct "
-                     "form II)")]
-    if passivity:
-        fields += passivity_state_fields(m)
-    suffix = "_passive" if passivity else ""
-    return Layout(f"{system}.estimator_state_{force_model}{suffix}", tuple(fields))
-
-
-def estimator_gains_layout(system: str, n: int, per_joint_motors: bool,
-                           words: JointWords | None = None, passivity: bool = False) -> Layout:
-    """Layout ``<system>.estimator_gains[_passive]`` (one for both force models).
-
-    ``passivity``: the layout of the passive tick, the same gains then
-    :data:`~haptic_codegen.modeling.dobc.passivity.PASSIVITY_GAIN_FIELDS`.
-
-    Returns:
-        control_period_s, encoder_step (1 or n), torque_constant (1 or n), current_limit_a
-        (1 or n), torque_constant_tolerance, current_resolution_a, force_noise_intensity
-        (q: N^2/s for ``random_walk``, N^2/s^3 for ``integrated``), compensation_cutoff_hz
-        (f_c), compensation_damping (zeta) and compensation_lead_s (T_d) of the filter H.
-    """
-    w = words or JointWords()
-    motors = n if per_joint_motors else 1
-    each = " of each motor" if per_joint_motors else ""
-    return Layout(f"{system}.estimator_gains{'_passive' if passivity else ''}", (
-        Field("control_period_s", 1, "s", "T, the control period"),
-        Field("encoder_step", motors, w.coordinate_unit,
-              f"delta, one encoder count{each}; R = delta^2 / 12"),
-        Field("torque_constant_nm_per_a", motors, w.torque_constant_unit,
-              f"K_t of the motors{each}"),
-        Field("current_limit_a", motors, "A", f"I_max{each} (by magnitude)"),
-        Field("torque_constant_tolerance", 1, "1", "epsilon, relative K_t uncertainty"),
-        Field("current_resolution_a", 1, "A", "Delta_I, one DAC code through the amplifier"),
-        Field("force_noise_intensity", 1, "N^2/s or N^2/s^3",
-              "q, white-noise intensity of f' (random walk) or f'' (integrated)"),
-        Field("compensation_cutoff_hz", 1, "Hz", "f_c of the compensation filter H"),
-        Field("compensation_damping", 1, "1", "zeta of the compensation filter H"),
-        Field("compensation_lead_s", 1, "s", "T_d, delay the filter H compensates"),
-        *(PASSIVITY_GAIN_FIELDS if passivity else ()),
-    ))
-
 
 @dataclass(frozen=True)
 class EstimatorTickSymbols:
@@ -209,7 +125,12 @@ class EstimatorTickSymbols:
 
 def _accelerations(model: DobcModel, theta: ca.SX, thetadot: ca.SX, torque: ca.SX,
                    force: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(thetaddot (n,), xddot (m,)) of the model under torque tau and hand force f."""
+    """(thetaddot (n,), xddot (m,)) of the model under torque tau and hand force f.
+
+    Square: through the task-space model (module docstring). Redundant (m < n): in joint
+    space, M thetaddot = tau - J^T f - C thetadot - g and xddot = J thetaddot + Jdot thetadot
+    (docs/models.md#rotational-and-redundant-task-spaces).
+    """
     jacobian = model.at(model.jacobian, theta, thetadot)
     inertia = model.at(model.task_inertia, theta, thetadot)
     coriolis = model.at(model.task_coriolis, theta, thetadot)
@@ -217,6 +138,14 @@ def _accelerations(model: DobcModel, theta: ca.SX, thetadot: ca.SX, torque: ca.S
     bias = ca.mtimes(ca.jacobian(ca.mtimes(model.jacobian, model.thetadot), model.theta),
                      model.thetadot)
     bias = model.at(bias, theta, thetadot)
+    joint = model.redundancy
+    if joint is not None:
+        load = torque - ca.mtimes(jacobian.T, force) - ca.mtimes(
+            model.at(joint.joint_coriolis, theta, thetadot), thetadot)
+        if joint.joint_gravity is not None:
+            load = load - model.at(joint.joint_gravity, theta, thetadot)
+        joint_acceleration = spd_solve(model.at(joint.joint_inertia, theta, thetadot), load)
+        return joint_acceleration, ca.mtimes(jacobian, joint_acceleration) + bias
     velocity = ca.mtimes(jacobian, thetadot)
     task_force = ca.solve(jacobian.T, torque) - force - ca.mtimes(coriolis, velocity)
     if model.task_gravity is not None:
@@ -230,13 +159,27 @@ def _law_model(model: DobcModel) -> ca.Function:
 
     (theta (n,), thetadot (n,), tau (n,) [N m], f (m,) [N], parameters) -> (xddot (m,),
     J (m, n), M_n (m, m), C_n (m, m), G_n (m,), zero without gravity): the task acceleration
-    of :func:`_accelerations` and the quantities of the law at the posterior state.
+    of :func:`_accelerations` and the quantities of the law at the posterior state. For a
+    redundant device, mu (m,) in place of C_n, then Jbar (n, m) and g (n,) (zero without
+    gravity) for the null-space torque.
     """
     torque = ca.SX.sym("tau", model.dof)
     force = ca.SX.sym("force", model.task_dimension)
     _, task_acceleration = _accelerations(model, model.theta, model.thetadot, torque, force)
     gravity = (ca.SX.zeros(model.task_dimension, 1) if model.task_gravity is None
                else model.task_gravity)
+    joint = model.redundancy
+    if joint is not None:
+        joint_gravity = (ca.SX.zeros(model.dof, 1) if joint.joint_gravity is None
+                         else joint.joint_gravity)
+        return kernel(f"{model.system}_estimator_law_model",
+                      [("theta", model.theta), ("thetadot", model.thetadot), ("tau", torque),
+                       ("force", force), ("parameters", model.parameters)],
+                      [("task_acceleration", task_acceleration), ("jacobian", model.jacobian),
+                       ("task_inertia", model.task_inertia), ("task_bias", joint.task_bias),
+                       ("task_gravity", gravity),
+                       ("generalised_inverse", joint.generalised_inverse),
+                       ("joint_gravity", joint_gravity)])
     return kernel(f"{model.system}_estimator_law_model",
                   [("theta", model.theta), ("thetadot", model.thetadot), ("tau", torque),
                    ("force", force), ("parameters", model.parameters)],
@@ -321,7 +264,7 @@ def build_estimator_tick(model: DobcModel, law: EstimatorLawName = "inertia",
     size = 2 * n + order * m
     layout = estimator_state_layout(model.system, n, m, force_model, model.words, passivity)
     gains_layout = estimator_gains_layout(model.system, n, model.per_joint_motors, model.words,
-                                          passivity)
+                                          passivity, null_space=model.redundant)
     theta = ca.SX.sym("theta", n)
     state = ca.SX.sym("state", layout.size)
     force_reference = ca.SX.sym("force_reference", m)
@@ -348,9 +291,10 @@ def build_estimator_tick(model: DobcModel, law: EstimatorLawName = "inertia",
     rate = derivative(x)  # constant acceleration and force rate over the step (Taylor 2)
     advanced = x + step * rate
     advanced[0:n] += 0.5 * step**2 * rate[n:2 * n]
-    # the filter's gains: the leading entries (the passive layout appends its own)
+    # the filter's gains: the leading entries (the passive and redundant layouts append theirs)
     filter_layout = estimator_gains_layout(model.system, n, model.per_joint_motors, model.words)
-    filter_gains = gains if not passivity else ca.SX.sym("gains", filter_layout.size)
+    filter_gains = (gains if not (passivity or model.redundant)
+                    else ca.SX.sym("gains", filter_layout.size))
     predicted, transition, input_map = ca.substitute(
         [advanced, ca.jacobian(advanced, x), ca.jacobian(advanced, tau)], [step],
         [filter_gains[filter_layout.slice("control_period_s")]])
@@ -371,10 +315,14 @@ def build_estimator_tick(model: DobcModel, law: EstimatorLawName = "inertia",
     # 3. law from the estimated motion and force
     theta_hat, thetadot_hat = posterior[0:n], posterior[n:2 * n]
     force_hat = posterior[2 * n:2 * n + m]
-    task_acceleration, jacobian, inertia, coriolis, gravity = _law_model(model)(
-        theta_hat, thetadot_hat, torque_previous, force_hat, model.parameters)
+    values = _law_model(model)(theta_hat, thetadot_hat, torque_previous, force_hat,
+                               model.parameters)
+    task_acceleration, jacobian, inertia, coriolis, gravity = values[:5]
     velocity = ca.mtimes(jacobian, thetadot_hat)
-    inertia_force = ca.mtimes(inertia, task_acceleration) + ca.mtimes(coriolis, velocity)
+    if model.redundant:  # coriolis is mu = (Jbar^T C - M_n Jdot) thetadot, (m,)
+        inertia_force = ca.mtimes(inertia, task_acceleration) + coriolis
+    else:
+        inertia_force = ca.mtimes(inertia, task_acceleration) + ca.mtimes(coriolis, velocity)
     filter_state = state[layout.slice("compensation_filter")]
     compensation, next_filter = compensation_filter(
         inertia_force, filter_state, period, g["compensation_cutoff_hz"],
@@ -390,7 +338,14 @@ def build_estimator_tick(model: DobcModel, law: EstimatorLawName = "inertia",
 
     # 4. currents with direction-preserving saturation (as the DOBC tick)
     limit = ca.fabs(g["current_limit_a"])
-    raw_currents = ca.mtimes(jacobian.T, motor_force) / torque_constant
+    torque = ca.mtimes(jacobian.T, motor_force)
+    if model.redundancy is not None:  # + N^T tau_0, tau_0 = g - D thetadot (as the DOBC tick)
+        inverse, joint_gravity = values[5:]
+        null_torque = -ca.fabs(g["null_space_damping"]) * thetadot_hat
+        if model.redundancy.joint_gravity is not None:
+            null_torque = null_torque + joint_gravity
+        torque = torque + null_torque - ca.mtimes(jacobian.T, ca.mtimes(inverse.T, null_torque))
+    raw_currents = torque / torque_constant
     ratios = limit / ca.fmax(ca.fabs(raw_currents), 1e-300)
     scale = ca.SX(1.0)
     for i in range(n):
@@ -428,7 +383,7 @@ def initial_estimator_state(model: DobcModel, force_model: ForceModelName, theta
     n, m = model.dof, model.task_dimension
     size = 2 * n + order * m
     gains_layout = estimator_gains_layout(model.system, n, model.per_joint_motors, model.words,
-                                          passivity)
+                                          passivity, null_space=model.redundant)
     g = {name: gains[part] for name, part in gains_layout.slices().items()}
     step = g["encoder_step"] * ca.SX.ones(n, 1)
     variances = [step**2 / 12.0, (step / g["control_period_s"]) ** 2,
