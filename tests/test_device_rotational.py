@@ -323,3 +323,17 @@ def test_cli_urdf_with_rotational_task_axes(tmp_path: Path,
         status = main([*common, "--task-axes", axes])
         error = capsys.readouterr().err
         assert status == 2 and error.startswith(f"{flag}: ") and words in error, error
+
+
+def test_a_urdf_description_takes_rotational_axes(tmp_path: Path) -> None:
+    """A description naming a URDF with task_axes ["x", "y", "rz"]: the model's axes."""
+    pytest.importorskip("pinocchio")
+    from haptic_codegen.modeling.devices.described import device_from_description
+
+    (tmp_path / "planar.urdf").write_text(_planar_urdf())
+    path = tmp_path / "planar.toml"
+    path.write_text('[device]\nname = "planar_toml"\nurdf = "planar.urdf"\ntip = "l3"\n'
+                    'task_axes = ["x", "y", "rz"]\n')
+    model = device_from_description(path)
+    assert model.task_axes == ("x", "y", "rz") and model.rotational
+    assert device_dobc_model(model).task_dimension == 3
