@@ -51,7 +51,7 @@ def estimator_state_layout(system: str, n: int, m: int, force_model: str,
     Args:
         system: System name, the layout's prefix.
         n: Number of joint coordinates.
-        m: Number of task coordinates (m = n).
+        m: Number of task coordinates (m <= n).
         force_model: ``random_walk`` or ``integrated``.
         words: Descriptions and units of the joint entries.
         passivity: The layout of the passive tick (``_passive``): the same, then the states

@@ -65,9 +65,9 @@ class Redundancy:
         joint_gravity: g(theta), (n, 1) [N m or N], or None for no gravity.
         generalised_inverse: The dynamically consistent Jbar = M^-1 J^T M_n, (n, m) (Khatib,
             "A unified approach for motion and force control of robot manipulators: the
-            operational space formulation", eq. 41).
-        task_bias: mu = (Jbar^T C - M_n Jdot) thetadot, (m, 1) [N or N m] (Khatib, ibid.,
-            eq. 52): the task Coriolis force including the null-space motion.
+            operational space formulation": the dynamically consistent generalised inverse).
+        task_bias: mu = (Jbar^T C - M_n Jdot) thetadot, (m, 1) [N or N m] (Khatib, ibid.: the
+            task centrifugal and Coriolis force), including the null-space motion.
     """
 
     joint_inertia: ca.SX
@@ -112,7 +112,8 @@ def operational_space(inertia: ca.SX, coriolis: ca.SX, jacobian: ca.SX, q: ca.SX
     """Khatib's operational-space model of M qddot + C qdot + g = tau on xdot = J qdot.
 
     Khatib, "A unified approach for motion and force control of robot manipulators: the
-    operational space formulation", eqs. 41 (Jbar), 51 (M_n) and 52 (mu), J of full row
+    operational space formulation": M_n of eq. 51, the dynamically consistent generalised
+    inverse Jbar and the task Coriolis force mu of its redundant manipulator, J of full row
     rank m <= n. C_n is the Christoffel-consistent task Coriolis matrix of the minimum-energy
     motion qdot = Jbar xdot: with Mdot = C + C^T, dM_n/dt = C_n + C_n^T along any qdot
     (docs/models.md#rotational-and-redundant-task-spaces); for m = n, Jbar = J^-1 and C_n is

@@ -4,7 +4,8 @@ See docs/models.md#rotational-and-redundant-task-spaces.
 
 Task space through the dynamically consistent generalised inverse (Khatib, "A unified
 approach for motion and force control of robot manipulators: the operational space
-formulation", eqs. 41, 51-52 and 62): M_n = (J M^-1 J^T)^-1, Jbar = M^-1 J^T M_n, the task
+formulation", the redundant manipulator: eq. 51 and the dynamically consistent
+generalised inverse): M_n = (J M^-1 J^T)^-1, Jbar = M^-1 J^T M_n, the task
 bias mu = (Jbar^T C - M_n Jdot) thetadot and G_n = Jbar^T g, so that with the joint torques
 tau = J^T F_m + N^T tau_0, N = I - Jbar J, the task obeys
 M_n xddot + mu + G_n = F_m - F_h whatever tau_0 (J M^-1 N^T = 0): the null-space torque
