@@ -385,3 +385,46 @@ def test_package_with_redundant_ticks(
     gains[dobc.gains_layout.slice("current_limit_a")] = 1.0
     np.testing.assert_allclose(currents, np.array(function(q, state, [.1, -.2], gains)).ravel(),
                                rtol=1e-12, atol=1e-15)
+
+
+def test_a_seven_joint_arm_on_its_position() -> None:
+    """The LWR 4+ (its DH table, 7 joints) on x y z: the identities, J M^-1 N^T tau_0 = 0 and
+    the static torques J^T F_ref + g of its redundant tick, at random configurations."""
+    from haptic_codegen.modeling.devices.model import device_from_dh
+    from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
+
+    model = device_from_dh("lwr", DH.a, DH.d, DH.alpha, DEFAULT_INERTIAL_PARAMETERS,
+                           task_axes=("x", "y", "z"))
+    dobc = device_dobc_model(model)
+    assert dobc.redundant and dobc.state_layout.size == 5 * 7 + 3 * 3
+    joint = ca.Function("joint", [model.q], [model.mass_matrix, model.gravity_torques,
+                                             model.task_jacobian])
+    zero = np.zeros(7)
+    task = ca.Function("task", [model.q], [*redundant_task_model(dobc)(
+        model.q, ca.DM(zero), dobc.parameters)][:3])
+    tick = _tick_function(dobc, "none", "momentum")
+    k_t = np.linspace(0.1, 0.4, 7)
+    gains = dobc.gains_layout.pack(control_period_s=1e-3, observer_gain_radps=30.0,
+                                   velocity_cutoff_hz=400.0, acceleration_cutoff_hz=40.0,
+                                   torque_constant_nm_per_a=k_t, current_limit_a=[1e6] * 7,
+                                   null_space_damping=[0.5] * 7)
+    rng = np.random.default_rng(10)
+    request = np.array([4.0, -3.0, 2.0])
+    for _ in range(3):
+        q = rng.uniform(-1.5, 1.5, 7)
+        mass, gravity, jacobian = (np.array(v) for v in joint(q))
+        _, inertia, inverse = (np.array(v) for v in task(q))
+        mobility = np.linalg.inv(mass)
+        np.testing.assert_allclose(inertia, np.linalg.inv(jacobian @ mobility @ jacobian.T),
+                                   rtol=1e-9)
+        projector = np.eye(7) - inverse @ jacobian
+        assert np.max(np.abs(jacobian @ inverse - np.eye(3))) < 1e-10
+        assert np.max(np.abs(projector @ projector - projector)) < 1e-10
+        tau_0 = rng.normal(0, 1.0, 7)
+        assert np.max(np.abs(jacobian @ mobility @ projector.T @ tau_0)) < 1e-9 * np.max(
+            np.abs(mobility @ tau_0))
+        state = np.concatenate([q, np.zeros(dobc.state_layout.size - 7)])
+        currents = np.array(tick(q, state, request, gains)[0]).ravel()
+        expected = jacobian.T @ request + gravity.ravel()
+        np.testing.assert_allclose(k_t * currents, expected, rtol=0,
+                                   atol=1e-10 * np.max(np.abs(expected)))

@@ -28,7 +28,9 @@ def check_rank(model: DeviceModel, jacobian: ca.SX) -> None:
     Raises:
         ConfigurationError: field ``task_axes``: a task axis whose row of J_t is
             structurally zero, or rows of rank < m at three random q in [-pi, pi]^n
-            (numerical rank, tolerance 1e-9); the message lists the axes to choose from.
+            (numerical rank, tolerance 1e-9 of the largest entry; samples where J_t is
+            not finite, e.g. a closed chain that does not close, are skipped); the message
+            lists the axes to choose from.
     """
     m = jacobian.shape[0]
     still = [axis for k, axis in enumerate(model.task_axes) if ca.SX(jacobian[k, :]).is_zero()]
@@ -42,10 +44,11 @@ def check_rank(model: DeviceModel, jacobian: ca.SX) -> None:
                                  f"so J_t is singular everywhere; {advice}")
     evaluate = ca.Function("task_jacobian", [model.q], [jacobian])
     rng = np.random.default_rng(0)
-    ranks = [int(np.linalg.matrix_rank(np.array(evaluate(rng.uniform(-np.pi, np.pi, model.dof)),
-                                                dtype=np.float64), tol=1e-9))
-             for _ in range(3)]
-    if max(ranks) < m:
+    samples = [np.array(evaluate(rng.uniform(-np.pi, np.pi, model.dof)), dtype=np.float64)
+               for _ in range(3)]
+    ranks = [int(np.linalg.matrix_rank(value, tol=1e-9 * float(np.max(np.abs(value)))))
+             for value in samples if np.all(np.isfinite(value)) and np.any(value)]
+    if ranks and max(ranks) < m:  # a closed chain may not close at a random q: skipped
         raise ConfigurationError("task_axes", model.task_axes,
                                  f"independent axes: the rows of J_t have rank {max(ranks)} < "
                                  f"m = {m} at every sampled q (the tip cannot move along "
