@@ -71,6 +71,14 @@ DEFAULT_TICK: TickCombination = ("control_tick", "inertia", "corrected")
 _WORDS = JointWords(coordinates="joint coordinates", rates="joint rates",
                     coordinate_unit="rad or m", rate_unit="rad/s or m/s",
                     torque_constant_unit="N m/A or N/A", frame="root frame")
+#: The words of a device with rotational task axes (torques, angular rates).
+_ROTATIONAL_WORDS = replace(_WORDS, force_unit="N or N m", velocity_unit="m/s or rad/s",
+                            acceleration_unit="m/s^2 or rad/s^2",
+                            force_rate_unit="N/s or N m/s")
+
+
+def _words(model: DeviceModel) -> JointWords:
+    return _ROTATIONAL_WORDS if model.rotational else _WORDS
 _SINGULAR = ("the task Jacobian J_t on the task axes or M(q) is singular: keep the device "
              "away from its kinematic singularities (e.g. a stretched elbow) and check the "
              "inertial parameters")
@@ -119,7 +127,7 @@ def device_dobc_model(model: DeviceModel) -> DobcModel:
             system=model.name, theta=model.q, thetadot=model.qdot, parameters=ca.SX(0, 1),
             jacobian=jacobian, task_inertia=task.inertia, task_coriolis=task.coriolis,
             task_inertia_rate=time_derivative(task.inertia, model.q, model.qdot),
-            task_gravity=task_gravity, per_joint_motors=True, words=_WORDS,
+            task_gravity=task_gravity, per_joint_motors=True, words=_words(model),
         )
     space = operational_space(model.mass_matrix, coriolis, jacobian, model.q, model.qdot)
     joint_gravity = None if gravity.is_zero() else model.gravity_torques
@@ -132,7 +140,7 @@ def device_dobc_model(model: DeviceModel) -> DobcModel:
         system=model.name, theta=model.q, thetadot=model.qdot, parameters=ca.SX(0, 1),
         jacobian=jacobian, task_inertia=space.inertia, task_coriolis=space.coriolis,
         task_inertia_rate=space.coriolis + space.coriolis.T, task_gravity=task_gravity,
-        per_joint_motors=True, words=_WORDS, redundancy=redundancy,
+        per_joint_motors=True, words=_words(model), redundancy=redundancy,
     )
 
 
@@ -249,12 +257,12 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
     n, m = model.dof, len(model.task_axes)
     dobc = device_dobc_model(model)
     axes = (" " if model.rotational else "").join(model.task_axes)
-    force = "N or N m" if model.rotational else "N"
+    force, words = ("N or N m" if model.rotational else "N"), _words(model)
     functions = []
     for force_model in FORCE_MODELS:
         for law, passive in [*((law, False) for law in ESTIMATOR_LAWS), ("inertia", True)]:
-            size = estimator_state_layout(model.name, n, m, force_model, _WORDS, passive).size
-            gains_size = estimator_gains_layout(model.name, n, True, _WORDS, passive,
+            size = estimator_state_layout(model.name, n, m, force_model, words, passive).size
+            gains_size = estimator_gains_layout(model.name, n, True, words, passive,
                                                 dobc.redundant).size
             names = "_PASSIVE" if passive else ""
             state_names = f"ESTIMATOR_STATE_{force_model.upper()}{names}_NAMES"
@@ -286,8 +294,8 @@ def estimator_functions(model: DeviceModel) -> tuple[ExportedFunction, ...]:
                 _SINGULAR,
             ))
         for passive in (False, True):
-            size = estimator_state_layout(model.name, n, m, force_model, _WORDS, passive).size
-            gains_size = estimator_gains_layout(model.name, n, True, _WORDS, passive,
+            size = estimator_state_layout(model.name, n, m, force_model, words, passive).size
+            gains_size = estimator_gains_layout(model.name, n, True, words, passive,
                                                 dobc.redundant).size
             theta = ca.SX.sym("theta", n)
             gains = ca.SX.sym("gains", gains_size)
@@ -316,9 +324,9 @@ def with_estimator(system: SystemExport, model: DeviceModel) -> SystemExport:
     """
     functions = estimator_functions(model)
     n, m = model.dof, len(model.task_axes)
-    gains = [estimator_gains_layout(model.name, n, True, _WORDS, passive, m < n)
+    gains = [estimator_gains_layout(model.name, n, True, _words(model), passive, m < n)
              for passive in (False, True)]
-    states = [estimator_state_layout(model.name, n, m, force_model, _WORDS, passive)
+    states = [estimator_state_layout(model.name, n, m, force_model, _words(model), passive)
               for force_model in FORCE_MODELS for passive in (False, True)]
     constants = dict(system.constants)
     constants.update({"ESTIMATOR_LAWS": ESTIMATOR_LAWS, "ESTIMATOR_FORCE_MODELS": FORCE_MODELS,

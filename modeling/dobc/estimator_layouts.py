@@ -71,12 +71,13 @@ def estimator_state_layout(system: str, n: int, m: int, force_model: str,
     size = 2 * n + order * m
     fields = [Field("theta_estimate", n, w.coordinate_unit, f"EKF estimate of the {w.coordinates}"),
               Field("thetadot_estimate", n, w.rate_unit, f"EKF estimate of the {w.rates}"),
-              Field("force_estimate", m, "N", f"EKF estimate of F_h, {w.frame}")]
+              Field("force_estimate", m, w.force_unit, f"EKF estimate of F_h, {w.frame}")]
     if order == 2:
-        fields.append(Field("force_rate_estimate", m, "N/s", f"EKF estimate of dF_h/dt, {w.frame}"))
+        fields.append(Field("force_rate_estimate", m, w.force_rate_unit,
+                            f"EKF estimate of dF_h/dt, {w.frame}"))
     fields += [Field("covariance", size * size, "SI", f"P ({size} x {size}, row-major)"),
                Field("torque_applied_previous", n, "N m or N", "K_t I of the last tick"),
-               Field("compensation_filter", FILTER_ORDER * m, "N",
+               Field("compensation_filter", FILTER_ORDER * m, w.force_unit,
                      "the states of the filter H, per state all axes (transposed direct "
                      "form II)")]
     if passivity:

@@ -30,6 +30,10 @@ class JointWords:
         rate_unit: Unit of thetadot, e.g. ``"rad/s"``.
         torque_constant_unit: Unit of K_t, e.g. ``"N m/A"`` (``"N m/A or N/A"``).
         frame: The frame of the task coordinates, e.g. ``"base frame"``.
+        force_unit: Unit of the task forces, ``"N"`` (``"N or N m"`` with rotational axes).
+        velocity_unit: Unit of the task velocity, ``"m/s"`` (``"m/s or rad/s"``).
+        acceleration_unit: Unit of the task acceleration, ``"m/s^2"``.
+        force_rate_unit: Unit of the task force rate, ``"N/s"``.
     """
 
     coordinates: str = "motor angles"
@@ -38,6 +42,10 @@ class JointWords:
     rate_unit: str = "rad/s"
     torque_constant_unit: str = "N m/A"
     frame: str = "base frame"
+    force_unit: str = "N"
+    velocity_unit: str = "m/s"
+    acceleration_unit: str = "m/s^2"
+    force_rate_unit: str = "N/s"
 
 
 def _sizes(n: int, m: int) -> None:
@@ -65,13 +73,16 @@ def control_state_layout(system: str, n: int, m: int,
     return Layout(f"{system}.control_state", (
         Field("theta_previous", n, w.coordinate_unit, f"last measured {w.coordinates}"),
         Field("thetadot_estimate", n, w.rate_unit, f"filtered {w.rates}"),
-        Field("velocity_previous", m, "m/s", f"last task velocity estimate, {w.frame}"),
-        Field("acceleration_estimate", m, "m/s^2", f"filtered task acceleration, {w.frame}"),
-        Field("observer_state", m, "N",
+        Field("velocity_previous", m, w.velocity_unit, f"last task velocity estimate, {w.frame}"),
+        Field("acceleration_estimate", m, w.acceleration_unit,
+              f"filtered task acceleration, {w.frame}"),
+        Field("observer_state", m, w.force_unit,
               "z of paper P eq. 22, or sigma [N s] of the momentum form"),
-        Field("applied_force_previous", m, "N", f"J^-T K_t I of the last tick, {w.frame}"),
-        Field("inertia_force_previous", m, "N", "F_inertia of the last tick (literal law)"),
-        Field("force_estimate_previous", m, "N", "F_hat_h of the last tick"),
+        Field("applied_force_previous", m, w.force_unit,
+              f"J^-T K_t I of the last tick, {w.frame}"),
+        Field("inertia_force_previous", m, w.force_unit,
+              "F_inertia of the last tick (literal law)"),
+        Field("force_estimate_previous", m, w.force_unit, "F_hat_h of the last tick"),
     ))
 
 
@@ -92,15 +103,15 @@ def redundant_control_state_layout(system: str, n: int, m: int,
     return Layout(f"{system}.control_state", (
         Field("theta_previous", n, w.coordinate_unit, f"last measured {w.coordinates}"),
         Field("thetadot_estimate", n, w.rate_unit, f"filtered {w.rates}"),
-        Field("velocity_previous", m, "m/s or rad/s", f"last task velocity estimate, {w.frame}"),
-        Field("acceleration_estimate", m, "m/s^2 or rad/s^2",
+        Field("velocity_previous", m, w.velocity_unit, f"last task velocity estimate, {w.frame}"),
+        Field("acceleration_estimate", m, w.acceleration_unit,
               f"filtered task acceleration, {w.frame}"),
         Field("observer_state", n, "N m or N",
               "z of the joint-space observer, or sigma [N m s] of the momentum form"),
         Field("torque_applied_previous", n, "N m or N", "K_t I of the last tick"),
         Field("torque_estimate_previous", n, "N m or N",
               "tau_hat_h = J^T F_h estimated at the last tick"),
-        Field("force_estimate_previous", m, "N or N m",
+        Field("force_estimate_previous", m, w.force_unit,
               "F_hat_h = Jbar^T tau_hat_h of the last tick"),
     ))
 
