@@ -16,6 +16,8 @@ force G_n (m,), and the motor torque constants. Supported: J square (m = n) and 
 the workspace, every joint driven by its own motor. A redundant (m < n) or under-actuated
 device is refused with :class:`~haptic_codegen.generated.exceptions.ConfigurationError`: the
 force J^-T K_t I applied by the motors and the exact literal solve need an invertible J.
+A redundant device (n > m, with ``DobcModel.redundancy``) has the tick of
+:mod:`haptic_codegen.modeling.dobc.redundant`, which :func:`build_dobc_tick` refuses.
 
 Sign convention (docs/models.md#dobc): M_n xddot + C_n xdot + G_n = F_m - F_h, F_h the force the
 handle exerts on the operator's hand (what the operator feels). Goal: F_h = F_ref.
@@ -59,7 +61,9 @@ from haptic_codegen.modeling.dobc.layouts import (
     JointWords,
     control_gains_layout,
     control_state_layout,
+    redundant_control_state_layout,
 )
+from haptic_codegen.modeling.dobc.operational import Redundancy
 from haptic_codegen.modeling.registry import kernel
 
 __all__ = [
@@ -116,11 +120,12 @@ class DobcModel:
         task_gravity: G_n = J^-T g of theta, SX (m, 1) [N], or None for no gravity force.
         per_joint_motors: One K_t and I_max per motor (True) or one shared (False).
         words: Descriptions and units of the joint entries of the layouts.
+        redundancy: The joint-space model of a redundant device (n > m), or None.
 
     Raises:
         InputShapeError: an expression has another shape than the one above.
-        ConfigurationError: m != n (redundant or under-actuated device), or theta, thetadot
-            or parameters are not purely symbolic.
+        ConfigurationError: m > n (under-actuated device), m < n without ``redundancy``,
+            or theta, thetadot or parameters are not purely symbolic.
     """
 
     system: str
@@ -134,6 +139,7 @@ class DobcModel:
     task_gravity: ca.SX | None = None
     per_joint_motors: bool = True
     words: JointWords = field(default_factory=JointWords)
+    redundancy: Redundancy | None = None
 
     def __post_init__(self) -> None:
         """Check the sizes (see the class docstring)."""
@@ -146,13 +152,15 @@ class DobcModel:
                 raise ConfigurationError(name, value, "a purely symbolic SX column vector")
         m = self.jacobian.shape[0]
         _shape("jacobian", self.jacobian, (m, n))
-        if m != n:
+        if m < n and self.redundancy is not None:
+            self.redundancy.check(n, m)
+        elif m != n:
             raise ConfigurationError(
                 "jacobian", self.jacobian.shape,
-                f"a square task Jacobian (m = n = {n}): the DOBC tick supports devices "
-                f"whose every joint is driven and whose task has n coordinates (a "
-                f"redundant or under-actuated device needs a null-space or selection "
-                f"design; choose n task axes, e.g. task_axes=...)")
+                f"a square task Jacobian (m = n = {n}), or m < n with the redundancy "
+                f"(joint-space model) of a redundant device: an under-actuated device "
+                f"(m > n) cannot render m task forces with n motors; choose at most n "
+                f"task axes, e.g. task_axes=...")
         for name in ("task_inertia", "task_coriolis", "task_inertia_rate"):
             _shape(name, getattr(self, name), (m, m))
         if self.task_gravity is not None:
@@ -194,19 +202,28 @@ class DobcModel:
         return int(self.theta.numel())
 
     @property
+    def redundant(self) -> bool:
+        """True for n > m (the tick of :mod:`haptic_codegen.modeling.dobc.redundant`)."""
+        return self.task_dimension < self.dof
+
+    @property
     def task_dimension(self) -> int:
         """Number of task coordinates m."""
         return int(self.jacobian.shape[0])
 
     @property
     def state_layout(self) -> Layout:
-        """Layout ``<system>.control_state`` of the tick, size 2 n + 6 m."""
+        """Layout ``<system>.control_state``: size 2 n + 6 m (5 n + 3 m if redundant)."""
+        if self.redundant:
+            return redundant_control_state_layout(self.system, self.dof, self.task_dimension,
+                                                  self.words)
         return control_state_layout(self.system, self.dof, self.task_dimension, self.words)
 
     @property
     def gains_layout(self) -> Layout:
-        """Layout ``<system>.control_gains`` of the tick."""
-        return control_gains_layout(self.system, self.dof, self.per_joint_motors, self.words)
+        """Layout ``<system>.control_gains`` (null-space damping last if redundant)."""
+        return control_gains_layout(self.system, self.dof, self.per_joint_motors, self.words,
+                                    null_space=self.redundant)
 
 
 @dataclass(frozen=True)
@@ -294,6 +311,10 @@ def build_dobc_tick(model: DobcModel, law: LawName = "inertia",
         raise ConfigurationError("law", law, f"one of {LAWS}")
     if observer not in OBSERVERS:
         raise ConfigurationError("observer", observer, f"one of {OBSERVERS}")
+    if model.redundant:
+        raise ConfigurationError("model", (model.dof, model.task_dimension),
+                                 "a square model (m = n); a redundant device's tick is "
+                                 "haptic_codegen.modeling.dobc.redundant.build_redundant_tick")
     n, m = model.dof, model.task_dimension
     layout, gains_layout = model.state_layout, model.gains_layout
     theta = ca.SX.sym("theta", n)
