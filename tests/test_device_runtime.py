@@ -43,11 +43,12 @@ def package(tmp_path_factory: pytest.TempPathFactory) -> DevicePackage:
 
 def _environment(package: DevicePackage, **values: float) -> np.ndarray:
     layout = package.layouts["plant_environment"]
-    fields = {"hand_engaged": 0.0, "hand_rigid": 0.0, "hand_mass_kg": 0.2,
-              "hand_stiffness_n_per_m": 200.0, "hand_damping_n_s_per_m": 3.5,
-              "grasp_stiffness_n_per_m": 2000.0, "grasp_damping_n_s_per_m": 10.0,
-              "sensor_engaged": 0.0, "sensor_stiffness_n_per_m": 2e4,
-              "sensor_damping_n_s_per_m": 2.0, "sensor_anchor_m": np.zeros(package.m),
+    m = package.m
+    fields = {"hand_engaged": 0.0, "hand_rigid": 0.0, "hand_mass": np.full(m, 0.2),
+              "hand_stiffness": np.full(m, 200.0), "hand_damping": np.full(m, 3.5),
+              "grasp_stiffness": np.full(m, 2000.0), "grasp_damping": np.full(m, 10.0),
+              "sensor_engaged": 0.0, "sensor_stiffness": np.full(m, 2e4),
+              "sensor_damping": np.full(m, 2.0), "sensor_anchor": np.zeros(m),
               "viscous_friction": np.zeros(package.n), "coulomb_friction": np.zeros(package.n),
               "friction_velocity_scale": 1e-2}
     fields.update(values)
@@ -62,7 +63,7 @@ def _pose(package: DevicePackage) -> tuple[np.ndarray, np.ndarray]:
 def test_start_pose_is_the_working_mode_nearest_the_reference(package: DevicePackage) -> None:
     centre = package.workspace_centre_m
     q = package.joint_coordinates(centre)
-    np.testing.assert_allclose(package.native.task_position(q), centre, atol=1e-12)
+    np.testing.assert_allclose(package.task_position(q), centre, atol=1e-12)
     assert np.all(np.abs(q) <= np.pi) and q[2] < 0.0  # the elbow bent within its limits
     with pytest.raises(ConfigurationError, match="start_position_m"):
         package.joint_coordinates(np.array([1.0, 0.0, 0.1]))  # 1 m away: out of reach
@@ -71,7 +72,7 @@ def test_start_pose_is_the_working_mode_nearest_the_reference(package: DevicePac
 def test_rigid_hand_plant_matches_its_equations(package: DevicePackage) -> None:
     """(M + m J^T J) qddot = tau + J^T F_k - c - g - m J^T Jdot qdot, felt = m a - F_k."""
     native, (q, qdot) = package.native, _pose(package)
-    x = native.task_position(q)
+    x = package.task_position(q)
     reference = np.concatenate([x + np.array([0.004, -0.002, 0.003]), [0.02, 0.0, -0.01]])
     tau = np.array([0.01, -0.02, 0.03])
     environment = _environment(package, hand_engaged=1.0, hand_rigid=1.0)
@@ -91,7 +92,7 @@ def test_rigid_hand_plant_matches_its_equations(package: DevicePackage) -> None:
                             - 0.2 * jacobian.T @ jdot_qdot)
     np.testing.assert_allclose(qddot_generated, qddot, rtol=1e-6, atol=1e-6)
     # the hand rides on the handle: its state is the handle's after the step
-    np.testing.assert_allclose(forward[6:9], native.task_position(forward[:3]), atol=1e-15)
+    np.testing.assert_allclose(forward[6:9], package.task_position(forward[:3]), atol=1e-15)
 
 
 def test_free_device_obeys_the_work_energy_theorem(package: DevicePackage) -> None:
@@ -119,14 +120,14 @@ def test_free_device_obeys_the_work_energy_theorem(package: DevicePackage) -> No
 
 def test_clamp_force_is_the_stiff_spring_damper(package: DevicePackage) -> None:
     native, (q, qdot) = package.native, _pose(package)
-    x = native.task_position(q)
+    x = package.task_position(q)
     anchor = x - np.array([1e-4, 0.0, -2e-4])
-    environment = _environment(package, sensor_engaged=1.0, sensor_anchor_m=anchor)
+    environment = _environment(package, sensor_engaged=1.0, sensor_anchor=anchor)
     state = package.layouts["plant_state"].pack(q=q, qdot=qdot, hand_position=x,
                                                 hand_velocity=np.zeros(3))
     next_state, felt, sensor = native.plant_step(state, np.zeros(3), np.zeros(6), environment,
                                                  1e-5)
-    x_next = native.task_position(next_state[:3])
+    x_next = package.task_position(next_state[:3])
     velocity = native.jacobian(next_state[:3])[:3] @ next_state[3:6]
     np.testing.assert_allclose(sensor, -(2e4 * (x_next - anchor) + 2.0 * velocity),
                                rtol=1e-12, atol=1e-15)

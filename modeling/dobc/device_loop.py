@@ -5,8 +5,9 @@ See docs/models.md#device-loop. The device-generic form of the Pantograph's clos
 
 1. encoders: each joint coordinate quantised to the centre of its count,
    q_m = (floor(q / r) + 1/2) r with the joint resolution r [rad or m per count];
-2. the workspace guard: the measured tip position x(q_m) inside the box of the description
-   on every task axis (a NaN position, a closed chain that cannot be assembled, is outside);
+2. the workspace guard: the measured task coordinates x(q_m) inside the box of the
+   description on every task axis (a NaN position, a closed chain that cannot be assembled,
+   is outside; a rotational axis is bounded by its orientation error);
 3. inside and not latched: the control tick (called, the exported ``control_tick``); outside
    and not latched: the velocity brake tau = -B (q_m - q_previous) / T within the current
    limit (it only removes energy); latched: no current;
@@ -43,8 +44,8 @@ def loop_hardware_layout(system: str, n: int, m: int) -> Layout:
               strict=True),
         Field("amplifier_limit_a", n, "A", "amplifier output limit (by magnitude)",
               minimum=0.0),
-        Field("workspace_min_m", m, "m", "workspace box on the task axes, root frame"),
-        Field("workspace_max_m", m, "m", "workspace box on the task axes, root frame"),
+        Field("workspace_min", m, "m or rad", "workspace box on the task axes, root frame"),
+        Field("workspace_max", m, "m or rad", "workspace box on the task axes, root frame"),
         Field("hand_force_limit_n", 1, "N", "felt force above which the loop latches",
               minimum=0.0, strict=True),
         Field("brake_damping", n, "N m s/rad or N s/m",
@@ -110,7 +111,8 @@ def build_device_loop(system: str, n: int, m: int, tick: ca.Function, controller
         plant: The exported plant step (:mod:`haptic_codegen.modeling.dobc.device_plant`).
         plant_layout: Its state layout.
         environment_layout: Its environment layout.
-        task_position: q (n) -> x (m), the tip's task coordinates.
+        task_position: (q (n), environment) -> x (m), the tip's task coordinates (the
+            environment holds R_ref on a device with rotational axes).
 
     Returns:
         The tick's symbols and expressions.
@@ -132,11 +134,11 @@ def build_device_loop(system: str, n: int, m: int, tick: ca.Function, controller
 
     resolution = h["encoder_resolution"]
     theta = (ca.floor(plant_state[:n] / resolution) + 0.5) * resolution
-    position = task_position(theta)
+    position = task_position(theta, environment)
     inside = ca.SX(1)
     for axis in range(m):
-        inside = inside * (position[axis] >= h["workspace_min_m"][axis]) * (
-            position[axis] <= h["workspace_max_m"][axis])
+        inside = inside * (position[axis] >= h["workspace_min"][axis]) * (
+            position[axis] <= h["workspace_max"][axis])
     rendering = inside * (1 - latched)
     results = tick.call({"theta": theta, "state": controller_state,
                          "force_reference": force_reference, "gains": gain_vector})
@@ -170,6 +172,6 @@ def build_device_loop(system: str, n: int, m: int, tick: ca.Function, controller
         state=state, force_reference=force_reference, hand_reference=hand_reference,
         environment=environment, gains=gain_vector, hardware=hardware, next_state=next_state,
         felt_force=felt, force_estimate=rendering * results["force_estimate"],
-        currents=currents, position=task_position(advanced[:n]),
+        currents=currents, position=task_position(advanced[:n], environment),
         flags=ca.vertcat(rendering, rendering * (results["saturation_scale"] < 1), latched_next),
         state_layout=state_layout, hardware_layout=hardware_layout)

@@ -2,7 +2,9 @@
 
 See docs/models.md#device-plant. For any :class:`~haptic_codegen.modeling.devices.model.DeviceModel`
 (serial, or a closed chain reduced to its actuated coordinates), with n joint coordinates q and
-m task coordinates x(q) (the tip position on the task axes), J = dx/dq (m, n):
+m task coordinates x(q) (the tip position on the translational task axes, the orientation
+error on the rotational ones), J = dx/dq (m, n); the hand's and the clamp's parameters are per
+task axis (a mass and linear springs on x y z, an inertia and torsion springs on rx ry rz):
 
 State [q (n), qdot (n), x_h (m), v_h (m)]: the device and the operator's hand. Forces on the
 handle, in the root frame:
@@ -56,47 +58,61 @@ def plant_state_layout(system: str, n: int, m: int) -> Layout:
     ))
 
 
-def plant_environment_layout(system: str, n: int, m: int) -> Layout:
-    """Layout ``<system>.plant_environment``: the hand model, the clamp, the joint friction."""
-    return Layout(f"{system}.plant_environment", (
+def plant_environment_layout(system: str, n: int, m: int, rotational: bool = False) -> Layout:
+    """Layout ``<system>.plant_environment``: the hand model, the clamp, the joint friction.
+
+    The hand's and the clamp's parameters are per task axis (m): kg, N/m and N s/m on a
+    translational axis, kg m^2, N m/rad and N m s/rad on a rotational one. A device with
+    rotational axes also has ``reference_rotation`` (9, row-major), the root-frame
+    orientation where its orientation error is zero.
+    """
+    fields = [
         Field("hand_engaged", 1, "1", "1 when the hand holds the handle, else 0", minimum=0.0),
         Field("hand_rigid", 1, "1", "1: the hand's mass on the handle; 0: the grasp spring",
               minimum=0.0),
-        Field("hand_mass_kg", 1, "kg", "mass of the hand model", minimum=0.0, strict=True),
-        Field("hand_stiffness_n_per_m", 1, "N/m", "hand to its reference", minimum=0.0),
-        Field("hand_damping_n_s_per_m", 1, "N s/m", "hand to its reference", minimum=0.0),
-        Field("grasp_stiffness_n_per_m", 1, "N/m", "hand-handle coupling", minimum=0.0),
-        Field("grasp_damping_n_s_per_m", 1, "N s/m", "hand-handle coupling", minimum=0.0),
+        Field("hand_mass", m, "kg or kg m^2", "mass (inertia) of the hand model per axis",
+              minimum=0.0, strict=True),
+        Field("hand_stiffness", m, "N/m or N m/rad", "hand to its reference", minimum=0.0),
+        Field("hand_damping", m, "N s/m or N m s/rad", "hand to its reference", minimum=0.0),
+        Field("grasp_stiffness", m, "N/m or N m/rad", "hand-handle coupling", minimum=0.0),
+        Field("grasp_damping", m, "N s/m or N m s/rad", "hand-handle coupling", minimum=0.0),
         Field("sensor_engaged", 1, "1", "1 when the handle is clamped to the sensor, else 0",
               minimum=0.0),
-        Field("sensor_stiffness_n_per_m", 1, "N/m", "clamp contact", minimum=0.0),
-        Field("sensor_damping_n_s_per_m", 1, "N s/m", "clamp contact", minimum=0.0),
-        Field("sensor_anchor_m", m, "m", "clamp anchor on the task axes, root frame"),
+        Field("sensor_stiffness", m, "N/m or N m/rad", "clamp contact", minimum=0.0),
+        Field("sensor_damping", m, "N s/m or N m s/rad", "clamp contact", minimum=0.0),
+        Field("sensor_anchor", m, "m or rad", "clamp anchor in task coordinates, root frame"),
         Field("viscous_friction", n, "N m s/rad or N s/m", "joint friction b_v", minimum=0.0),
         Field("coulomb_friction", n, "N m or N", "joint friction tau_c", minimum=0.0),
         Field("friction_velocity_scale", 1, "rad/s or m/s", "w_eps of tanh(qdot / w_eps)",
               minimum=0.0, strict=True),
-    ))
+    ]
+    if rotational:
+        fields.append(Field("reference_rotation", 9, "1",
+                            "R_ref (row-major): the orientation of zero orientation error"))
+    return Layout(f"{system}.plant_environment", tuple(fields))
 
 
-def task_coordinates(model: DeviceModel) -> tuple[ca.SX, ca.SX]:
-    """The task coordinates x(q) (m,) [m] and their Jacobian J (m, n) of a device.
+def task_coordinates(model: DeviceModel, reference_rotation: ca.SX | None = None
+                     ) -> tuple[ca.SX, ca.SX]:
+    """The task coordinates x(q) (m,) [m or rad] and their Jacobian J = dx/dq (m, n).
 
-    The tip position's rows on ``model.task_axes`` and the matching rows of the linear
-    geometric Jacobian (world-aligned at the tip, Siciliano et al., eq. 3.30).
+    Translational axes: the tip position's rows and the matching rows of the linear geometric
+    Jacobian (world-aligned at the tip, Siciliano et al., eq. 3.30). With rotational axes:
+    ``model.task_position(reference_rotation)`` (the rotation vector of R R_ref^T on rx, ry,
+    rz; docs/models.md#rotational-and-redundant-task-spaces) and its exact Jacobian, so that
+    the hand's and the clamp's springs on x are conservative.
 
     Raises:
-        ConfigurationError: a task axis that is not translational (x, y, z): a rotational
-            axis has no position to hold a spring to; the plant refuses it.
+        ConfigurationError: rotational axes without ``reference_rotation``.
     """
-    unknown = [axis for axis in model.task_axes if axis not in _AXIS_NAMES]
-    if unknown:
-        raise ConfigurationError(
-            "task_axes", model.task_axes,
-            f"translational axes among {_AXIS_NAMES} for the simulated plant (the hand and "
-            f"the clamp are springs on the tip position; {unknown} is not one)")
-    rows = [_AXIS_NAMES.index(axis) for axis in model.task_axes]
-    return model.pose[rows, 3], model.jacobian[rows, :]
+    if not model.rotational:
+        rows = [_AXIS_NAMES.index(axis) for axis in model.task_axes]
+        return model.pose[rows, 3], model.jacobian[rows, :]
+    if reference_rotation is None:
+        raise ConfigurationError("reference_rotation", None, "R_ref (3, 3) for the rotational "
+                                 f"task axes {model.task_axes}")
+    position = model.task_position(reference_rotation)
+    return position, ca.jacobian(position, model.q)
 
 
 @dataclass(frozen=True)
@@ -136,28 +152,29 @@ def _rate_kernel(model: DeviceModel, environment_layout: Layout) -> ca.Function:
     environment = ca.SX.sym("environment", environment_layout.size)
     e = {field.name: environment[environment_layout.slice(field.name)]
          for field in environment_layout.fields}
-    position, jacobian = task_coordinates(model)
+    reference_rotation = (ca.reshape(e["reference_rotation"], 3, 3).T if model.rotational
+                          else None)
+    position, jacobian = task_coordinates(model, reference_rotation)
     velocity = ca.mtimes(jacobian, qdot)
     bias_acceleration = ca.jtimes(velocity, q, qdot)  # Jdot qdot
     engaged, rigid = e["hand_engaged"], e["hand_rigid"]
-    grasp = engaged * (1 - rigid) * (e["grasp_stiffness_n_per_m"] * (position - hand_position)
-                                     + e["grasp_damping_n_s_per_m"] * (velocity - hand_velocity))
-    pull = engaged * rigid * (e["hand_stiffness_n_per_m"] * (reference[:m] - position)
-                              + e["hand_damping_n_s_per_m"] * (reference[m:] - velocity))
-    anchor = e["sensor_anchor_m"]
-    sensor = -e["sensor_engaged"] * (e["sensor_stiffness_n_per_m"] * (position - anchor)
-                                     + e["sensor_damping_n_s_per_m"] * velocity)
+    grasp = engaged * (1 - rigid) * (e["grasp_stiffness"] * (position - hand_position)
+                                     + e["grasp_damping"] * (velocity - hand_velocity))
+    pull = engaged * rigid * (e["hand_stiffness"] * (reference[:m] - position)
+                              + e["hand_damping"] * (reference[m:] - velocity))
+    sensor = -e["sensor_engaged"] * (e["sensor_stiffness"] * (position - e["sensor_anchor"])
+                                     + e["sensor_damping"] * velocity)
     friction = -(e["viscous_friction"] * qdot
                  + e["coulomb_friction"] * ca.tanh(qdot / e["friction_velocity_scale"]))
-    carried = engaged * rigid * e["hand_mass_kg"]
-    inertia = model.mass_matrix + carried * ca.mtimes(jacobian.T, jacobian)
+    carried = engaged * rigid * e["hand_mass"]  # (m,): kg, or kg m^2 on a rotational axis
+    weighted = ca.mtimes(ca.diag(carried), jacobian)
+    inertia = model.mass_matrix + ca.mtimes(jacobian.T, weighted)
     generalised = (torque + friction + ca.mtimes(jacobian.T, sensor - grasp + pull)
-                   - model.bias_forces - carried * ca.mtimes(jacobian.T, bias_acceleration))
+                   - model.bias_forces - ca.mtimes(jacobian.T, carried * bias_acceleration))
     qddot = ca.solve(inertia, generalised)
     hand_acceleration = (1 - rigid) * (
-        e["hand_stiffness_n_per_m"] * (reference[:m] - hand_position)
-        + e["hand_damping_n_s_per_m"] * (reference[m:] - hand_velocity) + grasp
-    ) / e["hand_mass_kg"]
+        e["hand_stiffness"] * (reference[:m] - hand_position)
+        + e["hand_damping"] * (reference[m:] - hand_velocity) + grasp) / e["hand_mass"]
     handle_acceleration = ca.mtimes(jacobian, qddot) + bias_acceleration
     felt = grasp + carried * handle_acceleration - pull
     rate = ca.vertcat(qdot, qddot, (1 - rigid) * hand_velocity, hand_acceleration)
@@ -175,14 +192,14 @@ def build_device_plant(model: DeviceModel) -> DevicePlant:
     The four stages and the forces at the end call one kernel, ``<name>_plant_rate``.
 
     Args:
-        model: The device; translational task axes (:func:`task_coordinates`).
+        model: The device, any task axes (:func:`task_coordinates`).
 
     Returns:
         The step's symbols and expressions.
     """
     n, m = model.dof, len(model.task_axes)
     state_layout = plant_state_layout(model.name, n, m)
-    environment_layout = plant_environment_layout(model.name, n, m)
+    environment_layout = plant_environment_layout(model.name, n, m, model.rotational)
     rate = _rate_kernel(model, environment_layout)
     state = ca.SX.sym("state", state_layout.size)
     torque, reference = ca.SX.sym("motor_torque", n), ca.SX.sym("hand_reference", 2 * m)

@@ -1,6 +1,6 @@
 """The simulation functions of a user device package (``haptic-codegen codegen --dobc``).
 
-``task_position`` (the tip on the task axes), ``plant_step`` (with ``plant_step_repeat``,
+``plant_step`` (with ``plant_step_repeat``,
 :mod:`haptic_codegen.modeling.dobc.device_plant`) and ``closed_loop_tick`` (with
 ``closed_loop_tick_scan``, :mod:`haptic_codegen.modeling.dobc.device_loop`), and their layouts
 ``<name>.plant_state``, ``.plant_environment``, ``.loop_hardware`` and ``.loop_state``: what
@@ -25,8 +25,8 @@ _SINGULAR = ("M(q) is singular or the closed chain cannot be assembled at this s
 
 
 def simulated(model: DeviceModel) -> bool:
-    """Whether the device gets the simulation functions: every task axis translational."""
-    return all(axis in ("x", "y", "z") for axis in model.task_axes)
+    """Whether the device gets the simulation functions (every device with DOBC ticks)."""
+    return model.dof >= 1
 
 
 def with_simulation(system: SystemExport, model: DeviceModel) -> SystemExport:
@@ -35,10 +35,10 @@ def with_simulation(system: SystemExport, model: DeviceModel) -> SystemExport:
     Args:
         system: The device's export with ``control_tick`` and the ``<name>.control_state``
             and ``<name>.control_gains`` layouts.
-        model: The device (translational task axes).
+        model: The device (any task axes; rotational ones with their orientation error).
 
     Returns:
-        The export with ``task_position``, ``plant_step`` and ``closed_loop_tick``, the four
+        The export with ``plant_step`` and ``closed_loop_tick``, the four
         layouts and the constant ``LOOP_PLANT_SUBSTEPS``.
     """
     name, n, m = model.name, model.dof, len(model.task_axes)
@@ -47,12 +47,6 @@ def with_simulation(system: SystemExport, model: DeviceModel) -> SystemExport:
     controller = layouts[f"{name}.control_state"]
     gains = layouts[f"{name}.control_gains"]
     ticks = {function.quantity: function for function in system.functions}
-    position, _ = task_coordinates(model)
-    q_port = (Port("q", (n,), "rad or m", "joint coordinates, JOINT_NAMES"), model.q)
-    position_function = exported(
-        name, "task_position", "The tip position on the task axes.",
-        "the tip pose's translation, rows of the task axes", (q_port,),
-        ((Port("position", (m,), "m", f"tip on the root axes {axes}"), position),), _SINGULAR)
     plant = build_device_plant(model)
     state_port = Port("state", (plant.state_layout.size,), "rad, rad/s, m, m/s",
                       f"layout {plant.state_layout.name}")
@@ -73,7 +67,12 @@ def with_simulation(system: SystemExport, model: DeviceModel) -> SystemExport:
          (Port("hand_force", (m,), "N", "F_h, the handle on the hand"), plant.hand_force),
          (Port("sensor_force", (m,), "N", "the clamp on the handle"), plant.sensor_force)),
         _SINGULAR, repeatable=True)
-    task_kernel = ca.Function(f"{name}_task_position_of", [model.q], [position])
+    environment = plant.environment
+    slices = plant.environment_layout.slices()
+    rotation_of = (ca.reshape(environment[slices["reference_rotation"]], 3, 3).T
+                   if model.rotational else None)
+    position, _ = task_coordinates(model, rotation_of)
+    task_kernel = ca.Function(f"{name}_task_coordinates", [model.q, environment], [position])
     loop = build_device_loop(name, n, m, ticks["control_tick"].casadi_function(), controller,
                              gains, plant_function.casadi_function(), plant.state_layout,
                              plant.environment_layout, task_kernel)
@@ -107,8 +106,7 @@ def with_simulation(system: SystemExport, model: DeviceModel) -> SystemExport:
     constants = dict(system.constants)
     constants["LOOP_PLANT_SUBSTEPS"] = (float(PLANT_SUBSTEPS),)
     return replace(system,
-                   functions=(*system.functions, position_function, plant_function,
-                              loop_function),
+                   functions=(*system.functions, plant_function, loop_function),
                    constants=constants,
                    layouts=(*system.layouts, plant.state_layout, plant.environment_layout,
                             loop.hardware_layout, loop.state_layout),

@@ -80,6 +80,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     simulate.add_argument("--hand", type=_hands, default=HAND_MODELS,
                           help="force-feeling, transparency: the hand models, grasp, rigid "
                                "or grasp,rigid (reported side by side)")
+    simulate.add_argument("--axis", type=options.text, default=None,
+                          help="force-feeling, transparency: the task axis of the hand's "
+                               "motion and F_ref (default the package's first, e.g. x or rx)")
     simulate.set_defaults(device_run=_simulate, parser=simulate)
     faults = commands.add_parser("faults", help="the fault campaign of a device package",
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter,
@@ -121,14 +124,26 @@ def _simulate(arguments: argparse.Namespace) -> int:
     if "hand" in given and arguments.experiment not in ("force-feeling", "transparency"):
         options.fail(parser, "--hand", f"does not apply to {arguments.experiment} "
                                        "(force-feeling and transparency only)")
+    if "axis" in given and arguments.experiment not in ("force-feeling", "transparency"):
+        options.fail(parser, "--axis", f"does not apply to {arguments.experiment} "
+                                       "(force-feeling and transparency only)")
     package = _package(parser, arguments.package)
+    axis = 0
+    if arguments.axis is not None:
+        if arguments.axis not in package.task_axes:
+            options.fail(parser, "--axis", f"{arguments.axis!r} is not a task axis of "
+                                           f"'{package.name}' (expected one of "
+                                           f"{', '.join(package.task_axes)})")
+        axis = package.task_axes.index(arguments.axis)
     base = _base(arguments, package)
     out = options.prepare_output(parser, Path(arguments.out),
                                  f"device simulate {arguments.experiment}", arguments.overwrite)
     runs = {"force-generation": lambda: experiments.force_generation(base),
             "observer": lambda: experiments.observer_without_operator(base),
-            "force-feeling": lambda: experiments.force_feeling(base, hands=arguments.hand),
-            "transparency": lambda: experiments.transparency(base, hands=arguments.hand)}
+            "force-feeling": lambda: experiments.force_feeling(base, hands=arguments.hand,
+                                                               axis=axis),
+            "transparency": lambda: experiments.transparency(base, hands=arguments.hand,
+                                                             axis=axis)}
     result = runs[arguments.experiment]()
     path = _write(result, base, out)
     if arguments.experiment == "transparency":

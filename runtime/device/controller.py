@@ -34,6 +34,9 @@ class ControllerSettings:
         observer_gain_radps: Observer bandwidth g [rad/s].
         velocity_cutoff_hz: Low-pass of the encoder finite difference [Hz].
         acceleration_cutoff_hz: Low-pass of the acceleration estimate [Hz].
+        null_space_damping: D of the null-space torque N^T (g - D thetadot) of a redundant
+            device (n > m) [N m s/rad], every joint
+            (docs/models.md#rotational-and-redundant-task-spaces).
     """
 
     law: str = "inertia"
@@ -42,6 +45,7 @@ class ControllerSettings:
     observer_gain_radps: float = 23.0
     velocity_cutoff_hz: float = 400.0
     acceleration_cutoff_hz: float = 40.0
+    null_space_damping: float = 0.01
 
     def __post_init__(self) -> None:
         """Reject an unknown law or observer and rates beyond Nyquist, naming the field."""
@@ -105,8 +109,12 @@ class DeviceController:
                                      f"generate it with --dobc)")
         self._tick = getattr(package.native, name)
         drives = package.drives
-        self.gains: np.ndarray = package.layouts["control_gains"].pack(
-            control_period_s=settings.period_s, observer_gain_radps=settings.observer_gain_radps,
+        layout = package.layouts["control_gains"]
+        extra = ({"null_space_damping": np.full(package.n, settings.null_space_damping)}
+                 if "null_space_damping" in layout.slices() else {})
+        self.gains: np.ndarray = layout.pack(
+            extra, control_period_s=settings.period_s,
+            observer_gain_radps=settings.observer_gain_radps,
             velocity_cutoff_hz=settings.velocity_cutoff_hz,
             acceleration_cutoff_hz=settings.acceleration_cutoff_hz,
             torque_constant_nm_per_a=[d.joint_torque_constant for d in drives],

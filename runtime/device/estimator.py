@@ -90,6 +90,10 @@ class Packable(Protocol):
         """A vector from every field's value, by name."""
         ...
 
+    def slices(self) -> dict[str, slice]:
+        """Every field's entries, by name."""
+        ...
+
 
 @runtime_checkable
 class HasHardware(Protocol):
@@ -150,6 +154,8 @@ class EstimatorConfig:
             exchange above it (0: the whole band, Hannaford and Ryu's observer).
         passivity_refill_n_s_per_m: b_r [N s/m], the tank is refilled with b_r |v|^2, the
             dissipation of a damper the layer assumes of the device and the hand (0: none).
+        null_space_damping: D [N m s/rad] of the null-space torque of a redundant device
+            (n > m), every joint; unused by square devices.
     """
 
     force_model: str = "random_walk"
@@ -166,6 +172,7 @@ class EstimatorConfig:
     passivity_damping_limit_n_s_per_m: float = 20.0
     passivity_band_hz: float = 0.0
     passivity_refill_n_s_per_m: float = 0.0
+    null_space_damping: float = 0.01
 
     def __post_init__(self) -> None:
         """Reject an unknown force model and out-of-range values, naming the field."""
@@ -177,7 +184,7 @@ class EstimatorConfig:
         if self.passivity not in PASSIVITY_MODES:
             raise ConfigurationError("passivity", self.passivity, f"one of {PASSIVITY_MODES}")
         for name in ("torque_constant_tolerance", "compensation_lead_periods",
-                     "passivity_tank_j", "passivity_damping_limit_n_s_per_m",
+                     "passivity_tank_j", "passivity_damping_limit_n_s_per_m", "null_space_damping",
                      "passivity_band_hz", "passivity_refill_n_s_per_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
@@ -227,7 +234,11 @@ class EstimatorConfig:
             passivity_damping_limit_n_s_per_m=self.passivity_damping_limit_n_s_per_m,
             passivity_band_hz=self.passivity_band_hz,
             passivity_refill_n_s_per_m=self.passivity_refill_n_s_per_m))
-        return hardware.gains_layout(self.passivity != "off").pack(
+        layout = hardware.gains_layout(self.passivity != "off")
+        if "null_space_damping" in layout.slices():  # a redundant device (n > m)
+            extra["null_space_damping"] = np.full(np.size(hardware.encoder_step_rad),
+                                                  self.null_space_damping)
+        return layout.pack(
             extra, control_period_s=period, encoder_step=hardware.encoder_step_rad,
             torque_constant_nm_per_a=hardware.joint_torque_constant_nm_per_a,
             current_limit_a=hardware.current_limit_a,

@@ -14,8 +14,9 @@ a device package and its hardware, along the device's own task axes:
   (the true F_h is 0) and F_inertia / F_ref (expected 1), the corrected observer beside paper
   P eq. 22 as printed;
 * ``force-feeling``: the operator's hand moves about the start position (default the
-  workspace centre) along the first task axis (amplitude the smaller of 20 mm and a fifth of
-  the box) at 0.5, 2 and 3 Hz for max(4 s, 2 periods + 1 s), F_ref = 50 mN along it, with
+  workspace centre) along a task axis (default the first; amplitude the smaller of 20 mm and a
+  fifth of the box, 0.2 rad on a rotational axis) at 0.5, 2 and 3 Hz for max(4 s, 2 periods +
+  1 s), F_ref = 50 mN along it (2.5 mN m, 50 mN at the hand radius, on a rotational axis), with
   the grasp spring and with the rigid hand; laws ``none``, the configured law and
   ``literal``: the TRUE felt force minus F_ref, RMS after the first second;
 * ``transparency``: the table of methods (``none``, ``paper_dobc`` = literal law and printed
@@ -38,7 +39,7 @@ from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.device.controller import ControllerSettings
 from haptic_codegen.runtime.device.estimator import EstimatorConfig
 from haptic_codegen.runtime.device.hardware.hand import HAND_MODELS, HandConfig, Sinusoid
-from haptic_codegen.runtime.device.package import DevicePackage
+from haptic_codegen.runtime.device.package import HAND_RADIUS_M, DevicePackage
 from haptic_codegen.runtime.device.simulation import DeviceRun, simulate
 
 __all__ = [
@@ -174,26 +175,41 @@ def observer_without_operator(base: DeviceRun) -> ExperimentResult:
     return result
 
 
-def _feeling(result: ExperimentResult, base: DeviceRun, label: str, frequency: float,
-             hand: str) -> float:
-    """One force-feeling run; the RMS of the TRUE felt force minus F_ref after 1 s [N]."""
+def _motion(base: DeviceRun, axis: int) -> tuple[float, float]:
+    """The hand's amplitude and F_ref along a task axis.
+
+    On a translational axis the smaller of 20 mm and a fifth of the box, and 50 mN; on a
+    rotational one 0.2 rad and 50 mN at the hand radius (2.5 mN m).
+    """
     package = base.package
+    if package.rotational[axis]:
+        return 0.2, _FORCE_N * HAND_RADIUS_M
+    width = package.workspace_max_m[axis] - package.workspace_min_m[axis]
+    return min(0.02, 0.2 * width), _FORCE_N
+
+
+def _feeling(result: ExperimentResult, base: DeviceRun, label: str, frequency: float,
+             hand: str, axis: int = 0) -> float:
+    """One force-feeling run along ``axis``.
+
+    Returns the RMS of the TRUE felt force minus F_ref after 1 s [N, or N m on a rotational
+    axis].
+    """
     centre = base.start
-    width = package.workspace_max_m[0] - package.workspace_min_m[0]
-    amplitude = _along(base, 0, min(0.02, 0.2 * width))
+    amplitude, force = _motion(base, axis)
     run = replace(base, duration_s=max(4.0, 2.0 / frequency + _SETTLE_S),
                   start_position_m=tuple(centre),
-                  hand_trajectory=Sinusoid(centre, amplitude, frequency),
+                  hand_trajectory=Sinusoid(centre, _along(base, axis, amplitude), frequency),
                   hand=replace(base.hand, model=cast(Literal["grasp", "rigid"], hand)),
-                  sensor_contact=False, force_reference=_constant(_along(base, 0, _FORCE_N)))
+                  sensor_contact=False, force_reference=_constant(_along(base, axis, force)))
     log = result.record(label, simulate(run))
     settled = log["time"] >= _SETTLE_S
     return _rms(log["felt_force"][settled] - log["force_reference"][settled])
 
 
 def force_feeling(base: DeviceRun, frequencies: Iterable[float] = FREQUENCIES_HZ,
-                  hands: Iterable[str] = HAND_MODELS) -> ExperimentResult:
-    """Force feeling at each hand frequency and hand model (module docstring)."""
+                  hands: Iterable[str] = HAND_MODELS, axis: int = 0) -> ExperimentResult:
+    """Force feeling at each hand frequency and hand model along ``axis`` (module docstring)."""
     result = ExperimentResult("force-feeling")
     for hand in hands:
         for frequency in frequencies:
@@ -202,26 +218,29 @@ def force_feeling(base: DeviceRun, frequencies: Iterable[float] = FREQUENCIES_HZ
                 run = replace(base, controller=replace(base.controller, law=law))
                 label = {"none": "without_compensation"}.get(law, f"with_{law}")
                 row[label] = {"felt_force_rms_N": _feeling(
-                    result, run, f"{hand}_{frequency:g}Hz_{law}", frequency, hand)}
+                    result, run, f"{hand}_{frequency:g}Hz_{law}", frequency, hand, axis)}
             result.summary[f"{hand}_{frequency:g}_Hz"] = row
+    result.summary["axis"] = base.package.task_axes[axis]
     return result
 
 
 def transparency(base: DeviceRun, hands: Iterable[str] = HAND_MODELS,
-                 frequencies: Iterable[float] = FREQUENCIES_HZ) -> ExperimentResult:
+                 frequencies: Iterable[float] = FREQUENCIES_HZ, axis: int = 0
+                 ) -> ExperimentResult:
     """The transparency table: method x hand x frequency, and each method on the clamp."""
     result = ExperimentResult("transparency")
     methods = [method for method in METHODS if method != "ekf" or base.package.estimator]
     hands, frequencies = tuple(hands), tuple(frequencies)
     for method in methods:
         run = method_run(base, method)
-        row: dict[str, object] = {"clamp": _clamp(result, run, f"{method}_clamp", 0)}
+        row: dict[str, object] = {"clamp": _clamp(result, run, f"{method}_clamp", axis)}
         for hand in hands:
             row[hand] = {f"felt_rms_{frequency:g}_Hz_N": _feeling(
-                result, run, f"{method}_{hand}_{frequency:g}Hz", frequency, hand)
+                result, run, f"{method}_{hand}_{frequency:g}Hz", frequency, hand, axis)
                 for frequency in frequencies}
         result.summary[method] = row
     result.summary["methods"] = methods
+    result.summary["axis"] = base.package.task_axes[axis]
     return result
 
 

@@ -27,7 +27,10 @@ __all__ = ["DevicePackage", "JointDrive", "PackageLayout", "load_device"]
 
 #: Workspace bound of a task axis the description leaves open [m] (finite for the layouts).
 OPEN_BOUND_M = 1e3
-_AXES = ("x", "y", "z")
+_AXES = ("x", "y", "z", "rx", "ry", "rz")
+#: Radius at which the hand's mass and springs act on a rotational task axis [m]: a
+#: fingertip grip on a 10 cm knob (inertia m r^2, torsion stiffness k r^2).
+HAND_RADIUS_M = 0.05
 
 
 class PackageLayout(Protocol):
@@ -131,8 +134,8 @@ class DevicePackage:
             ``loop_hardware``, ``loop_state`` and the estimator's when generated.
         joint_names, task_axes: As generated.
         drives: One :class:`JointDrive` per joint, in JOINT_NAMES order.
-        workspace_min_m, workspace_max_m: The workspace box on the task axes [m] (an open
-            side is +-OPEN_BOUND_M).
+        workspace_min_m, workspace_max_m: The workspace box on the task axes [m, or rad on a
+            rotational axis] (an open side, every rotational axis, is +-OPEN_BOUND_M).
         reference_q: The joint coordinates of the description's reference pose (zeros for a
             URDF device) [rad or m], the start of :meth:`joint_coordinates`.
         estimator: Whether the package has the EKF ticks.
@@ -166,9 +169,27 @@ class DevicePackage:
         return len(self.task_axes)
 
     @property
+    def rotational(self) -> np.ndarray:
+        """Per task axis, whether it is rotational (rx, ry, rz: an orientation error)."""
+        return np.array([axis.startswith("r") for axis in self.task_axes])
+
+    @property
+    def reference_rotation(self) -> np.ndarray:
+        """R_ref (3, 3): the tip orientation at the reference pose, zero orientation error."""
+        return np.asarray(self.native.forward_kinematics(self.reference_q))[:3, :3]
+
+    def task_position(self, q: np.ndarray) -> np.ndarray:
+        """Task coordinates (m,) [m or rad] at the joint coordinates q (n,).
+
+        The tip on x y z, the orientation error w.r.t. :attr:`reference_rotation` on rx ry rz
+        (the package's ``task_position``).
+        """
+        return np.asarray(self.native.task_position(q, self.reference_rotation))
+
+    @property
     def workspace_centre_m(self) -> np.ndarray:
         """The centre of the workspace box (m,) [m] (the reference pose's tip on open axes)."""
-        tip = self.native.task_position(self.reference_q)
+        tip = self.task_position(self.reference_q)
         closed = (self.workspace_min_m > -OPEN_BOUND_M) & (self.workspace_max_m < OPEN_BOUND_M)
         return np.where(closed, 0.5 * (self.workspace_min_m + self.workspace_max_m), tip)
 
@@ -225,7 +246,7 @@ class DevicePackage:
         q = seed.copy()
         error = np.full(self.m, np.inf)
         for _ in range(100):
-            error = target - self.native.task_position(q)
+            error = target - self.task_position(q)
             if float(np.max(np.abs(error))) < 1e-12:
                 break
             jacobian = self.native.jacobian(q)[rows]
@@ -234,7 +255,7 @@ class DevicePackage:
                                                 + damping**2 * np.eye(self.m), error)
             q = q + step * min(1.0, 0.2 / max(float(np.linalg.norm(step)), 1e-300))
         wrapped = np.where(self.revolute, np.angle(np.exp(1j * q)), q)
-        return wrapped, float(np.max(np.abs(target - self.native.task_position(wrapped))))
+        return wrapped, float(np.max(np.abs(target - self.task_position(wrapped))))
 
 
 def _reference(source: dict[str, object], joints: tuple[str, ...]) -> np.ndarray:

@@ -44,7 +44,9 @@ from haptic_codegen.runtime.device.hardware.drive import (
 from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensor, ForceSensorConfig
 from haptic_codegen.runtime.device.hardware.hand import HandConfig, HandTrajectory, Stationary
 from haptic_codegen.runtime.device.hardware.safety import SafetyConfig, Watchdog
-from haptic_codegen.runtime.device.package import DevicePackage
+from haptic_codegen.runtime.device.package import HAND_RADIUS_M, DevicePackage
+
+TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 __all__ = ["DeviceFaults", "DeviceRun", "DeviceRunResult", "simulate", "simulate_scan"]
 
@@ -144,22 +146,30 @@ class DeviceRun:
         return self.hand_trajectory or Stationary(self.start)
 
     def environment(self) -> np.ndarray:
-        """The plant environment vector (layout ``<name>.plant_environment``)."""
+        """The plant environment vector (layout ``<name>.plant_environment``).
+
+        The hand's mass and springs and the clamp's per task axis: as configured on a
+        translational axis; on a rotational one the same at the radius ``HAND_RADIUS_M``
+        (inertia m r^2, torsion stiffness k r^2, damping b r^2).
+        """
         package, hand, sensor = self.package, self.hand, self.force_sensor
-        layout = package.layouts["plant_environment"]
-        return layout.pack(
+        scale = np.where(package.rotational, HAND_RADIUS_M**2, 1.0)
+        values: dict[str, object] = dict(
             hand_engaged=0.0 if self.hand_trajectory is None else 1.0,
             hand_rigid=1.0 if hand.model == "rigid" else 0.0,
-            hand_mass_kg=hand.mass_kg, hand_stiffness_n_per_m=hand.stiffness_n_per_m,
-            hand_damping_n_s_per_m=hand.damping_n_s_per_m,
-            grasp_stiffness_n_per_m=hand.grasp_stiffness_n_per_m,
-            grasp_damping_n_s_per_m=hand.grasp_damping_n_s_per_m,
+            hand_mass=hand.mass_kg * scale, hand_stiffness=hand.stiffness_n_per_m * scale,
+            hand_damping=hand.damping_n_s_per_m * scale,
+            grasp_stiffness=hand.grasp_stiffness_n_per_m * scale,
+            grasp_damping=hand.grasp_damping_n_s_per_m * scale,
             sensor_engaged=1.0 if self.sensor_contact else 0.0,
-            sensor_stiffness_n_per_m=sensor.stiffness_n_per_m,
-            sensor_damping_n_s_per_m=sensor.damping_n_s_per_m, sensor_anchor_m=self.start,
+            sensor_stiffness=sensor.stiffness_n_per_m * scale,
+            sensor_damping=sensor.damping_n_s_per_m * scale, sensor_anchor=self.start,
             viscous_friction=np.full(package.n, self.viscous_friction),
             coulomb_friction=np.full(package.n, self.coulomb_friction),
             friction_velocity_scale=1e-2)
+        if package.rotational.any():
+            values["reference_rotation"] = package.reference_rotation.ravel()
+        return package.layouts["plant_environment"].pack(values)
 
     def hardware(self) -> np.ndarray:
         """The closed loop's hardware vector (layout ``<name>.loop_hardware``)."""
@@ -171,7 +181,7 @@ class DeviceRun:
             dac_half_range_codes=[2.0 ** (d.dac_bits - 1) for d in drives],
             amplifier_gain_a_per_v=[d.amplifier_gain for d in drives],
             amplifier_limit_a=[d.current_limit for d in drives],
-            workspace_min_m=package.workspace_min_m, workspace_max_m=package.workspace_max_m,
+            workspace_min=package.workspace_min_m, workspace_max=package.workspace_max_m,
             hand_force_limit_n=self.safety.hand_force_limit_n,
             brake_damping=np.full(package.n, self.safety.brake_damping_nm_s_per_rad))
 
@@ -183,7 +193,7 @@ class DeviceRun:
         hand, hand_velocity = trajectory.position(0.0), trajectory.velocity(0.0)
         qdot = np.zeros(package.n)
         if self.hand_trajectory is not None:
-            rows = ["xyz".index(axis) for axis in package.task_axes]
+            rows = [TASK_AXES.index(axis) for axis in package.task_axes]
             jacobian = package.native.jacobian(q)[rows]
             qdot = np.linalg.lstsq(jacobian, hand_velocity, rcond=None)[0]
         return package.layouts["plant_state"].pack(
@@ -281,7 +291,7 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
         position = None
         if usable:
             try:
-                position = package.native.task_position(q)
+                position = package.task_position(q)
             except package.domain_errors:
                 position = None
         inside = watchdog.check_inside(package.inside(position)) if usable else False
@@ -326,7 +336,7 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
             hand = np.concatenate([trajectory.position(time), trajectory.velocity(time)])
             plant, felt, sensor_force = package.native.plant_step_repeat(
                 run.substeps, plant, torque_constants * measured, hand, environment, step)
-            true_position = package.native.task_position(plant[q_slice])
+            true_position = package.task_position(plant[q_slice])
         except package.domain_errors:
             watchdog.note_unassemblable()
             stop_cause = "chain_unassemblable"
