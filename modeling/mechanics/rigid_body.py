@@ -278,7 +278,8 @@ def _cross_force(velocity: ca.SX, force: ca.SX) -> ca.SX:
 
 
 def rnea(tree: RigidBodyTree, q: ca.SX, qdot: ca.SX, qddot: ca.SX,
-         gravity: Sequence[float] | None = None) -> ca.SX:
+         gravity: Sequence[float] | None = None,
+         inertias: Sequence[ca.SX] | None = None) -> ca.SX:
     """Joint forces tau = M qddot + c(q, qdot) + g(q) by recursive Newton-Euler.
 
     Forward pass: v_i = v_parent + s_i qdot_i, a_i = a_parent + s_i qddot_i + v_i x s_i
@@ -291,13 +292,16 @@ def rnea(tree: RigidBodyTree, q: ca.SX, qdot: ca.SX, qddot: ca.SX,
         qdot: Joint rates, SX (n, 1) [rad/s or m/s].
         qddot: Joint accelerations, SX (n, 1).
         gravity: Gravity in the root frame, (3,) [m/s^2]; the tree's when None.
+        inertias: Each body's spatial inertia about the world origin, SX (6, 6), in place of
+            the tree's (symbolic parameters: the identification regressor), or None.
 
     Returns:
         tau, SX (n, 1) [N m or N].
     """
     placements = world_placements(tree, q)
     motions = _motion_subspaces(tree, placements)
-    inertias = _spatial_inertias(tree, placements)
+    if inertias is None:
+        inertias = _spatial_inertias(tree, placements)
     g = tree.gravity if gravity is None else tuple(gravity)
     root_acceleration = _sx([0.0, 0.0, 0.0, -g[0], -g[1], -g[2]])
     velocities: list[ca.SX] = []
