@@ -15,6 +15,9 @@ Subcommands::
         self-contained package DIR/NAME for your own device.
     check NAME|DIR: the consistency suite of a device package or built-in device.
     faults --out DIR: the fault campaign of both systems, as a table.
+    identify pantograph --log LOG --out PARAMS: identified parameters from an excitation log.
+    identification excite|study --out DIR: an excitation run on the simulated Pantograph;
+        the identification of a perturbed device and its felt force before and after.
 
 Every option is validated when it is parsed: a bad value exits with status 2 and
 ``--flag: message (expected ...)``; options that do not apply to the chosen experiment are
@@ -126,6 +129,18 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=_HelpFormatter, allow_abbrev=False)
     faults_cli.add_arguments(faults)
     faults.set_defaults(run=faults_cli.main, parser=faults)
+    from haptic_codegen.runtime.identification import cli as identification_cli
+
+    identify = commands.add_parser("identify", help="identify a device's parameters from a log",
+                                   formatter_class=_HelpFormatter, allow_abbrev=False)
+    identification_cli.add_identify_arguments(identify)
+    identify.set_defaults(run=identification_cli.identify_main, parser=identify)
+    identification = commands.add_parser(
+        "identification", help="excitation runs and the identification study",
+        formatter_class=_HelpFormatter, allow_abbrev=False)
+    identification_cli.add_identification_arguments(identification)
+    identification.set_defaults(run=identification_cli.identification_main,
+                                parser=identification)
     from haptic_codegen.modeling.codegen import device_cli
 
     codegen = commands.add_parser("codegen", help="generate a package for your own device")

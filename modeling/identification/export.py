@@ -1,5 +1,6 @@
-"""Registration of the Pantograph's identification functions (system
-``pantograph_identification``) in the codegen choke point; see docs/identification.md.
+"""Registration of the Pantograph's identification functions in the codegen choke point.
+
+System ``pantograph_identification``; see docs/identification.md.
 """
 
 from __future__ import annotations

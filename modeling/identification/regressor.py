@@ -74,7 +74,7 @@ class BaseParameters:
         return len(self.independent)
 
     def combination(self) -> np.ndarray:
-        """beta = C pi: C, (b, r)."""
+        """Beta = C pi: C, (b, r)."""
         size = len(self.independent) + len(self.dependent)
         matrix = np.zeros((self.count, size))
         matrix[:, list(self.independent)] = np.eye(self.count)
@@ -102,6 +102,7 @@ def base_parameters(stacked: np.ndarray, tolerance: float = 1e-9) -> BaseParamet
     dependent = sorted(int(i) for i in permutation[rank:])
     independent_columns = stacked[:, independent]
     grouping, *_ = np.linalg.lstsq(independent_columns, stacked[:, dependent], rcond=None)
-    grouping[np.abs(grouping) < 1e-12 * max(1.0, float(np.max(np.abs(grouping), initial=0.0)))] = 0.0
+    largest = max(1.0, float(np.max(np.abs(grouping), initial=0.0)))
+    grouping[np.abs(grouping) < 1e-12 * largest] = 0.0
     return BaseParameters(tuple(independent), tuple(dependent), grouping,
                           np.linalg.svd(stacked, compute_uv=False))

@@ -12,9 +12,11 @@ from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
 
+from haptic_codegen.generated.layouts import PANTOGRAPH_PARAMETERS as PARAMETERS
 from haptic_codegen.runtime.campaign import cli as campaign_cli
 from haptic_codegen.runtime.core import options, results
 from haptic_codegen.runtime.core.errors import ConfigurationError
+from haptic_codegen.runtime.core.parameter_file import read_parameter_file
 from haptic_codegen.runtime.core.progress import ProgressBar
 from haptic_codegen.runtime.core.results import ExperimentResult
 from haptic_codegen.runtime.pantograph import experiments
@@ -72,6 +74,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--hand", type=hand_models, default=HAND_MODELS,
                         help="transparency: the hand models of the force-feeling runs, grasp, "
                              "rigid or grasp,rigid (default both, reported side by side)")
+    parser.add_argument("--parameters", type=options.text, default=None,
+                        help="transparency: the model's parameter file (e.g. from haptic-codegen "
+                             "identify); default TABLE II of paper P")
+    parser.add_argument("--plant-parameters", type=options.text, default=None,
+                        help="transparency: the TRUE device's parameter file, where it differs "
+                             "from the model's; default the model's")
     campaign_cli.add_arguments(parser, jobs=2, scope="sweep: ")
 
 
@@ -85,7 +93,8 @@ FLAGS = {"out": "--out", "overwrite": "--overwrite", "rate": "--rate", "gain": "
          "rate_hz": "--rate", "observer_gain_radps": "--gain",
          "velocity_cutoff_hz": "--velocity-cutoff",
          "acceleration_cutoff_hz": "--acceleration-cutoff", "plant_step_s": "--plant-step",
-         "noise_std_n": "--sensor-noise", "noise_seed": "--seed", "hand": "--hand"}
+         "noise_std_n": "--sensor-noise", "noise_seed": "--seed", "hand": "--hand",
+         "parameters": "--parameters", "plant_parameters": "--plant-parameters"}
 _CONTROLLER = {"out", "overwrite", "rate", "gain", "law", "observer", "velocity_cutoff",
                "acceleration_cutoff", "plant_step", "x4"}
 #: The options each experiment uses; anything else given is refused.
@@ -95,7 +104,8 @@ APPLICABLE = {
     "force-feeling": _CONTROLLER | {"hand_frequency"},
     "positioning": _CONTROLLER,
     "sweep": {"out", "quick", "jobs", "workers", "scheduler", "new", "no_progress"},
-    "transparency": {"out", "overwrite", "quick", "jobs", "hand"},
+    "transparency": {"out", "overwrite", "quick", "jobs", "hand", "parameters",
+                     "plant_parameters"},
 }
 
 
@@ -130,6 +140,18 @@ def write_result(result: ExperimentResult, base: SimulationConfig, out: Path
     return results.write_result(result, out, save_figures, configuration)
 
 
+def _parameter_file(parser: argparse.ArgumentParser, flag: str, path: str | None
+                    ) -> tuple[float, ...] | None:
+    """The parameter vector of a parameter file (docs/identification.md#cli), or None."""
+    if path is None:
+        return None
+    try:
+        return tuple(read_parameter_file(Path(path), "pantograph", PARAMETERS).tolist())
+    except ConfigurationError as error:
+        options.fail(parser, flag, f"{path}: {error}")
+        raise
+
+
 def main(arguments: argparse.Namespace) -> int:
     """Entry of ``haptic-codegen pantograph <experiment>``."""
     parser, experiment = arguments.parser, arguments.experiment
@@ -146,9 +168,12 @@ def main(arguments: argparse.Namespace) -> int:
         if not 1 <= arguments.jobs <= 64:
             options.fail(parser, "--jobs", f"{arguments.jobs} processes: expected an integer "
                          "in [1, 64]")
+        model, plant = (_parameter_file(parser, FLAGS[name], getattr(arguments, name))
+                        for name in ("parameters", "plant_parameters"))
         out = options.prepare_output(parser, arguments.out, "pantograph transparency",
                                      arguments.overwrite)
-        rows = run_study(out, arguments.quick, int(arguments.jobs), arguments.hand)
+        rows = run_study(out, arguments.quick, int(arguments.jobs), arguments.hand, model,
+                         plant)
         print(f"{len(rows)} runs in {out / 'transparency.csv'}; figure "
               f"{out / 'felt_force_vs_frequency.png'}")
         print(format_table(rows))

@@ -103,6 +103,9 @@ class SimulationConfig:
         watchdog_reset_s: When to reset a latched watchdog (an operator's reset), or None.
         estimator: The per-tick EKF and its ``inertia`` law instead of the DOBC of
             ``controller`` (whose rate, K_t and current limit it keeps), or None.
+        plant_parameters: The TRUE device's parameter vector (18,) where it differs from the
+            model's ``parameters`` (which the controller and the estimator keep): used by
+            the plant steps and the true kinematics only; None for the model's.
     """
 
     duration_s: float
@@ -123,6 +126,7 @@ class SimulationConfig:
     stop_outside_workspace: bool = False
     watchdog_reset_s: float | None = None
     estimator: EstimatorConfig | None = None
+    plant_parameters: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         """Reject parameters, a duration, plant step or start pose that cannot run.
@@ -132,6 +136,7 @@ class SimulationConfig:
         start pose, so a bad parameter is named as such.
         """
         PARAMETERS.validate(np.asarray(self.parameters, dtype=np.float64))
+        PARAMETERS.validate(np.asarray(self.true_parameters, dtype=np.float64))
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ConfigurationError("duration_s", self.duration_s, "a finite time > 0 s")
         ratio = self.controller.period_s / self.plant_step_s
@@ -147,6 +152,11 @@ class SimulationConfig:
                 "start_position_m", self.start_position_m,
                 "a position where the chain with these link lengths can be assembled (home "
                 "is (-0.0125, 0.080) m)") from error
+
+    @property
+    def true_parameters(self) -> tuple[float, ...]:
+        """The device's parameters: ``plant_parameters``, else the model's."""
+        return self.parameters if self.plant_parameters is None else self.plant_parameters
 
     @property
     def substeps(self) -> int:
@@ -165,7 +175,7 @@ class SimulationConfig:
         it, so the device starts at the hand's velocity, and the controller's velocity
         estimate at that true rate.
         """
-        p = np.array(self.parameters)
+        p = np.array(self.true_parameters)
         theta = pantograph.inverse_kinematics(np.array(self.start_position_m), p)
         trajectory = self.trajectory
         hand, hand_velocity = trajectory.position(0.0), trajectory.velocity(0.0)
@@ -276,7 +286,7 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
         early.
     """
     faults = faults or DeviceFaults()
-    p = np.array(config.parameters)
+    p, true_p = np.array(config.parameters), np.array(config.true_parameters)
     period = config.controller.period_s
     ticks = round(config.duration_s / period)
     encoders = (Encoder(config.encoder, faults.encoder1), Encoder(config.encoder, faults.encoder5))
@@ -359,8 +369,9 @@ def simulate(config: SimulationConfig, faults: DeviceFaults | None = None,
             plant, hand_force, sensor_force = plant_steps(
                 substeps, plant, torque, np.concatenate([trajectory.position(time),
                                                           trajectory.velocity(time)]),
-                environment, step, p)
-            true_position = pantograph.forward_kinematics(plant[PLANT_STATE.slice("theta")], p)
+                environment, step, true_p)
+            true_position = pantograph.forward_kinematics(plant[PLANT_STATE.slice("theta")],
+                                                          true_p)
         except DomainError:
             watchdog.note_unassemblable()
             stop_cause = "chain_unassemblable"

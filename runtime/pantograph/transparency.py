@@ -88,13 +88,23 @@ class Case:
     rate_hz: float = 1000.0
     counts_per_turn: int = 100_000
     hand: str = "grasp"
+    parameters: tuple[float, ...] | None = None
+    plant_parameters: tuple[float, ...] | None = None
+
+    def row(self) -> dict[str, object]:
+        """The case's fields for the CSV: the parameter vectors only by whether they are set."""
+        fields = asdict(self)
+        for name in ("parameters", "plant_parameters"):
+            fields[name] = "nominal" if fields[name] is None else "given"
+        return fields
 
 
 def _run(method: str, config: SimulationConfig) -> tuple[dict[str, np.ndarray], int]:
     """(log columns, saturated ticks) of ``config`` under ``method``."""
     if method not in METHODS:
         raise ValueError(f"method {method!r}: expected one of {METHODS}")
-    if config.hand.model == "rigid":  # every method in the device-object loop
+    # the rigid hand, or a device that differs from the model: the device-object loop
+    if config.hand.model == "rigid" or config.plant_parameters is not None:
         if method in _ESTIMATORS:
             config = replace(config, estimator=_ESTIMATORS[method])
         elif method == "paper_dobc":
@@ -123,7 +133,9 @@ def _run(method: str, config: SimulationConfig) -> tuple[dict[str, np.ndarray], 
 
 def _base(case: Case, duration_s: float) -> SimulationConfig:
     controller = ControllerConfig(rate_hz=case.rate_hz)
+    model = {} if case.parameters is None else {"parameters": case.parameters}
     return SimulationConfig(
+        **model, plant_parameters=case.plant_parameters,  # type: ignore[arg-type]
         duration_s=duration_s, start_position_m=HOME_M, controller=controller,
         plant_step_s=controller.period_s / FAST_PLANT_SUBSTEPS,
         encoder=EncoderConfig(quadrature_x4=case.counts_per_turn == 400_000))
@@ -146,7 +158,7 @@ def run_case(case: Case, duration_s: float = 3.0) -> dict[str, object]:
     log, saturated = _run(case.method, config)
     settled = log["time"] >= _SETTLE_S
     error = np.linalg.norm(log["felt_force"][settled] - log["force_reference"][settled], axis=1)
-    return {**asdict(case), "felt_rms_N": float(np.sqrt(np.mean(error**2))),
+    return {**case.row(), "felt_rms_N": float(np.sqrt(np.mean(error**2))),
             "felt_peak_N": float(np.max(error)), "saturated_ticks": saturated}
 
 
@@ -178,7 +190,7 @@ def clamp_case(case: Case) -> dict[str, object]:
         errors.append(float(np.mean(np.abs(contact[window] - _CLAMP_LEVELS_N[index]))))
         ripples.append(float(np.std(contact[window])))
     error = float(np.mean(errors)) if np.all(np.isfinite(errors)) else math.inf
-    return {**asdict(case), "clamp_error_mean_N": error, "clamp_ripple_N": max(ripples),
+    return {**case.row(), "clamp_error_mean_N": error, "clamp_ripple_N": max(ripples),
             "saturated_ticks": saturated, "stable": bool(error < 0.007 and saturated == 0),
             "limit_cycle": bool(error < 0.007 and saturated == 0 and max(ripples) > 1e-3)}
 
@@ -239,7 +251,9 @@ def _side_by_side(rows: list[dict[str, object]]) -> dict[str, dict[str, dict[str
 
 
 def run_study(out: Path, quick: bool = False, jobs: int = 2,
-              hands: Sequence[str] = HAND_MODELS) -> list[dict[str, object]]:
+              hands: Sequence[str] = HAND_MODELS,
+              parameters: tuple[float, ...] | None = None,
+              plant_parameters: tuple[float, ...] | None = None) -> list[dict[str, object]]:
     """Run every case (``jobs`` processes); write the CSV, the summary and the figure.
 
     Args:
@@ -247,11 +261,16 @@ def run_study(out: Path, quick: bool = False, jobs: int = 2,
         quick: The reduced grid of :func:`cases`.
         jobs: Local processes.
         hands: The hand models of the force-feeling runs (``grasp``, ``rigid``).
+        parameters: The model's (18,) parameter vector (controller, estimator), e.g. an
+            identified one (docs/identification.md); None for TABLE II's.
+        plant_parameters: The TRUE device's, where it differs from the model; None for the
+            model's.
 
     Returns:
         One row per run (the CSV's).
     """
-    feel, clamp = cases(quick, hands)
+    feel, clamp = ([replace(case, parameters=parameters, plant_parameters=plant_parameters)
+                    for case in group] for group in cases(quick, hands))
     work = [("feel", case) for case in feel] + [("clamp", case) for case in clamp]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as pool:
