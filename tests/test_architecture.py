@@ -10,7 +10,8 @@ Inside ``modeling`` (:data:`MODELING_DIRECTIONS`): ``mechanics`` and ``sympy_ref
 no other subpackage; ``devices`` imports ``mechanics`` (and, for the built-in devices of its
 consistency suite, ``lwr4`` and ``sympy_reference``); ``dobc`` imports ``mechanics`` and
 ``devices``; the systems ``pantograph`` (on ``dobc``), ``lwr4`` and ``team`` (on ``lwr4``) import
-``mechanics``; ``codegen`` imports ``devices`` and ``dobc`` (user device packages). Every
+``mechanics``; ``codegen`` imports ``devices`` and ``dobc`` (user device packages);
+``identification`` (the regressors) imports ``mechanics`` and ``pantograph``. Every
 subpackage may import the registry (``modeling/registry.py``) and its composition
 (``modeling/composition.py``, the kernels), which import none of them: the registry finds the
 systems on disk (every ``export.py``).
@@ -19,7 +20,8 @@ Inside ``runtime``: ``core`` imports no other runtime package, ``campaign`` (exp
 campaigns: spec, store, executors) imports only ``core``, ``team`` imports only ``core``,
 ``pantograph`` imports ``core`` and ``campaign``, ``study`` imports ``core``, ``team`` and
 ``campaign``; ``fault_campaign`` (the command ``haptic-codegen faults``) imports ``core``,
-``pantograph`` and ``team``. Inside ``runtime/team`` (:data:`TEAM_DIRECTIONS`): ``plant`` and
+``pantograph`` and ``team``; ``identification`` imports ``core`` and ``pantograph``. Inside
+``runtime/team`` (:data:`TEAM_DIRECTIONS`): ``plant`` and
 ``haptics`` import no other team subpackage (but the feedback chain reads a tick's result),
 ``control`` imports ``plant``, ``operator`` imports
 ``haptics``, the team simulation (the modules directly in ``runtime/team``) imports ``plant``
@@ -48,7 +50,8 @@ RUNTIME_DIRECTIONS = {"core": set(), "pantograph": {"core", "campaign"}, "team":
                       "study": {"core", "team", "campaign"}, "embedded": set(),
                       "campaign": {"core"},
                       "fault_campaign": {"core", "pantograph", "team"},
-                      "passivity": {"core", "pantograph"}}
+                      "passivity": {"core", "pantograph"},
+                      "identification": {"core", "pantograph"}}
 #: The one upward import: the CLI entry point dispatching to the code generator.
 CLI_EXCEPTION = ("haptic_codegen.runtime.cli", "haptic_codegen.modeling.codegen")
 #: Modeling subpackage (or the registry) -> the modeling subpackages it may import.
@@ -57,7 +60,8 @@ MODELING_DIRECTIONS = {"registry": set(), "composition": set(), "mechanics": set
                        "devices": {"mechanics", "lwr4", "sympy_reference"},
                        "dobc": {"mechanics", "devices"},
                        "pantograph": {"mechanics", "dobc"}, "lwr4": {"mechanics"},
-                       "team": {"mechanics", "lwr4"}, "codegen": {"devices", "dobc"}}
+                       "team": {"mechanics", "lwr4"}, "codegen": {"devices", "dobc"},
+                       "identification": {"mechanics", "pantograph"}}
 #: Team subpackage -> the team subpackages it may import ("simulation": the modules directly in
 #: runtime/team, being rewritten into one simulation; "rotations": a leaf every one may import;
 #: haptics.feedback_chain reads the TickResult of a simulation tick).

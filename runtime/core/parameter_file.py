@@ -73,7 +73,9 @@ def read_parameter_file(path: Path, system: str, layout: Layout) -> np.ndarray:
         raise ConfigurationError("parameters", str(path),
                                  f"a parameter file for system '{system}' (it is for {found!r})")
     values = document.get("parameters")
-    missing = [name for name in layout.names if not isinstance(values, dict) or name not in values]
+    if not isinstance(values, dict):
+        values = {}
+    missing = [name for name in layout.names if name not in values]
     if missing:
         raise ConfigurationError("parameters", str(path),
                                  f"a value for every parameter; missing {missing}")

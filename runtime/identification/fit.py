@@ -177,7 +177,11 @@ def identify(log: RunLog, nominal: np.ndarray, cutoff_hz: float = 20.0,
         if name not in log.names():
             raise ConfigurationError("log", log.names(), f"a run log with the column '{name}' "
                                      "(written by haptic-codegen identification excite)")
-    torque_constant = float(log.metadata.get("torque_constant_nm_per_a", math.nan))
+    try:
+        torque_constant = float(log.metadata.get("torque_constant_nm_per_a",
+                                                 math.nan))  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        torque_constant = math.nan
     if not (math.isfinite(torque_constant) and torque_constant > 0):
         raise ConfigurationError("log.metadata.torque_constant_nm_per_a", torque_constant,
                                  "the motors' K_t > 0 N m/A in the log's metadata")
