@@ -10,8 +10,9 @@ Inside ``modeling`` (:data:`MODELING_DIRECTIONS`): ``mechanics`` and ``sympy_ref
 no other subpackage; ``devices`` imports ``mechanics`` (and, for the built-in devices of its
 consistency suite, ``lwr4`` and ``sympy_reference``); ``dobc`` imports ``mechanics`` and
 ``devices``; the systems ``pantograph`` (on ``dobc``), ``lwr4`` and ``team`` (on ``lwr4``) import
-``mechanics``; ``codegen`` imports ``devices`` and ``dobc`` (user device packages);
-``identification`` (the regressors) imports ``mechanics`` and ``pantograph``. Every
+``mechanics``; ``codegen`` imports ``devices``, ``dobc`` and ``identification`` (user device
+packages); ``identification`` (the regressors) imports ``mechanics``, ``pantograph`` and
+``devices``. Every
 subpackage may import the registry (``modeling/registry.py``) and its composition
 (``modeling/composition.py``, the kernels), which import none of them: the registry finds the
 systems on disk (every ``export.py``).
@@ -60,8 +61,9 @@ MODELING_DIRECTIONS = {"registry": set(), "composition": set(), "mechanics": set
                        "devices": {"mechanics", "lwr4", "sympy_reference"},
                        "dobc": {"mechanics", "devices"},
                        "pantograph": {"mechanics", "dobc"}, "lwr4": {"mechanics"},
-                       "team": {"mechanics", "lwr4"}, "codegen": {"devices", "dobc"},
-                       "identification": {"mechanics", "pantograph"}}
+                       "team": {"mechanics", "lwr4"},
+                       "codegen": {"devices", "dobc", "identification"},
+                       "identification": {"mechanics", "pantograph", "devices"}}
 #: Team subpackage -> the team subpackages it may import ("simulation": the modules directly in
 #: runtime/team, being rewritten into one simulation; "rotations": a leaf every one may import;
 #: haptics.feedback_chain reads the TickResult of a simulation tick).

@@ -5,6 +5,7 @@
     haptic-codegen codegen --description FILE.toml --out DIR [--name NAME]   (docs/descriptions.md)
     ... [--dobc]   (also the fused DOBC control ticks, docs/models.md#dobc)
     ... [--estimator]   (also the EKF estimator ticks, docs/models.md#estimator)
+    ... [--identification]   (also the regressors, docs/identification.md#user-devices)
     haptic-codegen check NAME|DIR [--no-sympy]
 
 ``codegen`` writes and compiles the package ``DIR/NAME/`` (see
@@ -55,6 +56,9 @@ def add_codegen_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--estimator", action="store_true", help="also generate the fused "
                         "EKF estimator ticks estimator_tick_<law>_<force_model> and their "
                         "layouts (docs/models.md#estimator; needs as many task axes as joints)")
+    parser.add_argument("--identification", action="store_true", help="also generate the "
+                        "identification regressors and base parameters (docs/identification.md; "
+                        "a DH, URDF or tree device)")
 
 
 def add_check_arguments(parser: argparse.ArgumentParser) -> None:
@@ -149,8 +153,11 @@ def codegen_main(arguments: argparse.Namespace) -> int:
         try:
             root = write_package(model, arguments.out,  # type: ignore[arg-type]
                                  build=not arguments.no_build, dobc=arguments.dobc,
-                                 estimator=getattr(arguments, "estimator", False))
+                                 estimator=getattr(arguments, "estimator", False),
+                                 identification=getattr(arguments, "identification", False))
         except ConfigurationError as error:
+            if error.field == "identification":
+                raise UsageError("--identification", str(error)) from error
             if error.field != "task_axes":
                 raise
             raise UsageError("--dobc" if arguments.dobc else "--estimator",

@@ -83,7 +83,7 @@ def _layouts_module(system_layouts: str, name: str) -> str:
 
 
 def package_files(model: DeviceModel, out: Path, dobc: bool = False,
-                  estimator: bool = False) -> dict[Path, str]:
+                  estimator: bool = False, identification: bool = False) -> dict[Path, str]:
     """Every file of the package ``out/<name>/`` and its text (the extension not built).
 
     Args:
@@ -92,6 +92,8 @@ def package_files(model: DeviceModel, out: Path, dobc: bool = False,
         dobc: Add the DOBC control ticks and their layouts (needs m = n task axes).
         estimator: Add the EKF estimator ticks and their layouts (docs/models.md#estimator;
             needs m = n task axes).
+        identification: Add the regressors and base parameters (docs/identification.md;
+            needs a rigid-body tree).
 
     Raises:
         ConfigurationError: ``dobc`` with a device whose task axes are not as many as its
@@ -103,6 +105,10 @@ def package_files(model: DeviceModel, out: Path, dobc: bool = False,
         system = with_dobc(system, model)
     if estimator:
         system = with_estimator(system, model)
+    if identification:
+        from haptic_codegen.modeling.identification.device import with_identification
+
+        system = with_identification(system, model)
     stamp, entry = _system_manifest(system)
     compiled = {f"c/{file}": text for file, text in emit_c_sources(system, stamp).items()}
     compiled[f"native/_{name}.c"] = emit_extension_source(system, package=name)
@@ -115,7 +121,8 @@ def package_files(model: DeviceModel, out: Path, dobc: bool = False,
         "codegen_options": CODEGEN_OPTIONS,
         "systems": {name: entry},
         "device": {"joint_names": list(model.joint_names), "task_axes": list(model.task_axes),
-                   "source": model.source, "dobc": dobc, "estimator": estimator},
+                   "source": model.source, "dobc": dobc, "estimator": estimator,
+                   "identification": identification},
     }
     root = out / name
     files = {root / file: text for file, text in compiled.items()}
@@ -188,18 +195,19 @@ def check_package_name(name: str, out: Path) -> None:
 
 
 def write_package(model: DeviceModel, out: Path, build: bool = True,
-                  dobc: bool = False, estimator: bool = False) -> Path:
+                  dobc: bool = False, estimator: bool = False,
+                  identification: bool = False) -> Path:
     """Write (and by default compile) the package ``out/<name>/``; return its folder.
 
     Files whose text is unchanged are not rewritten, so a rerun recompiles nothing when the
     model did not change. ``dobc`` adds the DOBC control ticks, ``estimator`` the EKF
-    estimator ticks (see :func:`package_files`).
+    estimator ticks, ``identification`` the regressors (see :func:`package_files`).
 
     Raises:
         ConfigurationError: a name that shadows another module (:func:`check_package_name`).
     """
     check_package_name(model.name, out)
-    files = package_files(model, out, dobc, estimator)
+    files = package_files(model, out, dobc, estimator, identification)
     for path, text in files.items():
         path.parent.mkdir(parents=True, exist_ok=True)
         if not path.exists() or path.read_text() != text:

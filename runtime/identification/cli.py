@@ -25,7 +25,7 @@ from haptic_codegen.generated.layouts import PANTOGRAPH_PARAMETERS as PARAMETERS
 from haptic_codegen.generated.native import pantograph, pantograph_identification
 from haptic_codegen.runtime.core import options
 from haptic_codegen.runtime.core.errors import ConfigurationError, InputShapeError
-from haptic_codegen.runtime.core.log import load
+from haptic_codegen.runtime.core.log import RunLog, load
 from haptic_codegen.runtime.core.parameter_file import read_parameter_file, write_parameter_file
 
 __all__ = ["add_identification_arguments", "add_identify_arguments", "identification_main",
@@ -37,7 +37,8 @@ SYSTEMS = ("pantograph",)
 def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``haptic-codegen identify``, each validated with its unit."""
     parser.add_argument("package", type=options.text,
-                        help="the device: 'pantograph' (the built-in Pantograph)")
+                        help="the device: 'pantograph' (the built-in Pantograph) or a device "
+                             "package folder generated with --identification")
     parser.add_argument("--log", type=options.text, required=True,
                         help="run log (log.npz) with time, theta_measured, motor_current")
     parser.add_argument("--out", type=options.text, required=True,
@@ -68,15 +69,9 @@ def identify_main(arguments: argparse.Namespace) -> int:
 
     parser = arguments.parser
     if arguments.package not in SYSTEMS:
-        options.fail(parser, "PACKAGE", f"{arguments.package!r}: expected one of {SYSTEMS} "
-                     "(user device packages are not identified yet: docs/identification.md)")
+        return _identify_device(arguments)
     nominal = _parameters(parser, "--parameters", arguments.parameters)
-    try:
-        log = load(Path(arguments.log))
-    except (OSError, ValueError, KeyError, InputShapeError) as error:
-        options.fail(parser, "--log", f"{arguments.log} is not a readable run log "
-                     f"({error.__class__.__name__}: {error}); expected a log.npz")
-        raise
+    log = _log(parser, arguments.log)
     try:
         result = identify(log, nominal, float(arguments.cutoff), float(arguments.trim))
     except ConfigurationError as error:
@@ -88,6 +83,48 @@ def identify_main(arguments: argparse.Namespace) -> int:
                                                    "log": str(arguments.log)})
     print(format_report(result.report()))
     print(f"parameters in {out}")
+    return 0
+
+
+def _log(parser: argparse.ArgumentParser, path: str) -> RunLog:
+    try:
+        return load(Path(path))
+    except (OSError, ValueError, KeyError, InputShapeError) as error:
+        options.fail(parser, "--log", f"{path} is not a readable run log "
+                     f"({error.__class__.__name__}: {error}); expected a log.npz")
+        raise
+
+
+def _identify_device(arguments: argparse.Namespace) -> int:
+    """``identify DIR``: a device package folder (docs/identification.md#user-devices)."""
+    from haptic_codegen.runtime.identification.device_fit import (
+        identify_device,
+        load_device_package,
+    )
+
+    parser = arguments.parser
+    if arguments.parameters is not None:
+        options.fail(parser, "--parameters", "applies to 'pantograph' only (a device "
+                     "package carries its description's parameters)")
+    try:
+        package = load_device_package(Path(arguments.package))
+    except ConfigurationError as error:
+        options.fail(parser, "PACKAGE", f"{arguments.package!r}: expected {error.expected}")
+        raise
+    log = _log(parser, arguments.log)
+    try:
+        report = identify_device(package, log, float(arguments.cutoff), float(arguments.trim))
+    except ConfigurationError as error:
+        options.fail(parser, {"cutoff_hz": "--cutoff"}.get(error.field, "--log"), str(error))
+        raise
+    out = Path(arguments.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    document = {"system": Path(arguments.package).resolve().name, "bodies": report["bodies"],
+                "identification": report, "log": str(arguments.log)}
+    out.write_text(json.dumps(document, indent=2) + "\n")
+    print(format_report(report))
+    print(f"bodies' inertial parameters in {out} (enter them in the description and "
+          "regenerate the package)")
     return 0
 
 
