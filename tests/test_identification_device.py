@@ -160,3 +160,18 @@ def test_cli_identifies_a_package_and_refuses_one_without_the_flag(
         main(["identify", str(plain), "--log", "x.npz", "--out", str(out)])
     assert exit_info.value.code == 2
     assert "error: PACKAGE:" in capsys.readouterr().err
+
+
+def test_a_lagrangian_device_is_refused_by_name(tmp_path: Path) -> None:
+    from haptic_codegen.modeling.devices.model import device_from_lagrangian
+    from haptic_codegen.runtime.core.errors import ConfigurationError
+
+    q, qdot = ca.SX.sym("q", 1), ca.SX.sym("qdot", 1)
+    pose = ca.SX.eye(4)
+    pose[0, 3] = 0.1 * ca.cos(q[0])
+    pose[1, 3] = 0.1 * ca.sin(q[0])
+    model = device_from_lagrangian("pendulum_id", q, qdot, 0.5 * 1e-3 * qdot[0] ** 2,
+                                   ca.SX(0.0), pose, task_axes=("x",))
+    with pytest.raises(ConfigurationError, match="rigid-body tree") as error:
+        write_package(model, tmp_path, build=False, identification=True)
+    assert error.value.field == "identification"

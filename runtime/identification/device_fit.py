@@ -37,7 +37,7 @@ _EXCHANGE = np.eye(4)[::-1]
 
 
 def load_device_package(folder: Path) -> ModuleType:
-    """The generated Python module of a device package with identification functions.
+    """The module of a device package with identification functions: native, else Python.
 
     Raises:
         ConfigurationError: not a package folder, or one generated without --identification.
@@ -55,7 +55,11 @@ def load_device_package(folder: Path) -> ModuleType:
     parent = str(Path(folder).resolve().parent)
     if parent not in sys.path:
         sys.path.insert(0, parent)
-    return importlib.import_module(Path(folder).resolve().name)
+    name = Path(folder).resolve().name
+    try:  # the compiled form when the package was built, else the generated Python
+        return importlib.import_module(f"{name}.native")
+    except (ImportError, RuntimeError):  # not built: the package's NativeLibraryError
+        return importlib.import_module(name)
 
 
 def _pseudo_inertia(pi: np.ndarray) -> np.ndarray:
