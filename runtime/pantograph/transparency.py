@@ -31,7 +31,11 @@ the defaults of :class:`~haptic_codegen.runtime.pantograph.estimator.EstimatorCo
 (the default EKF with the compensation cut-off f_c raised from 14 to 18 Hz). Writes
 ``transparency.csv``, ``summary.json`` and ``felt_force_vs_frequency.png``; the summary's
 ``felt_rms_N`` gives, per method and hand frequency, the headline grasp (2 kN/m) and the
-rigid hand side by side.
+rigid hand side by side. ``haptic-codegen pantograph transparency --parameters FILE
+[--plant-parameters FILE]`` gives the model (controller, estimator) identified parameters
+(docs/identification.md) and the simulated device its own; a device that differs from the
+model runs every method in the device-object loop (the generated closed loops share one
+parameter vector between plant and controller).
 """
 
 from __future__ import annotations
