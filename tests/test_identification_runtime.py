@@ -158,3 +158,20 @@ def test_identification_recovers_a_perturbed_device_and_the_felt_force() -> None
         before = _felt("ekf_fc18", NOMINAL, true, frequency, "grasp")
         after = _felt("ekf_fc18", result.parameters, true, frequency, "grasp")
         assert after < before and after < target
+
+
+def test_a_log_at_rest_is_refused() -> None:
+    from haptic_codegen.runtime.core.log import RunLog
+
+    log = RunLog(2000)
+    for name, unit, width in (("time", "s", 1), ("theta_measured", "rad", 2),
+                              ("motor_current", "A", 2)):
+        log.add(name, unit, width)
+    log["time"][:] = np.arange(2000) * 1e-3
+    log["theta_measured"][:] = pantograph.inverse_kinematics(np.array([-0.0125, 0.08]), NOMINAL)
+    log.metadata["torque_constant_nm_per_a"] = 16.1e-3
+    with pytest.raises(ConfigurationError, match="excites every base parameter"):
+        identify(log, NOMINAL)
+    del log.metadata["torque_constant_nm_per_a"]
+    with pytest.raises(ConfigurationError, match="K_t"):
+        identify(log, NOMINAL)

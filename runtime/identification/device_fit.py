@@ -27,7 +27,7 @@ import numpy as np
 
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
-from haptic_codegen.runtime.identification.fit import differentiate
+from haptic_codegen.runtime.identification.fit import differentiate, require_excitation
 
 __all__ = ["identify_device", "load_device_package", "pseudo_inertia_parameters",
            "standard_from_log_cholesky"]
@@ -136,6 +136,7 @@ def identify_device(package: ModuleType, log: RunLog, cutoff_hz: float = 20.0,
         raise ConfigurationError("log", f"{len(time)} rows", "a longer log (50 ticks kept)")
     matrix = np.vstack([package.regressor(q[k], rate[k], acceleration[k]) for k in kept])
     target = torque[kept].reshape(-1)
+    singular = require_excitation(matrix, np.array(package.BASE_PARAMETERS))
     estimate, *_ = np.linalg.lstsq(matrix, target, rcond=None)
     residual = target - matrix @ estimate
     variance = float(residual @ residual) / (matrix.shape[0] - matrix.shape[1])
@@ -168,8 +169,6 @@ def identify_device(package: ModuleType, log: RunLog, cutoff_hz: float = 20.0,
         inertia = np.trace(about[:3, :3]) * np.eye(3) - about[:3, :3] - mass * skew.T @ skew
         report_bodies.append({"name": package.STANDARD_PARAMETER_NAMES[10 * i].split(".")[0],
                               "mass": mass, "com": centre.tolist(), "inertia": inertia.tolist()})
-    scale = np.abs(np.array(package.BASE_PARAMETERS))
-    singular = np.linalg.svd(matrix * np.where(scale > 0, scale, 1.0), compute_uv=False)
     return {
         "base_parameters": dict(zip(names, consistent.tolist(), strict=True)),
         "least_squares_base_parameters": {

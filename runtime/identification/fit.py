@@ -37,7 +37,8 @@ from haptic_codegen.generated.native import pantograph_identification
 from haptic_codegen.runtime.core.errors import ConfigurationError
 from haptic_codegen.runtime.core.log import RunLog
 
-__all__ = ["FRICTION_NAMES", "Identification", "differentiate", "identify", "regressor_matrix"]
+__all__ = ["FRICTION_NAMES", "Identification", "differentiate", "identify", "regressor_matrix",
+           "require_excitation"]
 
 FRICTION_NAMES = ("viscous_1", "viscous_5", "coulomb_1", "coulomb_5")
 _FRICTION_SCALE_RAD_S = 1e-2  # [rad/s] tanh smoothing of the Coulomb columns (as the plant)
@@ -139,6 +140,26 @@ def regressor_matrix(theta: np.ndarray, rate: np.ndarray, acceleration: np.ndarr
     return np.vstack(rows)
 
 
+def require_excitation(matrix: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Singular values of ``matrix`` with its columns scaled; refuse a rank-deficient one.
+
+    Args:
+        matrix: The stacked regressor W, (rows, b).
+        scale: Column scales (the nominal parameters; zeros count as 1), (b,).
+
+    Raises:
+        ConfigurationError: the motion of the log does not excite every column (a device at
+            rest, or moving one joint only): no least-squares estimate exists.
+    """
+    scale = np.where(np.abs(scale) > 0, np.abs(scale), 1.0)
+    singular = np.linalg.svd(matrix * scale, compute_uv=False)
+    if not singular[-1] > 1e-10 * singular[0]:
+        raise ConfigurationError("log", f"condition number {singular[0] / singular[-1]:.3g}",
+                                 "a log whose motion excites every base parameter (run the "
+                                 "excitation trajectory: haptic-codegen identification excite)")
+    return singular
+
+
 def _physical(values: np.ndarray, nominal: np.ndarray) -> np.ndarray:
     """P of the unconstrained vector [log entries of _LOG, logit c2, c3] (module docstring)."""
     p = nominal.copy()
@@ -201,15 +222,16 @@ def identify(log: RunLog, nominal: np.ndarray, cutoff_hz: float = 20.0,
                                  f"a log longer than 2 x trim_s = {2 * trim_s} s plus 50 ticks")
     matrix = regressor_matrix(shifted[0][kept], shifted[1][kept], shifted[2][kept], nominal)
     torque = (torque_constant * current[kept]).reshape(-1)
+    base_count = len(pantograph_identification.BASE_PARAMETER_NAMES)
+    scale = np.concatenate([pantograph_identification.base_parameters(nominal), np.ones(4)])
+    require_excitation(matrix, scale)
+    singular = np.linalg.svd(matrix[:, :base_count] * np.abs(scale[:base_count]),
+                             compute_uv=False)
     estimate, *_ = np.linalg.lstsq(matrix, torque, rcond=None)
     residual = torque - matrix @ estimate
     dof = matrix.shape[0] - matrix.shape[1]
     variance = float(residual @ residual) / dof
     covariance = variance * np.linalg.inv(matrix.T @ matrix)
-    base_count = len(pantograph_identification.BASE_PARAMETER_NAMES)
-    scale = np.concatenate([np.abs(pantograph_identification.base_parameters(nominal)),
-                            np.ones(4)])
-    singular = np.linalg.svd(matrix[:, :base_count] * scale[:base_count], compute_uv=False)
     start = _unconstrained(nominal)
     norm = max(float(np.sqrt(np.mean(torque**2))), 1e-12)
 

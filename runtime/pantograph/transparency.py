@@ -137,12 +137,12 @@ def _run(method: str, config: SimulationConfig) -> tuple[dict[str, np.ndarray], 
 
 def _base(case: Case, duration_s: float) -> SimulationConfig:
     controller = ControllerConfig(rate_hz=case.rate_hz)
-    model = {} if case.parameters is None else {"parameters": case.parameters}
-    return SimulationConfig(
-        **model, plant_parameters=case.plant_parameters,  # type: ignore[arg-type]
+    config = SimulationConfig(
         duration_s=duration_s, start_position_m=HOME_M, controller=controller,
         plant_step_s=controller.period_s / FAST_PLANT_SUBSTEPS,
-        encoder=EncoderConfig(quadrature_x4=case.counts_per_turn == 400_000))
+        encoder=EncoderConfig(quadrature_x4=case.counts_per_turn == 400_000),
+        plant_parameters=case.plant_parameters)
+    return config if case.parameters is None else replace(config, parameters=case.parameters)
 
 
 def run_case(case: Case, duration_s: float = 3.0) -> dict[str, object]:
