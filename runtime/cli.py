@@ -15,7 +15,8 @@ Subcommands::
         self-contained package DIR/NAME for your own device.
     check NAME|DIR: the consistency suite of a device package or built-in device.
     faults --out DIR: the fault campaign of both systems, as a table.
-    identify pantograph --log LOG --out PARAMS: identified parameters from an excitation log.
+    identify pantograph|DIR --log LOG --out PARAMS: identified parameters from an excitation
+        log (the Pantograph, or a device package generated with --identification).
     identification excite|study --out DIR: an excitation run on the simulated Pantograph;
         the identification of a perturbed device and its felt force before and after.
 

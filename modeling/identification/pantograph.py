@@ -20,8 +20,8 @@ is a combination of the others' terms,
 
     col(m3 c3) = (l1^2 col(J1) - l4^2 col(J4) + l2^2 col(J2) + l2 col(m2 c2)) / l3 - l3 col(J3),
 
-so m3 c3 is grouped into the five columns J1, J4, J2, m2 c2, J3 (docs/identification.md#base-
-parameters). The tests find the same rank, 5, from the numerical QR of
+so m3 c3 is grouped into the five columns J1, J4, J2, m2 c2, J3
+(docs/identification.md#base-parameters). The tests find the same rank, 5, from the numerical QR of
 :func:`haptic_codegen.modeling.identification.regressor.base_parameters` and check
 Y pi = Y_b beta at random states and parameter vectors.
 """

@@ -146,7 +146,9 @@ def format_report(report: dict[str, object]) -> str:
 
 def add_identification_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``haptic-codegen identification {excite,study}``."""
-    parser.add_argument("action", choices=("excite", "study"))
+    parser.add_argument("action", choices=("excite", "study"),
+                        help="excite: an excitation run logged for identify; study: the "
+                             "perturbed-device experiment (docs/results.md)")
     parser.add_argument("--out", type=options.text, required=True, help="output folder")
     parser.add_argument("--overwrite", action="store_true",
                         help="replace this command's earlier output in --out")

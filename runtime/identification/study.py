@@ -1,6 +1,6 @@
 """Identification of a perturbed simulated Pantograph, and the felt force before and after.
 
-docs/identification.md#experiment and docs/results.md#identification-of-a-perturbed-device.
+docs/identification.md#cli and docs/results.md#identification-of-a-perturbed-device.
 ``haptic-codegen identification study --out DIR --seed S``:
 
 1. the TRUE device: TABLE II's parameters (paper P) with every inertial entry (masses,
