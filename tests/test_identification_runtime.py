@@ -137,7 +137,7 @@ def test_perturbation_is_15_to_30_percent_and_seeded() -> None:
 
 @pytest.mark.slow
 def test_identification_recovers_a_perturbed_device_and_the_felt_force() -> None:
-    from haptic_codegen.runtime.identification.study import _felt
+    from haptic_codegen.runtime.identification.study import felt_force_rms
 
     true = perturbed_parameters(NOMINAL, 27)
     config = excitation_config(NOMINAL, true)
@@ -155,8 +155,8 @@ def test_identification_recovers_a_perturbed_device_and_the_felt_force() -> None
     assert result.residual_rms_nm < 0.01 * result.torque_rms_nm
     PARAMETERS.validate(result.parameters)
     for frequency, target in ((2.0, 0.005), (3.0, 0.010)):
-        before = _felt("ekf_fc18", NOMINAL, true, frequency, "grasp")
-        after = _felt("ekf_fc18", result.parameters, true, frequency, "grasp")
+        before = felt_force_rms("ekf_fc18", NOMINAL, true, frequency, "grasp")
+        after = felt_force_rms("ekf_fc18", result.parameters, true, frequency, "grasp")
         assert after < before and after < target
 
 

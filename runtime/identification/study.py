@@ -33,8 +33,8 @@ from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.simulation import SimulationConfig
 from haptic_codegen.runtime.pantograph.transparency import Case, run_case
 
-__all__ = ["INERTIAL_NAMES", "excitation_config", "format_table", "perturbed_parameters",
-           "run_identification_study"]
+__all__ = ["INERTIAL_NAMES", "excitation_config", "felt_force_rms", "format_table",
+           "perturbed_parameters", "run_identification_study"]
 
 #: The inertial entries of the parameter vector (the geometry l1..l5 is kept).
 INERTIAL_NAMES = tuple(name for name in PARAMETERS.names if not name.startswith("l"))
@@ -78,8 +78,17 @@ def _base_errors(estimate: np.ndarray, true: np.ndarray) -> np.ndarray:
         reference)
 
 
-def _felt(method: str, model: np.ndarray, true: np.ndarray, frequency: float, hand: str
-          ) -> float:
+def felt_force_rms(method: str, model: np.ndarray, true: np.ndarray, frequency: float,
+                   hand: str) -> float:
+    """TRUE felt-force RMS [N] of a transparency run on the device ``true``.
+
+    Args:
+        method: A transparency method (``ekf``, ``ekf_fc18``, ...).
+        model: The model's (18,) parameters (controller, estimator).
+        true: The device's (18,) parameters (plant).
+        frequency: Hand frequency [Hz] (20 mm along x, F_ref = 50 mN).
+        hand: ``grasp`` (2 kN/m) or ``rigid``.
+    """
     case = Case(method, frequency, 0.0 if hand == "rigid" else 2000.0, hand=hand,
                 parameters=tuple(model.tolist()), plant_parameters=tuple(true.tolist()))
     return float(run_case(case)["felt_rms_N"])  # type: ignore[arg-type]
@@ -118,7 +127,7 @@ def run_identification_study(out: Path, seed: int = 27, periods: int = 4,
     write_parameter_file(out / "identified.json", "pantograph", PARAMETERS, result.parameters,
                          {"identification": result.report()})
     models = {"nominal": nominal, "identified": result.parameters, "true": true}
-    felt = {name: {method: {hand: {f"{f:g}Hz": _felt(method, p, true, f, hand)
+    felt = {name: {method: {hand: {f"{f:g}Hz": felt_force_rms(method, p, true, f, hand)
                                    for f in frequencies} for hand in hands}
                    for method in methods} for name, p in models.items()}
     summary: dict[str, object] = {
