@@ -18,6 +18,10 @@ Subcommands::
         a generated device package simulated with its hardware: paper P's experiments, the
         transparency table, the fault campaign.
     faults --out DIR: the fault campaign of both systems, as a table.
+    identify pantograph|DIR --log LOG --out PARAMS: identified parameters from an excitation
+        log (the Pantograph, or a device package generated with --identification).
+    identification excite|study --out DIR: an excitation run on the simulated Pantograph;
+        the identification of a perturbed device and its felt force before and after.
 
 Every option is validated when it is parsed: a bad value exits with status 2 and
 ``--flag: message (expected ...)``; options that do not apply to the chosen experiment are
@@ -134,6 +138,18 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=_HelpFormatter, allow_abbrev=False)
     device_runtime_cli.add_arguments(device)
     device.set_defaults(run=device_runtime_cli.main, parser=device)
+    from haptic_codegen.runtime.identification import cli as identification_cli
+
+    identify = commands.add_parser("identify", help="identify a device's parameters from a log",
+                                   formatter_class=_HelpFormatter, allow_abbrev=False)
+    identification_cli.add_identify_arguments(identify)
+    identify.set_defaults(run=identification_cli.identify_main, parser=identify)
+    identification = commands.add_parser(
+        "identification", help="excitation runs and the identification study",
+        formatter_class=_HelpFormatter, allow_abbrev=False)
+    identification_cli.add_identification_arguments(identification)
+    identification.set_defaults(run=identification_cli.identification_main,
+                                parser=identification)
     from haptic_codegen.modeling.codegen import device_cli
 
     codegen = commands.add_parser("codegen", help="generate a package for your own device")

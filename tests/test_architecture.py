@@ -10,7 +10,9 @@ Inside ``modeling`` (:data:`MODELING_DIRECTIONS`): ``mechanics`` and ``sympy_ref
 no other subpackage; ``devices`` imports ``mechanics`` (and, for the built-in devices of its
 consistency suite, ``lwr4`` and ``sympy_reference``); ``dobc`` imports ``mechanics`` and
 ``devices``; the systems ``pantograph`` (on ``dobc``), ``lwr4`` and ``team`` (on ``lwr4``) import
-``mechanics``; ``codegen`` imports ``devices`` and ``dobc`` (user device packages). Every
+``mechanics``; ``codegen`` imports ``devices``, ``dobc`` and ``identification`` (user device
+packages); ``identification`` (the regressors) imports ``mechanics``, ``pantograph`` and
+``devices``. Every
 subpackage may import the registry (``modeling/registry.py``) and its composition
 (``modeling/composition.py``, the kernels), which import none of them: the registry finds the
 systems on disk (every ``export.py``).
@@ -20,7 +22,8 @@ campaigns: spec, store, executors) imports only ``core``, ``team`` imports only 
 ``device`` (the simulated hardware and closed loop of any generated device) imports ``core``
 and ``campaign``, ``pantograph`` imports ``core``, ``campaign`` and ``device``, ``study``
 imports ``core``, ``team`` and ``campaign``; ``fault_campaign`` (the command ``haptic-codegen
-faults``) imports ``core``, ``device``, ``pantograph`` and ``team``. Inside ``runtime/team``
+faults``) imports ``core``, ``device``, ``pantograph`` and ``team``; ``identification`` imports
+``core``, ``device`` and ``pantograph``. Inside ``runtime/team``
 (:data:`TEAM_DIRECTIONS`): ``plant`` and ``haptics`` import no other team subpackage (but the
 feedback chain reads a tick's result), ``control`` imports ``plant``, ``operator`` imports
 ``haptics``, the team simulation (the modules directly in ``runtime/team``) imports ``plant``
@@ -50,7 +53,8 @@ RUNTIME_DIRECTIONS = {"core": set(), "device": {"core", "campaign"},
                       "study": {"core", "team", "campaign"}, "embedded": set(),
                       "campaign": {"core"},
                       "fault_campaign": {"core", "device", "pantograph", "team"},
-                      "passivity": {"core", "device", "pantograph"}}
+                      "passivity": {"core", "device", "pantograph"},
+                      "identification": {"core", "device", "pantograph"}}
 #: The one upward import: the CLI entry point dispatching to the code generator.
 CLI_EXCEPTION = ("haptic_codegen.runtime.cli", "haptic_codegen.modeling.codegen")
 #: Modeling subpackage (or the registry) -> the modeling subpackages it may import.
@@ -59,7 +63,9 @@ MODELING_DIRECTIONS = {"registry": set(), "composition": set(), "mechanics": set
                        "devices": {"mechanics", "lwr4", "sympy_reference"},
                        "dobc": {"mechanics", "devices"},
                        "pantograph": {"mechanics", "dobc"}, "lwr4": {"mechanics"},
-                       "team": {"mechanics", "lwr4"}, "codegen": {"devices", "dobc"}}
+                       "team": {"mechanics", "lwr4"},
+                       "codegen": {"devices", "dobc", "identification"},
+                       "identification": {"mechanics", "pantograph", "devices"}}
 #: Team subpackage -> the team subpackages it may import ("simulation": the modules directly in
 #: runtime/team, being rewritten into one simulation; "rotations": a leaf every one may import;
 #: haptics.feedback_chain reads the TickResult of a simulation tick).
