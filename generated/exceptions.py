@@ -160,8 +160,17 @@ class DomainError(HapticCodegenError, ValueError):
 
     def __init__(self, function: str, arguments: dict[str, object], hint: str) -> None:
         self.arguments = arguments
-        shown = ", ".join(f"{name}={value}" for name, value in arguments.items())
+        shown = ", ".join(f"{name}={_brief(value)}" for name, value in arguments.items())
         super().__init__(f"{function}: no finite result for {shown}: {hint}")
+
+
+def _brief(value: object, limit: int = 240) -> str:
+    """A value as written, cut at ``limit`` characters.
+
+    A scan's per-step tables are long; the whole value stays in ``DomainError.arguments``.
+    """
+    text = str(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
 class ConfigurationError(HapticCodegenError, ValueError):

@@ -175,8 +175,11 @@ def orientation_error(rotation: ca.SX, reference_rotation: ca.SX) -> ca.SX:
     sine = 0.5 * ca.vertcat(relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
                             relative[1, 0] - relative[0, 1])
     cosine = 0.5 * (relative[0, 0] + relative[1, 1] + relative[2, 2] - 1.0)
-    size = ca.sqrt(ca.sumsqr(sine))
-    factor = ca.if_else(size < 1e-6, 1.0 + size**2 / 6.0,
+    squared = ca.sumsqr(sine)
+    size = ca.sqrt(squared)
+    # near phi = 0 the series of phi / sin(phi) in sin^2 (not in |sin|: the square root's
+    # derivative is infinite at 0, and the plant differentiates this error)
+    factor = ca.if_else(squared < 1e-12, 1.0 + squared / 6.0,
                         ca.atan2(size, cosine) / ca.fmax(size, 1e-300))
     return factor * sine
 

@@ -112,9 +112,10 @@ def _base(arguments: argparse.Namespace, package: DevicePackage) -> DeviceRun:
 
 
 def _write(result: ExperimentResult, base: DeviceRun, out: Path) -> Path:
-    configuration = {"device": base.package.name, "controller": asdict(base.controller),
-                     "hand": asdict(base.hand), "substeps": base.substeps,
-                     "task_axes": list(base.package.task_axes)}
+    configuration: dict[str, object] = {
+        "device": base.package.name, "controller": asdict(base.controller),
+        "hand": asdict(base.hand), "substeps": base.substeps,
+        "task_axes": list(base.package.task_axes)}
     return results.write_result(result, out, save_figures, configuration)
 
 

@@ -189,11 +189,12 @@ def _motion(base: DeviceRun, axis: int) -> tuple[float, float]:
 
 
 def _feeling(result: ExperimentResult, base: DeviceRun, label: str, frequency: float,
-             hand: str, axis: int = 0) -> float:
+             hand: str, axis: int = 0) -> dict[str, float]:
     """One force-feeling run along ``axis``.
 
-    Returns the RMS of the TRUE felt force minus F_ref after 1 s [N, or N m on a rotational
-    axis].
+    Returns the RMS of the TRUE felt force minus F_ref after 1 s: ``felt_force_rms_N`` over
+    the translational axes, and on a device with rotational axes ``felt_torque_rms_Nm`` over
+    those.
     """
     centre = base.start
     amplitude, force = _motion(base, axis)
@@ -204,7 +205,12 @@ def _feeling(result: ExperimentResult, base: DeviceRun, label: str, frequency: f
                   sensor_contact=False, force_reference=_constant(_along(base, axis, force)))
     log = result.record(label, simulate(run))
     settled = log["time"] >= _SETTLE_S
-    return _rms(log["felt_force"][settled] - log["force_reference"][settled])
+    error = log["felt_force"][settled] - log["force_reference"][settled]
+    rotational = base.package.rotational
+    metrics = {"felt_force_rms_N": _rms(error[:, ~rotational])}
+    if rotational.any():
+        metrics["felt_torque_rms_Nm"] = _rms(error[:, rotational])
+    return metrics
 
 
 def force_feeling(base: DeviceRun, frequencies: Iterable[float] = FREQUENCIES_HZ,
@@ -217,8 +223,8 @@ def force_feeling(base: DeviceRun, frequencies: Iterable[float] = FREQUENCIES_HZ
             for law in dict.fromkeys(("none", base.controller.law, "literal")):
                 run = replace(base, controller=replace(base.controller, law=law))
                 label = {"none": "without_compensation"}.get(law, f"with_{law}")
-                row[label] = {"felt_force_rms_N": _feeling(
-                    result, run, f"{hand}_{frequency:g}Hz_{law}", frequency, hand, axis)}
+                row[label] = _feeling(result, run, f"{hand}_{frequency:g}Hz_{law}", frequency,
+                                      hand, axis)
             result.summary[f"{hand}_{frequency:g}_Hz"] = row
     result.summary["axis"] = base.package.task_axes[axis]
     return result
@@ -235,9 +241,14 @@ def transparency(base: DeviceRun, hands: Iterable[str] = HAND_MODELS,
         run = method_run(base, method)
         row: dict[str, object] = {"clamp": _clamp(result, run, f"{method}_clamp", axis)}
         for hand in hands:
-            row[hand] = {f"felt_rms_{frequency:g}_Hz_N": _feeling(
-                result, run, f"{method}_{hand}_{frequency:g}Hz", frequency, hand, axis)
-                for frequency in frequencies}
+            unit = "Nm" if base.package.rotational[axis] else "N"
+            cells: dict[str, float] = {}
+            for frequency in frequencies:
+                felt = _feeling(result, run, f"{method}_{hand}_{frequency:g}Hz", frequency,
+                                hand, axis)
+                cells[f"felt_rms_{frequency:g}_Hz_{unit}"] = felt[
+                    "felt_torque_rms_Nm" if unit == "Nm" else "felt_force_rms_N"]
+            row[hand] = cells
         result.summary[method] = row
     result.summary["methods"] = methods
     result.summary["axis"] = base.package.task_axes[axis]

@@ -25,6 +25,9 @@ from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 
 __all__ = ["DevicePackage", "JointDrive", "PackageLayout", "load_device"]
 
+#: The functions the runtime calls, beside the DOBC ticks.
+_REQUIRED = ("task_position", "plant_step_repeat", "closed_loop_tick_scan", "jacobian",
+             "forward_kinematics")
 #: Workspace bound of a task axis the description leaves open [m] (finite for the layouts).
 OPEN_BOUND_M = 1e3
 _AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -328,6 +331,13 @@ def load_device(folder: str | Path) -> DevicePackage:
     prefix = f"{name.upper()}_"
     layouts = {key[len(prefix):].lower(): getattr(layout_module, key)
                for key in dir(layout_module) if key.startswith(prefix)}
+    environment = layouts.get("plant_environment")
+    if (environment is None or "hand_mass" not in environment.slices()
+            or not all(hasattr(native, f) for f in _REQUIRED)):
+        raise ConfigurationError(
+            "package", str(folder), "a package written by this version of haptic-codegen "
+            "(it lacks the simulation functions and layouts of this runtime: "
+            f"{', '.join(_REQUIRED)}); generate it again with `haptic-codegen codegen ... --dobc`")
     return DevicePackage(
         name=name, folder=folder, native=native, layouts=layouts, joint_names=joints,
         task_axes=axes, drives=tuple(_drive(joint, hardware[joint]) for joint in joints),

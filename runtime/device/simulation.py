@@ -51,6 +51,9 @@ TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
 __all__ = ["DeviceFaults", "DeviceRun", "DeviceRunResult", "simulate", "simulate_scan"]
 
 #: F_ref(time [s], measured tip (m,) [m] or None) -> (m,) [N] on the task axes.
+#: RK4 steps per period of the generated ``closed_loop_tick``
+#: (:data:`haptic_codegen.modeling.dobc.device_loop.PLANT_SUBSTEPS`).
+GENERATED_SUBSTEPS = 4
 ForceProfile = Callable[[float, np.ndarray | None], np.ndarray]
 
 
@@ -79,8 +82,9 @@ class DeviceRun:
         hand: The hand model (``hand.model``: the grasp spring or the rigid hand).
         sensor_contact: True to clamp the handle to the force sensor at the start position.
         force_sensor: The clamp's sensor (stiffness, damping, resolution, range).
-        substeps: Plant RK4 steps per control period (4: 250 us at 1 kHz, as the generated
-            closed loop).
+        substeps: Plant RK4 steps per control period, or None (default) for
+            :meth:`stable_substeps`: at least 4 (250 us at 1 kHz, as the generated closed
+            loop), more where the hand's or the clamp's springs on a light device need it.
         safety: Watchdog limits (its workspace fields are the Pantograph's; a device's box
             comes from its package).
         viscous_friction, coulomb_friction: Joint friction of every joint [N m s/rad, N m].
@@ -100,7 +104,7 @@ class DeviceRun:
     sensor_contact: bool = False
     force_sensor: ForceSensorConfig = field(default_factory=lambda: ForceSensorConfig(
         stiffness_n_per_m=2e4, damping_n_s_per_m=2.0))
-    substeps: int = 4
+    substeps: int | None = None
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     viscous_friction: float = 0.0
     coulomb_friction: float = 0.0
@@ -112,8 +116,9 @@ class DeviceRun:
         """Reject a duration, substeps, start or hand that cannot run, naming the field."""
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ConfigurationError("duration_s", self.duration_s, "a finite time > 0 s")
-        if not (isinstance(self.substeps, int) and 1 <= self.substeps <= 1000):
-            raise ConfigurationError("substeps", self.substeps, "an int in [1, 1000]")
+        if self.substeps is not None and not (isinstance(self.substeps, int)
+                                              and 1 <= self.substeps <= 1000):
+            raise ConfigurationError("substeps", self.substeps, "an int in [1, 1000] or None")
         m = self.package.m
         if self.start_position_m is not None:
             start = np.asarray(self.start_position_m, dtype=float)
@@ -132,6 +137,17 @@ class DeviceRun:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigurationError(name, value, ">= 0 (SI units)")
+
+    @property
+    def plant_substeps(self) -> int:
+        """The RK4 steps per control period this run takes (``substeps`` or the stable one)."""
+        return self.substeps if self.substeps is not None else self.stable_substeps()
+
+    def stable_substeps(self) -> int:
+        """The fewest stable RK4 steps per period (:func:`.stiffness.stable_substeps`)."""
+        from haptic_codegen.runtime.device.stiffness import stable_substeps
+
+        return stable_substeps(self)
 
     @property
     def start(self) -> np.ndarray:
@@ -231,7 +247,7 @@ def _metadata(run: DeviceRun, path: str) -> dict[str, object]:
             "law": settings.law if estimator is None else "inertia",
             "observer": (settings.observer if estimator is None
                          else f"ekf_{estimator.force_model}"), "hand_model": run.hand.model,
-            "substeps": run.substeps, "path": path, "task_axes": list(run.package.task_axes),
+            "substeps": run.plant_substeps, "path": path, "task_axes": list(run.package.task_axes),
             "joint_names": list(run.package.joint_names)}
 
 
@@ -265,7 +281,8 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
     torque_constants = np.array([d.joint_torque_constant for d in package.drives])
     watchdog = Watchdog(run.safety, period, min(d.decoded_counts for d in package.drives),
                         max(d.current_limit for d in package.drives), joints=n)
-    environment, step = run.environment(), period / run.substeps
+    substeps = run.plant_substeps
+    environment, step = run.environment(), period / substeps
     plant = run.initial_plant()
     trajectory = run.trajectory
     q_slice = package.layouts["plant_state"].slice("q")
@@ -335,7 +352,7 @@ def simulate(run: DeviceRun, faults: DeviceFaults | None = None) -> DeviceRunRes
         try:
             hand = np.concatenate([trajectory.position(time), trajectory.velocity(time)])
             plant, felt, sensor_force = package.native.plant_step_repeat(
-                run.substeps, plant, torque_constants * measured, hand, environment, step)
+                substeps, plant, torque_constants * measured, hand, environment, step)
             true_position = package.task_position(plant[q_slice])
         except package.domain_errors:
             watchdog.note_unassemblable()
@@ -388,6 +405,11 @@ def simulate_scan(run: DeviceRun, force_reference: np.ndarray | None = None) -> 
         raise ConfigurationError("controller", (settings.law, settings.observer),
                                  "law 'inertia' and observer 'corrected' (the generated closed "
                                  "loop's tick); use simulate() for the others")
+    if run.plant_substeps != GENERATED_SUBSTEPS:
+        raise ConfigurationError("substeps", run.plant_substeps,
+                                 f"{GENERATED_SUBSTEPS} RK4 steps per period (the generated loop's;"
+                                 f" this device and hand need {run.stable_substeps()}): use "
+                                 "simulate() for this run")
     ticks = round(run.duration_s / settings.period_s)
     times = np.arange(ticks) * settings.period_s
     references = (np.zeros((ticks, package.m)) if force_reference is None
