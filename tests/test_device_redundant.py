@@ -55,7 +55,7 @@ def _arm() -> DeviceModel:
     rotation = ca.vertcat(ca.horzcat(ca.cos(pitch), 0, ca.sin(pitch)), ca.horzcat(0, 1, 0),
                           ca.horzcat(-ca.sin(pitch), 0, ca.cos(pitch)))
     pose = ca.vertcat(ca.horzcat(rotation, points[2]), ca.horzcat(0, 0, 0, 1))
-    return device_from_lagrangian("arm3", q, qdot, kinetic, potential, pose,
+    return device_from_lagrangian("planar3", q, qdot, kinetic, potential, pose,
                                   task_axes=("x", "z"))
 
 
@@ -251,18 +251,18 @@ def test_refusals(arm: tuple[DeviceModel, DobcModel, ca.Function, ca.Function]) 
 def test_cli_redundant_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                capsys: pytest.CaptureFixture[str]) -> None:
     """``codegen --dobc --estimator`` on m < n: the ticks and the damping in both gains."""
-    (tmp_path / "arm3_model.py").write_text(
+    (tmp_path / "planar3_model.py").write_text(
         "import sys\n"
         f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
         "from test_device_redundant import _arm\n")
     monkeypatch.chdir(tmp_path)
-    status = main(["codegen", "--model", "arm3_model:_arm", "--dobc", "--estimator",
+    status = main(["codegen", "--model", "planar3_model:_arm", "--dobc", "--estimator",
                    "--no-build", "--out", str(tmp_path / "out")])
     assert status == 0, capsys.readouterr().err
-    code = ("import arm3\n"
-            "assert arm3.CONTROL_GAIN_NAMES[-1] == arm3.ESTIMATOR_GAIN_NAMES[-1] =="
-            " arm3.ESTIMATOR_GAIN_PASSIVE_NAMES[-1] == 'null_space_damping'\n"
-            "assert callable(arm3.estimator_tick_inertia_passive_integrated)\n")
+    code = ("import planar3\n"
+            "assert planar3.CONTROL_GAIN_NAMES[-1] == planar3.ESTIMATOR_GAIN_NAMES[-1] =="
+            " planar3.ESTIMATOR_GAIN_PASSIVE_NAMES[-1] == 'null_space_damping'\n"
+            "assert callable(planar3.estimator_tick_inertia_passive_integrated)\n")
     subprocess.run([sys.executable, "-c", code], cwd=tmp_path / "out", check=True)
 
 
@@ -274,7 +274,7 @@ def _estimator(dobc: DobcModel, law: str, force_model: str, damping: float,
     tick = build_estimator_tick(dobc, law, force_model)  # type: ignore[arg-type]
     function = ca.Function("e", [tick.theta, tick.state, tick.force_reference, tick.gains],
                            [tick.currents, tick.next_state, tick.force_estimate])
-    gains = estimator_gains_layout("arm3", 3, True, null_space=True).pack(
+    gains = estimator_gains_layout("planar3", 3, True, null_space=True).pack(
         control_period_s=1e-3, encoder_step=[2 * math.pi / 40000] * 3,
         torque_constant_nm_per_a=[0.02] * 3, current_limit_a=[1e6] * 3,
         torque_constant_tolerance=0.02, current_resolution_a=1e-4,
@@ -364,15 +364,15 @@ def test_package_with_redundant_ticks(
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
     q = np.array([0.4, 1.0, -0.9])
-    code = ("import json, numpy as np, arm3\n"
-            "from arm3.layouts import ARM3_CONTROL_STATE as S, ARM3_CONTROL_GAINS as G\n"
+    code = ("import json, numpy as np, planar3\n"
+            "from planar3.layouts import PLANAR3_CONTROL_STATE as S, PLANAR3_CONTROL_GAINS as G\n"
             "g = G.pack(control_period_s=1e-3, observer_gain_radps=30, velocity_cutoff_hz=400,"
             " acceleration_cutoff_hz=40, torque_constant_nm_per_a=[.02] * 3,"
             " current_limit_a=[1] * 3, null_space_damping=[2e-3] * 3)\n"
             f"q = np.array({q.tolist()!r})\n"
             "s = np.zeros(S.size); s[:3] = q - 1e-4\n"
-            "print(json.dumps([arm3.control_tick(q, s, np.array([.1, -.2]), g)[0].tolist(),"
-            " list(arm3.CONTROL_LAWS), S.size]))\n")
+            "print(json.dumps([planar3.control_tick(q, s, np.array([.1, -.2]), g)[0].tolist(),"
+            " list(planar3.CONTROL_LAWS), S.size]))\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
                           text=True, check=True)
     currents, laws, size = json.loads(done.stdout)

@@ -45,6 +45,7 @@ from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensor, For
 from haptic_codegen.runtime.device.hardware.hand import HandConfig, HandTrajectory, Stationary
 from haptic_codegen.runtime.device.hardware.safety import SafetyConfig, Watchdog
 from haptic_codegen.runtime.device.package import HAND_RADIUS_M, DevicePackage
+from haptic_codegen.runtime.device.stiffness import stable_substeps
 
 TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -145,9 +146,8 @@ class DeviceRun:
 
     def stable_substeps(self) -> int:
         """The fewest stable RK4 steps per period (:func:`.stiffness.stable_substeps`)."""
-        from haptic_codegen.runtime.device.stiffness import stable_substeps
-
-        return stable_substeps(self)
+        return stable_substeps(self.package, self.environment(), self.start,
+                               self.hand_trajectory is not None, self.controller.period_s)
 
     @property
     def start(self) -> np.ndarray:

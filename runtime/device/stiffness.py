@@ -8,19 +8,18 @@ fixed-step RK4 of the generated plant must resolve them.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from haptic_codegen.runtime.device.simulation import DeviceRun
+from haptic_codegen.runtime.device.package import DevicePackage
 
 __all__ = ["stable_substeps"]
 
 TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
-def stable_substeps(run: DeviceRun) -> int:
+def stable_substeps(package: DevicePackage, environment_vector: np.ndarray,
+                    start: np.ndarray, hand_engaged: bool, period_s: float) -> int:
     """The fewest RK4 steps per period (at least 4) that keep the plant stable at the start.
 
     The springs and dampers on the handle (the grasp, or the rigid hand's pull and mass,
@@ -29,15 +28,20 @@ def stable_substeps(run: DeviceRun) -> int:
     stable for |lambda h| below about 2.8 on the real and the imaginary axes (Hairer and
     Wanner, "Solving Ordinary Differential Equations II", section IV.2): h is chosen with
     max |lambda| h <= 2.
+
+    Args:
+        package: The device.
+        environment_vector: Its plant environment (layout ``<name>.plant_environment``).
+        start: The start position on the task axes (m,) [m or rad].
+        hand_engaged: Whether the operator holds the handle.
+        period_s: The control period [s].
     """
-    package = run.package
     environment = package.layouts["plant_environment"]
-    vector = run.environment()
-    values = {name: vector[part] for name, part in environment.slices().items()}
-    q = package.joint_coordinates(run.start)
+    values = {name: environment_vector[part] for name, part in environment.slices().items()}
+    q = package.joint_coordinates(start)
     rows = [TASK_AXES.index(axis) for axis in package.task_axes]
     jacobian = np.asarray(package.native.jacobian(q))[rows]
-    engaged = float(values["hand_engaged"][0]) if run.hand_trajectory is not None else 0.0
+    engaged = float(values["hand_engaged"][0]) if hand_engaged else 0.0
     rigid = float(values["hand_rigid"][0])
     stiffness = (engaged * ((1 - rigid) * values["grasp_stiffness"]
                             + rigid * values["hand_stiffness"])
@@ -53,4 +57,4 @@ def stable_substeps(run: DeviceRun) -> int:
     system[n:, :n] = -np.linalg.solve(mass, jacobian.T @ np.diag(stiffness) @ jacobian)
     system[n:, n:] = -np.linalg.solve(mass, jacobian.T @ np.diag(damping) @ jacobian)
     fastest = float(np.max(np.abs(np.linalg.eigvals(system))))
-    return max(4, math.ceil(fastest * run.controller.period_s / 2.0))
+    return max(4, math.ceil(fastest * period_s / 2.0))
