@@ -1,4 +1,4 @@
-"""The Pantograph through the device-generic runtime: paper P's experiments A-C on the package
+"""The Pantograph through the device-generic runtime: paper P's experiments A-D on the package
 of devices/pantograph.toml (its TABLE II parameters and hardware) with the generic loop, against
 the Pantograph's own runtime (runtime/pantograph) on the built-in model: the same metrics.
 
@@ -20,6 +20,7 @@ import pytest
 from haptic_codegen.modeling.codegen.driver import REPOSITORY
 from haptic_codegen.runtime.device import experiments as device_experiments
 from haptic_codegen.runtime.device.hardware.force_sensor import ForceSensorConfig
+from haptic_codegen.runtime.device.hardware.safety import WORKSPACE_X_M
 from haptic_codegen.runtime.device.package import load_device
 from haptic_codegen.runtime.device.simulation import DeviceRun
 from haptic_codegen.runtime.pantograph import experiments
@@ -68,3 +69,24 @@ def test_observer_without_operator_equals_the_pantograph_runtime(generic: Device
             for key in ("observer_bias_N", "inertia_estimate_ratio", "duration_s"):
                 assert ours[level][observer][key] == pytest.approx(  # type: ignore[index]
                     theirs[level][observer][key], rel=RELATIVE, abs=1e-12)  # type: ignore[index]
+
+
+@pytest.mark.slow
+def test_positioning_equals_the_pantograph_runtime(generic: DeviceRun) -> None:
+    """Experiment D (positioning by force, the zones of X_E) through the generic loop."""
+    from haptic_codegen.runtime.device.hardware.hand import Sweep
+    from haptic_codegen.runtime.device.simulation import simulate
+
+    theirs = experiments.positioning(SimulationConfig(duration_s=1.0)).summary
+    left = WORKSPACE_X_M[0]
+    start, end = np.array([left + 0.005, 0.070]), np.array([left + 0.115, 0.070])
+    for speed, velocity in (("slow", 0.02), ("fast", 0.08)):
+        trajectory = Sweep(start, end, velocity)
+        run = replace(generic, duration_s=float(trajectory.period_s),
+                      start_position_m=tuple(start), hand_trajectory=trajectory,
+                      force_reference=experiments.zone_force)
+        log = simulate(run).log
+        felt = np.linalg.norm(log["felt_force"] - log["force_reference"], axis=1)
+        ours = float(np.mean(felt < 0.005))
+        assert ours == pytest.approx(theirs[speed]["within_5mN_fraction"],  # type: ignore[index]
+                                     rel=RELATIVE, abs=1e-12), speed

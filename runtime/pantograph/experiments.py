@@ -38,6 +38,7 @@ __all__ = [
     "force_generation",
     "observer_without_operator",
     "positioning",
+    "zone_force",
 ]
 
 HOME_M = (-0.0125, 0.080)  # [m] docs/conventions.md#pantograph
@@ -174,7 +175,8 @@ def force_feeling(base: SimulationConfig | None = None, fast_hz: float = 2.0,
     return result
 
 
-def _zone_force(_: float, position: np.ndarray | None) -> np.ndarray:
+def zone_force(_: float, position: np.ndarray | None) -> np.ndarray:
+    """F_ref of experiment D: 10 mN along +y while X_E is in a zone, else 0, (2,) [N]."""
     if position is None:
         return np.zeros(2)
     x_mm = (position[0] - _LEFT_EDGE_M) * 1e3
@@ -196,7 +198,7 @@ def positioning(base: SimulationConfig | None = None, progress: Progress = None
     for speed, velocity in (("slow", 0.02), ("fast", 0.08)):
         trajectory = Sweep(start, end, velocity)
         config = replace(base, duration_s=float(trajectory.period_s), start_position_m=tuple(start),
-                         hand_trajectory=trajectory, force_reference=_zone_force)
+                         hand_trajectory=trajectory, force_reference=zone_force)
         log = result.record(speed, simulate(config, progress=progress))
         felt = np.linalg.norm(log["felt_force"] - log["force_reference"], axis=1)
         estimate = np.linalg.norm(np.nan_to_num(log["force_estimate"]) - log["force_reference"],
