@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import casadi as ca
 import numpy as np
@@ -11,7 +12,13 @@ import pytest
 from haptic_codegen.generated.exceptions import CodegenError
 from haptic_codegen.modeling.codegen.c_emitter import emit_c_sources
 from haptic_codegen.modeling.codegen.python_emitter import emit_python_module
-from haptic_codegen.modeling.composition import callees, function_digest, kernel, kernel_of
+from haptic_codegen.modeling.composition import (
+    call_targets,
+    callees,
+    function_digest,
+    kernel,
+    kernel_of,
+)
 from haptic_codegen.modeling.registry import Port, SystemExport, exported, system
 
 
@@ -85,5 +92,13 @@ def test_the_closed_loops_call_their_tick_and_plant_step() -> None:
     assert "pantograph_control_tick" in names and "pantograph_plant_step" in names
     assert "pantograph_task_model" in names and "pantograph_plant_rate" in names
     team_loop = system("team_loop").function("n2_closed_loop_tick").casadi_function()
-    assert {"team_loop_n2_controller_tick", "team_plant_n2_step"} <= {
-        f.name() for f in callees(team_loop)}
+    calls = Counter(f.name() for f in call_targets(team_loop).values())
+    # the tick and the plant's step body, each one kernel that the exported functions call too
+    assert calls["team_loop_n2_tick"] == 1 and calls["team_plant_n2_dynamics"] == 2
+    # the first plant step takes the tick's arm models: the arm dynamics of the second only
+    assert calls["lwr4_flange_dynamics"] == 2
+    tick = system("team_loop").function("n2_controller_tick").casadi_function()
+    step = system("team_plant").function("n2_step").casadi_function()
+    assert [f.name() for f in call_targets(tick).values()] == ["team_loop_n2_tick"]
+    assert Counter(f.name() for f in call_targets(step).values()) == Counter(
+        {"lwr4_flange_dynamics": 2, "team_plant_n2_dynamics": 1})

@@ -31,10 +31,10 @@ const casadi_int* team_loop_n2_controller_tick_sparsity_in(casadi_int i);
 const casadi_int* team_loop_n2_controller_tick_sparsity_out(casadi_int i);
 int team_loop_n2_controller_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int team_loop_n2_controller_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define team_loop_n2_controller_tick_SZ_ARG 20
-#define team_loop_n2_controller_tick_SZ_RES 20
+#define team_loop_n2_controller_tick_SZ_ARG 28
+#define team_loop_n2_controller_tick_SZ_RES 41
 #define team_loop_n2_controller_tick_SZ_IW 0
-#define team_loop_n2_controller_tick_SZ_W 483
+#define team_loop_n2_controller_tick_SZ_W 1654
 int team_loop_n2_closed_loop_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int team_loop_n2_closed_loop_tick_checkout(void);
 void team_loop_n2_closed_loop_tick_release(int mem);
@@ -50,9 +50,9 @@ const casadi_int* team_loop_n2_closed_loop_tick_sparsity_out(casadi_int i);
 int team_loop_n2_closed_loop_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int team_loop_n2_closed_loop_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define team_loop_n2_closed_loop_tick_SZ_ARG 26
-#define team_loop_n2_closed_loop_tick_SZ_RES 34
+#define team_loop_n2_closed_loop_tick_SZ_RES 42
 #define team_loop_n2_closed_loop_tick_SZ_IW 0
-#define team_loop_n2_closed_loop_tick_SZ_W 1305
+#define team_loop_n2_closed_loop_tick_SZ_W 1782
 int team_loop_n3_controller_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int team_loop_n3_controller_tick_checkout(void);
 void team_loop_n3_controller_tick_release(int mem);
@@ -67,10 +67,10 @@ const casadi_int* team_loop_n3_controller_tick_sparsity_in(casadi_int i);
 const casadi_int* team_loop_n3_controller_tick_sparsity_out(casadi_int i);
 int team_loop_n3_controller_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int team_loop_n3_controller_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define team_loop_n3_controller_tick_SZ_ARG 20
-#define team_loop_n3_controller_tick_SZ_RES 20
+#define team_loop_n3_controller_tick_SZ_ARG 28
+#define team_loop_n3_controller_tick_SZ_RES 45
 #define team_loop_n3_controller_tick_SZ_IW 0
-#define team_loop_n3_controller_tick_SZ_W 483
+#define team_loop_n3_controller_tick_SZ_W 2322
 int team_loop_n3_closed_loop_tick(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int team_loop_n3_closed_loop_tick_checkout(void);
 void team_loop_n3_closed_loop_tick_release(int mem);
@@ -86,9 +86,9 @@ const casadi_int* team_loop_n3_closed_loop_tick_sparsity_out(casadi_int i);
 int team_loop_n3_closed_loop_tick_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int team_loop_n3_closed_loop_tick_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define team_loop_n3_closed_loop_tick_SZ_ARG 26
-#define team_loop_n3_closed_loop_tick_SZ_RES 34
+#define team_loop_n3_closed_loop_tick_SZ_RES 46
 #define team_loop_n3_closed_loop_tick_SZ_IW 0
-#define team_loop_n3_closed_loop_tick_SZ_W 1795
+#define team_loop_n3_closed_loop_tick_SZ_W 2496
 void team_loop_casadi_version(int* major, int* minor, int* patch);
 int team_loop_casadi_int_size(void);
 int team_loop_casadi_real_size(void);

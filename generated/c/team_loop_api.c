@@ -3,14 +3,14 @@
 #include "team_loop.h"
 #include "team_loop_api.h"
 
-const char *hc_team_loop_stamp(void) { return "977c974f9f4983affdea0fc90fd13bbb"; }
+const char *hc_team_loop_stamp(void) { return "359f65c7c623535ed11821c8b3b4dc8a"; }
 
 /* The fused 1 kHz control tick of 2 LWR 4+ arms. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick) */
 int hc_team_loop_n2_controller_tick(const double *state, const double *q, const double *qdot, const double *tau, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, double *next_state_out, double *torques_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
-  const casadi_real *arg[20];
-  casadi_real *res[20];
+  const casadi_real *arg[28];
+  casadi_real *res[41];
   casadi_int iw[1];
-  casadi_real w[916];
+  casadi_real w[1885];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 76)) status |= 1 << 0;
   if (!hc_all_finite(q, 14)) status |= 1 << 1;
@@ -50,9 +50,9 @@ int hc_team_loop_n2_controller_tick(const double *state, const double *q, const 
 /* Control tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step) */
 int hc_team_loop_n2_closed_loop_tick(const double *state, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, const double *plant_parameters, double *next_state_out, double *max_joint_speed_out, double *contact_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[26];
-  casadi_real *res[34];
+  casadi_real *res[42];
   casadi_int iw[1];
-  casadi_real w[1605];
+  casadi_real w[2290];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 187)) status |= 1 << 0;
   if (!hc_all_finite(noise, 14)) status |= 1 << 1;
@@ -88,10 +88,10 @@ int hc_team_loop_n2_closed_loop_tick(const double *state, const double *noise, c
 
 /* The fused 1 kHz control tick of 3 LWR 4+ arms. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick) */
 int hc_team_loop_n3_controller_tick(const double *state, const double *q, const double *qdot, const double *tau, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, double *next_state_out, double *torques_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
-  const casadi_real *arg[20];
-  casadi_real *res[20];
+  const casadi_real *arg[28];
+  casadi_real *res[45];
   casadi_int iw[1];
-  casadi_real w[1218];
+  casadi_real w[2654];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 114)) status |= 1 << 0;
   if (!hc_all_finite(q, 21)) status |= 1 << 1;
@@ -131,9 +131,9 @@ int hc_team_loop_n3_controller_tick(const double *state, const double *q, const 
 /* Control tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table. (paper T eqs. 11, 12, 14, 15 and section V-A (projections, impedances, resolved-rate IK, joint servo, wrench estimation); haptic_codegen.modeling.team.loop.tick; the plant of haptic_codegen.modeling.team.plant.step) */
 int hc_team_loop_n3_closed_loop_tick(const double *state, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, const double *plant_parameters, double *next_state_out, double *max_joint_speed_out, double *contact_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[26];
-  casadi_real *res[34];
+  casadi_real *res[46];
   casadi_int iw[1];
-  casadi_real w[2208];
+  casadi_real w[3232];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 258)) status |= 1 << 0;
   if (!hc_all_finite(noise, 21)) status |= 1 << 1;
@@ -170,9 +170,9 @@ int hc_team_loop_n3_closed_loop_tick(const double *state, const double *noise, c
 /* Control tick and 2 plant steps of 2 LWR 4+ arms, box, pads, table. Scanned over `count` >= 1 steps: per-step inputs noise, cooperative_command, relative_command and every output but the state are (count, n). */
 int hc_team_loop_n2_closed_loop_tick_scan(long count, const double *state, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, const double *plant_parameters, double *next_state_out, double *max_joint_speed_out, double *contact_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[26];
-  casadi_real *res[34];
+  casadi_real *res[42];
   casadi_int iw[1];
-  casadi_real w[1605];
+  casadi_real w[2290];
   double current[187];
   long k;
   int i, status = HC_STATUS_OK;
@@ -216,9 +216,9 @@ int hc_team_loop_n2_closed_loop_tick_scan(long count, const double *state, const
 /* Control tick and 2 plant steps of 3 LWR 4+ arms, box, pads, table. Scanned over `count` >= 1 steps: per-step inputs noise, cooperative_command, relative_command and every output but the state are (count, n). */
 int hc_team_loop_n3_closed_loop_tick_scan(long count, const double *state, const double *noise, const double *cooperative_command, const double *relative_command, const double *gains, const double *plant_parameters, double *next_state_out, double *max_joint_speed_out, double *contact_out, double *subtask_twist_out, double *flange_wrenches_out, double *cooperative_wrench_out, double *relative_wrench_out, double *reference_cooperative_out, double *reference_relative_out, double *flange_offsets_out, double *grip_forces_out, double *reference_relative_twist_out, double *cooperative_reference_relative_twist_out, double *clipped_out) {
   const casadi_real *arg[26];
-  casadi_real *res[34];
+  casadi_real *res[46];
   casadi_int iw[1];
-  casadi_real w[2208];
+  casadi_real w[3232];
   double current[258];
   long k;
   int i, status = HC_STATUS_OK;

@@ -31,10 +31,10 @@ const casadi_int* team_plant_n2_step_sparsity_in(casadi_int i);
 const casadi_int* team_plant_n2_step_sparsity_out(casadi_int i);
 int team_plant_n2_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int team_plant_n2_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define team_plant_n2_step_SZ_ARG 12
-#define team_plant_n2_step_SZ_RES 10
+#define team_plant_n2_step_SZ_ARG 16
+#define team_plant_n2_step_SZ_RES 12
 #define team_plant_n2_step_SZ_IW 0
-#define team_plant_n2_step_SZ_W 447
+#define team_plant_n2_step_SZ_W 784
 int team_plant_n3_step(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int team_plant_n3_step_checkout(void);
 void team_plant_n3_step_release(int mem);
@@ -49,10 +49,10 @@ const casadi_int* team_plant_n3_step_sparsity_in(casadi_int i);
 const casadi_int* team_plant_n3_step_sparsity_out(casadi_int i);
 int team_plant_n3_step_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int team_plant_n3_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define team_plant_n3_step_SZ_ARG 12
-#define team_plant_n3_step_SZ_RES 10
+#define team_plant_n3_step_SZ_ARG 20
+#define team_plant_n3_step_SZ_RES 12
 #define team_plant_n3_step_SZ_IW 0
-#define team_plant_n3_step_SZ_W 447
+#define team_plant_n3_step_SZ_W 1048
 void team_plant_casadi_version(int* major, int* minor, int* patch);
 int team_plant_casadi_int_size(void);
 int team_plant_casadi_real_size(void);

@@ -3,14 +3,14 @@
 #include "team_plant.h"
 #include "team_plant_api.h"
 
-const char *hc_team_plant_stamp(void) { return "7290f2c11ba8fb813a9cca6fb2ebfd8c"; }
+const char *hc_team_plant_stamp(void) { return "01ae41b9a188b360f308dcd7cb34c18f"; }
 
 /* One semi-implicit Euler step of 2 LWR 4+ arms, the box, its pads and the table. (paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step) */
 int hc_team_plant_n2_step(const double *state, const double *joint_torques, const double *step, const double *parameters, double *next_state_out, double *flange_wrenches_out, double *pad_normal_forces_out, double *pad_slipping_out, double *table_normal_force_out, double *falling_out) {
-  const casadi_real *arg[12];
-  casadi_real *res[10];
+  const casadi_real *arg[16];
+  casadi_real *res[12];
   casadi_int iw[1];
-  casadi_real w[773];
+  casadi_real w[1143];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 97)) status |= 1 << 0;
   if (!hc_all_finite(joint_torques, 14)) status |= 1 << 1;
@@ -34,10 +34,10 @@ int hc_team_plant_n2_step(const double *state, const double *joint_torques, cons
 
 /* One semi-implicit Euler step of 3 LWR 4+ arms, the box, its pads and the table. (paper T section V-A (the simulated team); docs/models.md#team-plant and #arms; haptic_codegen.modeling.team.plant.step) */
 int hc_team_plant_n3_step(const double *state, const double *joint_torques, const double *step, const double *parameters, double *next_state_out, double *flange_wrenches_out, double *pad_normal_forces_out, double *pad_slipping_out, double *table_normal_force_out, double *falling_out) {
-  const casadi_real *arg[12];
-  casadi_real *res[10];
+  const casadi_real *arg[20];
+  casadi_real *res[12];
   casadi_int iw[1];
-  casadi_real w[851];
+  casadi_real w[1554];
   int status = HC_STATUS_OK;
   if (!hc_all_finite(state, 123)) status |= 1 << 0;
   if (!hc_all_finite(joint_torques, 21)) status |= 1 << 1;
@@ -61,10 +61,10 @@ int hc_team_plant_n3_step(const double *state, const double *joint_torques, cons
 
 /* One semi-implicit Euler step of 2 LWR 4+ arms, the box, its pads and the table. Repeated `count` >= 1 times, the state fed back. */
 int hc_team_plant_n2_step_repeat(long count, const double *state, const double *joint_torques, const double *step, const double *parameters, double *next_state_out, double *flange_wrenches_out, double *pad_normal_forces_out, double *pad_slipping_out, double *table_normal_force_out, double *falling_out) {
-  const casadi_real *arg[12];
-  casadi_real *res[10];
+  const casadi_real *arg[16];
+  casadi_real *res[12];
   casadi_int iw[1];
-  casadi_real w[773];
+  casadi_real w[1143];
   double current[97];
   long k;
   int i, status = HC_STATUS_OK;
@@ -95,10 +95,10 @@ int hc_team_plant_n2_step_repeat(long count, const double *state, const double *
 
 /* One semi-implicit Euler step of 3 LWR 4+ arms, the box, its pads and the table. Repeated `count` >= 1 times, the state fed back. */
 int hc_team_plant_n3_step_repeat(long count, const double *state, const double *joint_torques, const double *step, const double *parameters, double *next_state_out, double *flange_wrenches_out, double *pad_normal_forces_out, double *pad_slipping_out, double *table_normal_force_out, double *falling_out) {
-  const casadi_real *arg[12];
-  casadi_real *res[10];
+  const casadi_real *arg[20];
+  casadi_real *res[12];
   casadi_int iw[1];
-  casadi_real w[851];
+  casadi_real w[1554];
   double current[123];
   long k;
   int i, status = HC_STATUS_OK;

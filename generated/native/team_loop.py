@@ -18,7 +18,7 @@ from haptic_codegen.generated.native._support import load_extension
 __all__ = ['JOINTS', 'PLANT_SUBSTEPS', 'ROBOT_COUNTS', 'STAMP', 'n2_closed_loop_tick', 'n2_closed_loop_tick_scan', 'n2_controller_tick', 'n3_closed_loop_tick', 'n3_closed_loop_tick_scan', 'n3_controller_tick']
 
 _extension = load_extension('team_loop')
-STAMP = '977c974f9f4983affdea0fc90fd13bbb'
+STAMP = '359f65c7c623535ed11821c8b3b4dc8a'
 
 ROBOT_COUNTS = np.array([2.0, 3.0])
 ROBOT_COUNTS.setflags(write=False)

@@ -18,7 +18,7 @@ from haptic_codegen.generated.native._support import load_extension
 __all__ = ['GRAVITY_MPS2', 'ROBOT_COUNTS', 'STAMP', 'n2_step', 'n2_step_repeat', 'n3_step', 'n3_step_repeat']
 
 _extension = load_extension('team_plant')
-STAMP = '7290f2c11ba8fb813a9cca6fb2ebfd8c'
+STAMP = '01ae41b9a188b360f308dcd7cb34c18f'
 
 ROBOT_COUNTS = np.array([2.0, 3.0])
 ROBOT_COUNTS.setflags(write=False)

@@ -20,14 +20,13 @@ from haptic_codegen.modeling.registry import (
     SystemExport,
     exported,
     register_system,
-    system,
 )
+from haptic_codegen.modeling.team.loop.closed_loop import build_closed_loop_tick
 from haptic_codegen.modeling.team.loop.tick import (
     JOINTS,
     PLANT_SUBSTEPS,
     TickSymbols,
-    build_closed_loop_tick,
-    build_controller_tick,
+    called_tick,
     controller_state_layout,
     gains_layout,
 )
@@ -82,7 +81,7 @@ def _command_ports(tick: TickSymbols) -> tuple[tuple[Port, ca.SX], ...]:
 
 
 def _functions(robots: int) -> tuple[ExportedFunction, ...]:
-    tick = build_controller_tick(robots)
+    tick = called_tick(robots)
     n, joints = robots, JOINTS * robots
     size = controller_state_layout(n).size
     controller_tick = export(
@@ -99,8 +98,7 @@ def _functions(robots: int) -> tuple[ExportedFunction, ...]:
           tick.torques),
          *_recorded(tick)),
         _HINT)
-    plant = system("team_plant").function(f"n{n}_step").casadi_function()
-    loop = build_closed_loop_tick(robots, controller_tick.casadi_function(), plant)
+    loop = build_closed_loop_tick(robots)
     plant_state, plant_parameters = plant_state_layout(n), plant_parameter_layout(n)
     closed_loop_tick = export(
         f"n{n}_closed_loop_tick",

@@ -19,9 +19,8 @@ See docs/models.md#team-loop.
 5. resolved-rate IK to the joint references (clipped to the joint limits) and the joint servo
    :func:`servo_torque` (clipped to the torque limits).
 
-:func:`build_closed_loop_tick` appends the team plant (arms, box, pads, table: semi-implicit
-Euler substeps of :mod:`haptic_codegen.modeling.team.plant.step`) so that a C ``_scan`` runs a
-whole fault-free run in one call.
+:func:`tick_kernel` is the tick as one kernel, called by the exported tick and by the closed
+loop of :mod:`haptic_codegen.modeling.team.loop.closed_loop`, which appends the team plant.
 
 The branches of the numpy path are ``if_else`` here, with the same thresholds: the
 second-order series of exp(S(phi)) below 1e-8 rad, the small-angle log map below
@@ -57,12 +56,11 @@ from haptic_codegen.modeling.team.model import (
     subtask_projection_inverse,
     subtask_wrenches,
 )
-from haptic_codegen.modeling.team.plant.layouts import parameter_layout as plant_parameter_layout
-from haptic_codegen.modeling.team.plant.layouts import state_layout as plant_state_layout
+from haptic_codegen.modeling.team.plant.step import ARM_MODEL
 
-__all__ = ["JOINTS", "PLANT_SUBSTEPS", "LoopSymbols", "TickSymbols", "build_closed_loop_tick",
-           "build_controller_tick", "controller_state_layout", "gains_layout",
-           "impedance_step", "rotation_from_vector", "rotation_vector", "servo_torque"]
+__all__ = ["JOINTS", "PLANT_SUBSTEPS", "TICK_INPUTS", "TickSymbols", "build_controller_tick",
+           "called_tick", "controller_state_layout", "gains_layout", "impedance_step",
+           "rotation_from_vector", "rotation_vector", "servo_torque", "tick_kernel"]
 
 PLANT_SUBSTEPS = 2  # semi-implicit Euler steps per control period (0.5 ms at 1 kHz)
 
@@ -177,8 +175,8 @@ def _arm_functions() -> tuple[ca.Function, ca.Function]:
     return kinematics, dynamics
 
 
-def _base_rotation(yaw: ca.SX) -> ca.SX:
-    c, s = ca.cos(yaw), ca.sin(yaw)
+def _yaw_rotation(c: ca.SX, s: ca.SX) -> ca.SX:
+    """R_z(yaw) from its cosine and sine, SX (3, 3)."""
     return ca.vertcat(ca.horzcat(c, -s, 0.0), ca.horzcat(s, c, 0.0), ca.horzcat(0.0, 0.0, 1.0))
 
 
@@ -200,15 +198,20 @@ def _ik_kernel() -> ca.Function:
     """:func:`_ik_step` as the kernel ``team_loop_ik_step`` (one copy, called per arm)."""
     return kernel_of("team_loop_ik_step", _ik_step,
                      [("q_ref", JOINTS), ("position", 3), ("rotation", (3, 3)), ("twist", 6),
-                      ("dt", 1), ("base", 3), ("base_rotation", (3, 3)), ("gain", 1),
+                      ("dt", 1), ("base", 3), ("base_yaw", 2), ("gain", 1),
                       ("posture_gain", 1), ("damping", 1), ("home", JOINTS)],
                      ["q_ref_next", "qdot_ref", "clipped"])
 
 
 def _ik_step(q_ref: ca.SX, position: ca.SX, rotation: ca.SX, twist: ca.SX, dt: ca.SX,
-             base: ca.SX, Rb: ca.SX, gain: ca.SX, posture_gain: ca.SX, damping: ca.SX,
+             base: ca.SX, yaw: ca.SX, gain: ca.SX, posture_gain: ca.SX, damping: ca.SX,
              home: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """ResolvedRateIK.step of the runtime: next q_ref, qdot_ref and the clipping flag."""
+    """ResolvedRateIK.step of the runtime: next q_ref, qdot_ref and the clipping flag.
+
+    ``yaw`` is [cos, sin] of the base yaw, so that the base rotation's zeros stay structural
+    inside the kernel (:func:`_yaw_rotation`).
+    """
+    Rb = _yaw_rotation(yaw[0], yaw[1])
     kinematics, _ = _arm_functions()
     T, J = kinematics(q_ref)
     p, R = ca.mtimes(Rb, T[0:3, 3]) + base, ca.mtimes(Rb, T[0:3, 0:3])
@@ -236,7 +239,10 @@ class TickSymbols:
     v_r^d (6(N-1)) [m/s | rad/s], ``gains`` (gains_layout).
 
     Outputs: ``next_state``, ``torques`` (7N) [N m] for the next period and the recorded
-    quantities named in ``outputs`` (see :func:`build_controller_tick`).
+    quantities named in ``outputs`` (see :func:`build_controller_tick`); ``arm_models``, per
+    arm, its LWR 4+ model at the measured q, qdot in the order of
+    ``haptic_codegen.modeling.team.plant.step.ARM_MODEL`` (the upper 3 x 4 of T, J, M, bias: what
+    the plant step needs of it).
     """
 
     robots: int
@@ -251,6 +257,12 @@ class TickSymbols:
     next_state: ca.SX
     torques: ca.SX
     outputs: dict[str, ca.SX]
+    arm_models: tuple[tuple[ca.SX, ...], ...] = ()
+
+
+#: The inputs of the controller tick, in call order (the fields of :class:`TickSymbols`).
+TICK_INPUTS = ("state", "q", "qdot", "tau", "noise", "cooperative_command", "relative_command",
+               "gains")
 
 
 def build_controller_tick(robots: int) -> TickSymbols:
@@ -279,11 +291,14 @@ def build_controller_tick(robots: int) -> TickSymbols:
         return vector[JOINTS * i: JOINTS * i + JOINTS]
 
     bases = [g["base_position_m"][3 * i: 3 * i + 3] for i in range(n)]
-    Rbs = [_base_rotation(g["base_yaw_rad"][i]) for i in range(n)]
-    positions, twists, wrenches, inertias, gravities = [], [], [], [], []
+    yaws = [ca.vertcat(ca.cos(g["base_yaw_rad"][i]), ca.sin(g["base_yaw_rad"][i]))
+            for i in range(n)]
+    Rbs = [_yaw_rotation(yaw[0], yaw[1]) for yaw in yaws]
+    positions, twists, wrenches, inertias, gravities, models = [], [], [], [], [], []
     for i in range(n):
         qi, qdoti = joints(q, i), joints(qdot, i)
         T, J, M, bias, gravity, Lambda, J_sharp = dynamics(qi, qdoti)
+        models.append((T[0:3, :], J, M, bias))
         Rb6 = _twist_rotation(Rbs[i])
         positions.append(ca.mtimes(Rbs[i], T[0:3, 3]) + bases[i])
         twists.append(ca.mtimes(ca.mtimes(Rb6, J), qdoti))
@@ -330,7 +345,7 @@ def build_controller_tick(robots: int) -> TickSymbols:
         p_next = p_refs[i] + dt * twist[0:3]
         R_next = ca.mtimes(rotation_from_vector(dt * twist[3:6]), R_refs[i])
         q_ref, qdot_ref, clipped = _ik_kernel()(
-            joints(s["q_ref"], i), p_next, R_next, twist, dt, bases[i], Rbs[i],
+            joints(s["q_ref"], i), p_next, R_next, twist, dt, bases[i], yaws[i],
             g["ik_pose_gain_per_s"][i], g["ik_posture_gain_per_s"][i], g["ik_damping"][i],
             joints(g["home_rad"], i))
         torque, limited = servo_torque(joints(q, i), joints(qdot, i), q_ref, qdot_ref,
@@ -355,79 +370,50 @@ def build_controller_tick(robots: int) -> TickSymbols:
         "clipped": ca.vertcat(*joint_flags, *torque_flags),
     }
     return TickSymbols(n, state, q, qdot, tau, noise, v_c_d, v_r_d, gains, next_state,
-                       ca.vertcat(*torques), outputs)
+                       ca.vertcat(*torques), outputs, tuple(models))
 
 
-@dataclass(frozen=True)
-class LoopSymbols:
-    """The fault-free closed loop of N arms and the box: the tick plus PLANT_SUBSTEPS steps.
+@cache
+def tick_kernel(robots: int) -> ca.Function:
+    """:func:`build_controller_tick` as the kernel ``team_loop_n{N}_tick``.
 
-    Attributes:
-        tick: The controller tick (its inputs but q, qdot and tau are the loop's inputs).
-        state: [plant state (layout team_plant.n{N}_state), tau (7N), controller state].
-        plant_parameters: The plant's parameters (layout team_plant.n{N}_parameters).
-        next_state: The state after the period.
-        max_joint_speed: max |qdot| after the period [rad/s] (the servo-divergence check).
-        contact: [pad normal forces (N) [N], pad slipping flags (N), table normal force [N]]
-            of the last plant step, and the slip latch of the period (1 when any pad point
-            slipped in any step).
+    Inputs :data:`TICK_INPUTS`; outputs ``next_state``, ``torques``, the recorded quantities
+    of :func:`build_controller_tick` and, per arm i = 1..N, ``arm<i>_flange_pose``,
+    ``arm<i>_jacobian``, ``arm<i>_mass_matrix``, ``arm<i>_bias_forces`` (the arm model at
+    the measured state, which the closed loop passes to its first plant step:
+    docs/architecture.md#composition).
     """
+    tick = build_controller_tick(robots)
+    outputs = [("next_state", tick.next_state), ("torques", tick.torques),
+               *tick.outputs.items()]
+    outputs += [(f"arm{i + 1}_{name}", value) for i, model in enumerate(tick.arm_models)
+                for name, value in zip(ARM_MODEL, model, strict=True)]
+    return kernel(f"team_loop_n{robots}_tick",
+                  [(name, getattr(tick, name)) for name in TICK_INPUTS], outputs)
 
-    tick: TickSymbols
-    state: ca.SX
-    plant_parameters: ca.SX
-    next_state: ca.SX
-    max_joint_speed: ca.SX
-    contact: ca.SX
 
-
-def build_closed_loop_tick(robots: int, tick_function: ca.Function,
-                           plant: ca.Function) -> LoopSymbols:
-    """Controller tick and the team plant over one period (module docstring).
-
-    The plant of ``TeamSimulation._plant``: PLANT_SUBSTEPS steps of
-    :func:`haptic_codegen.modeling.team.plant.step.team_plant_step` (arms, box, pads, table;
-    the box and table switched by the plant parameters), h = dt / PLANT_SUBSTEPS, the new
-    torques held over the period; the plant's slip latch is cleared at the start of the
-    period, so that it reports the period's pad slip.
+def called_tick(robots: int, arguments: dict[str, ca.SX] | None = None) -> TickSymbols:
+    """The controller tick of N robots as a call of :func:`tick_kernel` (one copy of it).
 
     Args:
         robots: N.
-        tick_function: The exported controller tick of N robots (called, not inlined).
-        plant: The exported plant step ``team_plant.n{N}_step`` (called per substep).
+        arguments: SX values of some of :data:`TICK_INPUTS` (the closed loop's q, qdot,
+            tau, state); fresh symbols for the others.
+
+    Returns:
+        The tick's symbols (the fresh ones; the given values where ``arguments`` has them)
+        and, as its outputs, the results of the call.
     """
-    tick = build_controller_tick(robots)
-    n = tick.robots
-    joints = JOINTS * n
-    plant_layout = plant_state_layout(n)
-    plant_size = plant_layout.size
-    state = ca.SX.sym("state", plant_size + joints + tick.state.numel())
-    parameters = ca.SX.sym("plant_parameters", plant_parameter_layout(n).size)
-    plant_state = state[0:plant_size]
-    tau = state[plant_size: plant_size + joints]
-    controller = state[plant_size + joints:]
-    q = plant_state[plant_layout.slice("joint_positions")]
-    qdot = plant_state[plant_layout.slice("joint_rates")]
-    results = tick_function.call({
-        "state": controller, "q": q, "qdot": qdot, "tau": tau, "noise": tick.noise,
-        "cooperative_command": tick.cooperative_command,
-        "relative_command": tick.relative_command, "gains": tick.gains})
-    next_controller, torques = results["next_state"], results["torques"]
-    outputs = {name: results[name] for name in tick.outputs}
-    period = tick.gains[gains_layout(n).slice("period_s")][0]
-    step = period / PLANT_SUBSTEPS
-    latch = plant_layout.index("slipped")
-    x = ca.vertcat(plant_state[0:latch], 0.0, plant_state[latch + 1:])
-    for _ in range(PLANT_SUBSTEPS):
-        advanced = plant.call({"state": x, "joint_torques": torques, "step": step,
-                               "parameters": parameters})
-        x = advanced["next_state"]
-        pad_forces, pad_slipping = advanced["pad_normal_forces"], advanced["pad_slipping"]
-        table_force = advanced["table_normal_force"]
-    rates = x[plant_layout.slice("joint_rates")]
-    tick_outputs = TickSymbols(n, tick.state, tick.q, tick.qdot, tick.tau, tick.noise,
-                               tick.cooperative_command, tick.relative_command, tick.gains,
-                               next_controller, torques, outputs)
-    return LoopSymbols(tick_outputs, state, parameters,
-                       ca.vertcat(x, torques, next_controller), ca.mmax(ca.fabs(rates)),
-                       ca.vertcat(pad_forces, pad_slipping, table_force, x[latch]))
+    function = tick_kernel(robots)
+    given = arguments or {}
+    values = {name: given[name] if name in given else
+              ca.SX.sym(name, function.size1_in(name)) for name in TICK_INPUTS}
+    results = function.call(values)
+    recorded = [function.name_out(k) for k in range(2, function.n_out())
+                if not function.name_out(k).startswith("arm")]
+    models = tuple(tuple(results[f"arm{i + 1}_{name}"] for name in ARM_MODEL)
+                   for i in range(robots))
+    return TickSymbols(robots, values["state"], values["q"], values["qdot"], values["tau"],
+                       values["noise"], values["cooperative_command"], values["relative_command"],
+                       values["gains"], results["next_state"], results["torques"],
+                       {name: results[name] for name in recorded}, models)

@@ -32,7 +32,7 @@ import casadi as ca
 from haptic_codegen.modeling.lwr4.model import DEFAULT_INERTIAL_PARAMETERS, DH
 from haptic_codegen.modeling.mechanics.linalg import spd_solve
 from haptic_codegen.modeling.mechanics.serial_arm import build_serial_arm
-from haptic_codegen.modeling.registry import kernel, kernel_of
+from haptic_codegen.modeling.registry import kernel
 from haptic_codegen.modeling.team.plant.layouts import (
     JOINTS,
     PAD_POINTS,
@@ -40,8 +40,8 @@ from haptic_codegen.modeling.team.plant.layouts import (
     state_layout,
 )
 
-__all__ = ["GRAVITY_MPS2", "SMALL_ROTATION_RAD", "TeamPlantSymbols", "exponential_map",
-           "team_plant_step"]
+__all__ = ["ARM_MODEL", "GRAVITY_MPS2", "SMALL_ROTATION_RAD", "TeamPlantSymbols",
+           "arm_model", "exponential_map", "plant_dynamics_kernel", "team_plant_step"]
 
 GRAVITY_MPS2 = 9.81  # [m/s^2], along -z of the world (the runtime's value)
 #: Below this |phi| the exponential map uses its second-order series (as the runtime) [rad].
@@ -119,6 +119,10 @@ def _contact(depth: ca.SX, normal: ca.SX, velocity: ca.SX, anchor: ca.SX,
              ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
     """One regularised stick-slip probe (the runtime's contact_forces for one point).
 
+    Written inline at every probe, not a kernel: inline, the table's constant normal and the
+    probes' shared terms fold away; as a kernel, the closed loop of ``team_loop`` counted
+    3.9k more instructions per tick (docs/architecture.md#composition).
+
     Returns:
         The force on the probe (3, 1) [N], its normal force f_n [N], whether it slips (0/1)
         and its new anchor delta (3, 1) [m].
@@ -143,31 +147,6 @@ def _contact(depth: ca.SX, normal: ca.SX, velocity: ca.SX, anchor: ca.SX,
     return f_n * normal + f_t, f_n, slipping, moved
 
 
-_CONTACT_GAINS = ("normal_stiffness_n_per_m", "normal_damping_n_s_per_m",
-                  "tangential_stiffness_n_per_m", "tangential_damping_n_s_per_m",
-                  "friction_coefficient")
-
-
-def _contact_gains(gains: dict[str, ca.SX]) -> ca.SX:
-    """The gains of :func:`_contact` as one vector, order _CONTACT_GAINS."""
-    return ca.vertcat(*[gains[name] for name in _CONTACT_GAINS])
-
-
-@cache
-def _contact_kernel(surface: str, points: int) -> ca.Function:
-    """:func:`_contact` as the kernel ``team_plant_<surface>_contact`` (one copy, called)."""
-
-    def body(depth: ca.SX, normal: ca.SX, velocity: ca.SX, anchor: ca.SX, gains: ca.SX,
-             dt: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-        named = {name: gains[k] for k, name in enumerate(_CONTACT_GAINS)}
-        return _contact(depth, normal, velocity, anchor, named, points, dt)
-
-    return kernel_of(f"team_plant_{surface}_contact", body,
-                     [("depth", 1), ("normal", 3), ("velocity", 3), ("anchor", 3),
-                      ("gains", len(_CONTACT_GAINS)), ("dt", 1)],
-                     ["force", "normal_force", "slipping", "anchor_next"])
-
-
 @cache
 def _arm_model() -> ca.Function:
     """The kernel ``lwr4_flange_dynamics``: (q, qdot) -> (T_flange, J, M, bias) of one arm."""
@@ -177,24 +156,32 @@ def _arm_model() -> ca.Function:
                    ("mass_matrix", arm.mass_matrix), ("bias_forces", arm.bias_forces)])
 
 
-@cache
-def _arm_step() -> ca.Function:
-    """The kernel ``team_plant_arm_step``: one semi-implicit Euler step of one arm.
+def arm_model(q: ca.SX, qdot: ca.SX) -> tuple[ca.SX, ...]:
+    """One arm's model, the inputs of :func:`plant_dynamics_kernel` in the order ARM_MODEL.
 
-    (q, qdot, tau, bias, M, J (6, 7), flange wrench (6,), dt) -> (q_next, qdot_next):
-    qddot = M^-1 (tau - bias + J^T h), qdot_next = qdot + dt qddot, q_next = q + dt qdot_next.
+    Args:
+        q: Joint angles, SX (7, 1) [rad].
+        qdot: Joint rates, SX (7, 1) [rad/s].
+
+    Returns:
+        The upper 3 x 4 of the flange pose T (3, 4) [1 | m], the flange Jacobian J (6, 7),
+        the mass matrix M(q) (7, 7) [kg m^2] and the bias c + g (7, 1) [N m] (docs/models.md#arms),
+        a call of the kernel ``lwr4_flange_dynamics``.
     """
+    pose, jacobian, mass, bias = _arm_model()(q, qdot)
+    return pose[0:3, :], jacobian, mass, bias
 
-    def body(q: ca.SX, qdot: ca.SX, tau: ca.SX, bias: ca.SX, mass: ca.SX, jacobian: ca.SX,
-             wrench: ca.SX, dt: ca.SX) -> tuple[ca.SX, ca.SX]:
-        qddot = spd_solve(mass, tau - bias + ca.mtimes(jacobian.T, wrench))
-        rate = qdot + dt * qddot
-        return q + dt * rate, rate
 
-    return kernel_of("team_plant_arm_step", body,
-                     [("q", JOINTS), ("qdot", JOINTS), ("tau", JOINTS), ("bias", JOINTS),
-                      ("mass", (JOINTS, JOINTS)), ("jacobian", (6, JOINTS)), ("wrench", 6),
-                      ("dt", 1)], ["q_next", "qdot_next"])
+def _arm_step(q: ca.SX, qdot: ca.SX, tau: ca.SX, bias: ca.SX, mass: ca.SX, jacobian: ca.SX,
+              wrench: ca.SX, dt: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """One semi-implicit Euler step of one arm: (q_next, qdot_next), SX (7, 1) each.
+
+    qddot = M^-1 (tau - bias + J^T h), qdot_next = qdot + dt qddot, q_next = q + dt qdot_next
+    (written inline: a kernel's copies of M and J cost more than its 7 x 7 solve).
+    """
+    qddot = spd_solve(mass, tau - bias + ca.mtimes(jacobian.T, wrench))
+    rate = qdot + dt * qddot
+    return q + dt * rate, rate
 
 
 def _first_largest(values: list[ca.SX]) -> list[ca.SX]:
@@ -235,18 +222,70 @@ def team_plant_step(robots: int) -> TeamPlantSymbols:
     torques = ca.SX.sym("joint_torques", JOINTS * n)
     dt = ca.SX.sym("step")
     parameters = ca.SX.sym("parameters", parameter_fields.size)
+    q_all, qdot_all = state[states.slice("joint_positions")], state[states.slice("joint_rates")]
+    arms = [arm_model(q_all[JOINTS * i: JOINTS * (i + 1)], qdot_all[JOINTS * i: JOINTS * (i + 1)])
+            for i in range(n)]
+    results = plant_dynamics_kernel(n)(state, torques, dt, parameters,
+                                       *[value for arm in arms for value in arm])
+    return TeamPlantSymbols(n, state, torques, dt, parameters, *results)
+
+
+#: The names of one arm's model quantities, the inputs of :func:`plant_dynamics_kernel` per arm.
+ARM_MODEL = ("flange_pose", "jacobian", "mass_matrix", "bias_forces")
+
+
+@cache
+def plant_dynamics_kernel(robots: int) -> ca.Function:
+    """The kernel ``team_plant_n{N}_dynamics``: :func:`team_plant_step` given the arm models.
+
+    Inputs: ``state``, ``joint_torques``, ``step``, ``parameters`` of :func:`team_plant_step`,
+    then per arm i = 1..N the LWR 4+ model at its joint angles and rates of the state:
+    ``arm<i>_flange_pose`` the upper 3 x 4 of T [1 | m] in the arm's base frame,
+    ``arm<i>_jacobian`` J (6, 7) [m | 1], ``arm<i>_mass_matrix`` M(q) (7, 7) [kg m^2] and
+    ``arm<i>_bias_forces`` c(q, qdot) + g(q) (7,) [N m] (from the kernel
+    ``lwr4_flange_dynamics`` or the controller tick's ``lwr4_control_model``,
+    docs/models.md#arms). Outputs: those of :class:`TeamPlantSymbols` from ``next_state`` on.
+
+    The closed loop of ``team_loop`` passes the controller tick's arm model to its first
+    plant step, which so evaluates the arms' dynamics once for both
+    (docs/architecture.md#composition).
+    """
+    n = robots
+    states, parameter_fields = state_layout(n), parameter_layout(n)
+    state = ca.SX.sym("state", states.size)
+    torques = ca.SX.sym("joint_torques", JOINTS * n)
+    dt = ca.SX.sym("step")
+    parameters = ca.SX.sym("parameters", parameter_fields.size)
+    shapes = {"flange_pose": (3, 4), "jacobian": (6, JOINTS), "mass_matrix": (JOINTS, JOINTS),
+              "bias_forces": (JOINTS, 1)}
+    arms = [[ca.SX.sym(f"arm{i + 1}_{name}", *shapes[name]) for name in ARM_MODEL]
+            for i in range(n)]
+    outputs = _dynamics(n, state, torques, dt, parameters, arms)
+    names = ("next_state", "flange_wrenches", "pad_normal_forces", "pad_slipping",
+             "table_normal_force", "falling")
+    inputs = [("state", state), ("joint_torques", torques), ("step", dt),
+              ("parameters", parameters)]
+    inputs += [(f"arm{i + 1}_{name}", symbol) for i, arm in enumerate(arms)
+               for name, symbol in zip(ARM_MODEL, arm, strict=True)]
+    return kernel(f"team_plant_n{n}_dynamics", inputs,
+                  list(zip(names, outputs, strict=True)))
+
+
+def _dynamics(n: int, state: ca.SX, torques: ca.SX, dt: ca.SX, parameters: ca.SX,
+              arms: list[list[ca.SX]]) -> tuple[ca.SX, ...]:
+    """The step of :func:`team_plant_step` given each arm's (T, J, M, bias): its outputs."""
+    states, parameter_fields = state_layout(n), parameter_layout(n)
     x = {name: state[part] for name, part in states.slices().items()}
     p = {name: parameters[part] for name, part in parameter_fields.slices().items()}
     pads = {key[4:]: value for key, value in p.items() if key.startswith("pad_")}
     table = {key[6:]: value for key, value in p.items() if key.startswith("table_")}
     box_on, table_on = p["box_present"] != 0, p["table_present"] != 0
 
-    arm = _arm_model()
     q_all, qdot_all = x["joint_positions"], x["joint_rates"]
     kinematics = []  # per arm: p (3), R (3, 3), J world (6, 7), twist (6), M, bias
     for i in range(n):
-        q, qdot = q_all[JOINTS * i: JOINTS * (i + 1)], qdot_all[JOINTS * i: JOINTS * (i + 1)]
-        pose, jacobian, mass, bias = arm(q, qdot)
+        qdot = qdot_all[JOINTS * i: JOINTS * (i + 1)]
+        pose, jacobian, mass, bias = arms[i]
         base = _rotation_z(p[f"arm{i + 1}_base_yaw_rad"])
         position = ca.mtimes(base, pose[:3, 3]) + p[f"arm{i + 1}_base_position_m"]
         world_jacobian = ca.vertcat(ca.mtimes(base, jacobian[:3, :]),
@@ -286,9 +325,8 @@ def team_plant_step(robots: int) -> TeamPlantSymbols:
             probe_velocity = (twist[:3] - velocity + ca.cross(twist[3:], lever)
                               - ca.cross(omega_world, offset))
             start = 3 * (PAD_POINTS * i + k)
-            on_pad, f_n, slipping, anchor = _contact_kernel("pad", PAD_POINTS)(
-                depth, normal, probe_velocity, anchors_in[start: start + 3],
-                _contact_gains(pads), dt)
+            on_pad, f_n, slipping, anchor = _contact(  # inline: see _contact
+                depth, normal, probe_velocity, anchors_in[start: start + 3], pads, PAD_POINTS, dt)
             force += on_pad
             moment += ca.cross(lever, on_pad)
             box_torque -= ca.cross(offset, on_pad)
@@ -311,9 +349,8 @@ def team_plant_step(robots: int) -> TeamPlantSymbols:
                 depth = table["height_m"] - centre[2] - lever[2]
                 corner_velocity = velocity + ca.cross(omega_world, lever)
                 start = 3 * corner
-                on_box, f_n, _, anchor = _contact_kernel("table", 4)(
-                    depth, up, corner_velocity, x["table_anchors"][start: start + 3],
-                    _contact_gains(table), dt)
+                on_box, f_n, _, anchor = _contact(
+                    depth, up, corner_velocity, x["table_anchors"][start: start + 3], table, 4, dt)
                 on_box = _select(table_on, on_box, ca.SX.zeros(3, 1))
                 box_force += on_box
                 box_torque += ca.cross(lever, on_box)
@@ -349,8 +386,8 @@ def team_plant_step(robots: int) -> TeamPlantSymbols:
     q_next, qdot_next = [], []
     for i, (_, _, jacobian, _, mass, bias) in enumerate(kinematics):
         q, qdot = q_all[JOINTS * i: JOINTS * (i + 1)], qdot_all[JOINTS * i: JOINTS * (i + 1)]
-        q_i, qdot_i = _arm_step()(q, qdot, torques[JOINTS * i: JOINTS * (i + 1)], bias, mass,
-                                  jacobian, wrenches[i], dt)
+        q_i, qdot_i = _arm_step(q, qdot, torques[JOINTS * i: JOINTS * (i + 1)], bias, mass,
+                                jacobian, wrenches[i], dt)
         q_next.append(q_i)
         qdot_next.append(qdot_i)
 
@@ -366,9 +403,6 @@ def team_plant_step(robots: int) -> TeamPlantSymbols:
         box_part(ca.vertcat(*table_anchors), x["table_anchors"]),
         box_part(falling, x["falling"]), box_part(drops, x["drops"]), slipped)
     report_on = [box_on * value for value in (*pad_forces, *pad_slips)]
-    return TeamPlantSymbols(
-        robots=n, state=state, joint_torques=torques, step=dt, parameters=parameters,
-        next_state=next_state, flange_wrenches=ca.vertcat(*wrenches),
-        pad_normal_forces=ca.vertcat(*report_on[:n]), pad_slipping=ca.vertcat(*report_on[n:]),
-        table_normal_force=box_on * table_total, falling=falling)
+    return (next_state, ca.vertcat(*wrenches), ca.vertcat(*report_on[:n]),
+            ca.vertcat(*report_on[n:]), box_on * table_total, falling)
 
