@@ -131,6 +131,41 @@ def test_every_bad_out_is_refused_with_the_typed_error() -> None:
          "overlap", "out[0]")
 
 
+def _views(block: np.ndarray, sizes: list[int], descending: bool) -> list[np.ndarray]:
+    """Disjoint consecutive views of ``block``, the first output at its start or its end."""
+    starts = np.cumsum([0, *sizes[:-1]])
+    if descending:
+        starts = block.size - starts - np.array(sizes)
+    return [block[start: start + size] for start, size in zip(starts, sizes, strict=True)]
+
+
+@pytest.mark.parametrize("descending", [False, True])
+def test_outputs_in_one_block_in_either_memory_order_are_accepted(descending: bool) -> None:
+    # the check's shortcut (outputs following each other in memory) and its pairwise
+    # fallback (any other order) accept the same disjoint arrays
+    function, arguments = CALLS["pantograph.control_tick"]
+    expected = _as_tuple(function(*arguments))
+    sizes = [int(np.size(value)) for value in expected]
+    block = np.full(sum(sizes), np.nan)
+    views = _views(block, sizes, descending)
+    out = tuple(view.reshape(np.shape(value)) for view, value in zip(views, expected,
+                                                                       strict=True))
+    assert function(*arguments, out=out) is out
+    for got, value in zip(out, expected, strict=True):
+        assert np.array_equal(got, value)
+    # an overlap past the shortcut: out[4] on out[2], after the ordered out[0..3]
+    _bad(function, arguments, (*out[:4], out[2], out[5]), "out[4]", "overlap", "out[2]")
+    # an input between two outputs, inside the outputs' hull but overlapping none of them
+    wide = np.full(sum(sizes) + 2, np.nan)
+    first, second = wide[0:2], wide[4:20]
+    inside = wide[2:4]
+    inside[:] = arguments[0]
+    rest = tuple(np.full(np.shape(value), np.nan) for value in expected[2:])
+    assert function(inside, *arguments[1:], out=(first, second, *rest))[0] is first
+    _bad(function, (wide[18:20], *arguments[1:]), (first, second, *rest), "out[1]", "alias",
+         "the input 'theta'")
+
+
 def test_a_matrix_out_must_be_in_fortran_order() -> None:
     function, arguments = CALLS["pantograph.task_inertia"]
     _bad(function, arguments, np.empty((2, 2)), "out[0]", "layout", "Fortran-contiguous",

@@ -305,12 +305,16 @@ static int hc_out_fail(const char *function, const char *problem, Py_ssize_t ind
 
 /* Check the out= of a call once: a tuple of one writeable, aligned, native float64 array per
  * output (or the array itself for one output) of the shape and layout the call returns, none
- * overlapping an input array or another output. Fills `arrays`; -1 with the typed error. */
+ * overlapping an input array or another output. Fills `arrays`; -1 with the typed error.
+ * The pairwise tests run only where a cheaper one cannot decide: outputs that follow each
+ * other in memory (each from the previous one's end on) are disjoint, and an input clear of
+ * the outputs' hull overlaps none of them. */
 static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_ssize_t count,
                   PyObject *const *inputs, const char *const *names, Py_ssize_t inputs_count,
                   PyArrayObject **arrays) {
   Py_ssize_t i, j;
-  const char *low, *high;
+  const char *low, *high, *previous = NULL, *first = NULL, *last = NULL;
+  int ordered = 1;
   char detail[32];
   if (count == 1 && PyArray_Check(out)) {
     arrays[0] = (PyArrayObject *)out;
@@ -339,18 +343,25 @@ static int hc_out(PyObject *out, const char *function, const hc_port *ports, Py_
       return hc_out_fail(function, problem, i, (PyObject *)array, ports, count, "");
     low = PyArray_BYTES(array);
     high = low + hc_port_bytes(port);
-    for (j = 0; j < i; ++j) {
-      const char *other = PyArray_BYTES(arrays[j]);
-      if (low < other + hc_port_bytes(ports + j) && other < high) {
-        snprintf(detail, sizeof detail, "out[%zd]", j);
-        return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+    if (i > 0 && !(ordered && low >= previous)) {
+      ordered = 0;
+      for (j = 0; j < i; ++j) {
+        const char *other = PyArray_BYTES(arrays[j]);
+        if (low < other + hc_port_bytes(ports + j) && other < high) {
+          snprintf(detail, sizeof detail, "out[%zd]", j);
+          return hc_out_fail(function, "overlap", i, (PyObject *)array, ports, count, detail);
+        }
       }
     }
+    previous = high;
+    if (i == 0 || low < first) first = low;
+    if (i == 0 || high > last) last = high;
   }
   /* Each input's extent once, against every output's (contiguous, checked above). */
   for (j = 0; j < inputs_count; ++j) {
     if (!PyArray_Check(inputs[j])) continue;
     hc_extent((PyArrayObject *)inputs[j], &low, &high);
+    if (high <= first || last <= low) continue; /* clear of the outputs' hull */
     for (i = 0; i < count; ++i) {
       const char *data = PyArray_BYTES(arrays[i]);
       if (data < high && low < data + hc_port_bytes(ports + i))
