@@ -12,8 +12,8 @@
 
 With ``dobc=True`` (CLI ``--dobc``) the package also has the fused DOBC control ticks
 ``control_tick`` and ``control_tick_<law>_<observer>`` of
-:mod:`haptic_codegen.modeling.dobc.device` (docs/models.md#dobc) and, for translational task
-axes, the simulated plant and closed loop of :mod:`haptic_codegen.modeling.dobc.device_simulation`
+:mod:`haptic_codegen.modeling.dobc.device` (docs/models.md#dobc) and the simulated plant and
+closed loop of :mod:`haptic_codegen.modeling.dobc.device_simulation`
 (``haptic-codegen device simulate``).
 
 Support code: the package carries copies of ``haptic_codegen.generated.exceptions``,

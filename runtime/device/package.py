@@ -293,7 +293,7 @@ def load_device(folder: str | Path) -> DevicePackage:
 
     Raises:
         ConfigurationError: not a package folder, a package without the simulation
-            functions (written without ``--dobc``, or with rotational task axes), or one
+            functions (written without ``--dobc``, or by an older haptic-codegen), or one
             without hardware (a URDF given directly: write a description with
             ``[device] urdf`` and its ``[hardware.<joint>]`` tables).
     """
@@ -305,9 +305,8 @@ def load_device(folder: str | Path) -> DevicePackage:
     device = json.loads(manifest_path.read_text())["device"]
     if not device.get("simulation"):
         raise ConfigurationError(
-            "package", str(folder), "a package written with --dobc and translational task "
-            "axes (it has no plant_step or closed_loop_tick): run `haptic-codegen codegen "
-            "... --dobc` again")
+            "package", str(folder), "a package written with --dobc (it has no plant_step or "
+            "closed_loop_tick): run `haptic-codegen codegen ... --dobc` again")
     joints, axes = tuple(device["joint_names"]), tuple(device["task_axes"])
     source = device["source"]
     hardware = source.get("hardware") or {}
