@@ -197,7 +197,11 @@ def test_cli_refuses_bad_input_without_traceback(package: DevicePackage,
              (("device", "simulate", str(package.folder), "--experiment", "observer",
                "--hand", "stiff", "--out", str(tmp_path / "c")), "--hand"),
              (("device", "faults", str(package.folder), "--rate", "50", "--out",
-               str(tmp_path / "d")), "--rate")]
+               str(tmp_path / "d")), "--rate"),
+             (("device", "simulate", str(package.folder), "--experiment", "force-feeling",
+               "--axis", "rz", "--out", str(tmp_path / "e")), "--axis: 'rz' is not a task axis"),
+             (("device", "simulate", str(package.folder), "--experiment", "observer",
+               "--axis", "x", "--out", str(tmp_path / "f")), "--axis: does not apply")]
     for arguments, message in cases:
         done = _cli(*arguments)
         assert done.returncode == 2, (arguments, done.stderr)
