@@ -185,10 +185,25 @@ class ProcessExecutor(Executor):
         manager = getattr(self._pool, "_executor_manager_thread", None)
         if isinstance(manager, threading.Thread):
             manager.join(2.0)
+        # The join narrows the race but does not close it (CI saw it again): the exit hook
+        # calls this executor's wake-up, whose pipe the dying manager may have closed. The
+        # wake-up of an aborted pool has nothing left to wake, so an OSError there is moot.
+        wakeup = getattr(self._pool, "_executor_manager_thread_wakeup", None)
+        if wakeup is not None and hasattr(wakeup, "wakeup"):
+            wakeup.wakeup = _quiet(wakeup.wakeup)
 
     def close(self) -> None:
         """Shut the pool down (its processes are idle or already gone)."""
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _quiet(wake: Callable[[], None]) -> Callable[[], None]:
+    """``wake`` with an OSError (a closed pipe) suppressed."""
+    def quiet() -> None:
+        with contextlib.suppress(OSError):
+            wake()
+
+    return quiet
 
 
 def scheduler_address(address: str) -> str:
