@@ -68,14 +68,20 @@ class DeviceLoop:
     """Inputs and outputs of one closed-loop tick (module docstring), SX.
 
     Attributes:
-        state, force_reference (m), hand_reference (2 m), environment, gains, hardware: inputs.
+        state: the loop state (input).
+        force_reference: F_ref (m, 1) [N] (input).
+        hand_reference: [r, rdot] of the hand (2 m, 1) (input).
+        environment: the plant environment (input).
+        gains: the tick's gains (input).
+        hardware: the loop's hardware vector (input).
         next_state: the loop state after the tick.
         felt_force: F_h at the end of the tick, (m, 1) [N].
         force_estimate: F_hat_h (0 when not rendering), (m, 1) [N].
         currents: the commanded currents, (n, 1) [A].
         position: the true tip position at the end of the tick, (m, 1) [m].
         flags: [rendering, saturated, latched], (3, 1).
-        state_layout, hardware_layout: the loop's layouts.
+        state_layout: the loop state's layout.
+        hardware_layout: the hardware vector's layout.
     """
 
     state: ca.SX

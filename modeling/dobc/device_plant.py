@@ -20,7 +20,7 @@ handle, in the root frame:
 
 Joint-space dynamics (Siciliano et al., "Robotics: Modelling, Planning and Control", eq. 7.81
 with the interaction forces through J^T, eq. 3.111), with the rigid hand's mass m_r = m_h
-when engaged and rigid:
+when engaged and rigid::
 
     (M + m_r J^T J) qddot = tau + tau_f + J^T (F_s - F_grasp + F_k) - c(q, qdot) - g(q)
                             - m_r J^T Jdot qdot,
@@ -128,7 +128,8 @@ class DevicePlant:
         next_state: state after one RK4 step.
         hand_force: F_h, the handle on the hand at the end of the step, (m, 1) [N].
         sensor_force: F_s, the clamp on the handle at the end of the step, (m, 1) [N].
-        state_layout, environment_layout: the two layouts.
+        state_layout: the state's layout.
+        environment_layout: the environment's layout.
     """
 
     state: ca.SX

@@ -135,10 +135,12 @@ class DevicePackage:
         layouts: The layouts module (``<name>.layouts``), by short name:
             ``control_state``, ``control_gains``, ``plant_state``, ``plant_environment``,
             ``loop_hardware``, ``loop_state`` and the estimator's when generated.
-        joint_names, task_axes: As generated.
+        joint_names: The package's ``JOINT_NAMES``.
+        task_axes: The package's ``TASK_AXES``.
         drives: One :class:`JointDrive` per joint, in JOINT_NAMES order.
-        workspace_min_m, workspace_max_m: The workspace box on the task axes [m, or rad on a
-            rotational axis] (an open side, every rotational axis, is +-OPEN_BOUND_M).
+        workspace_min_m: The workspace box's low corner on the task axes [m, or rad on a
+            rotational axis] (an open side, every rotational axis, is -OPEN_BOUND_M).
+        workspace_max_m: Its high corner (+OPEN_BOUND_M where open).
         reference_q: The joint coordinates of the description's reference pose (zeros for a
             URDF device) [rad or m], the start of :meth:`joint_coordinates`.
         estimator: Whether the package has the EKF ticks.

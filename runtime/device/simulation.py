@@ -88,7 +88,8 @@ class DeviceRun:
             loop), more where the hand's or the clamp's springs on a light device need it.
         safety: Watchdog limits (its workspace fields are the Pantograph's; a device's box
             comes from its package).
-        viscous_friction, coulomb_friction: Joint friction of every joint [N m s/rad, N m].
+        viscous_friction: Viscous joint friction of every joint [N m s/rad].
+        coulomb_friction: Coulomb joint friction of every joint [N m].
         watchdog_reset_s: When an operator resets a latched watchdog, or None.
         stop_outside_workspace: End the run when the tip leaves the workspace box.
         estimator: The package's per-tick EKF and its ``inertia`` law instead of the DOBC
