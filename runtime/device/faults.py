@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import cast
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -25,11 +25,11 @@ from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.device.simulation import (
     DeviceFaults,
     DeviceRun,
-    DeviceRunResult,
     simulate,
 )
 
-__all__ = ["ONSET_S", "FaultCase", "fault_campaign", "fault_cases", "run_case"]
+__all__ = ["ONSET_S", "FaultCase", "RunOutcome", "fault_campaign", "fault_cases", "fault_outcome",
+           "run_case"]
 
 ONSET_S = 0.2  # [s] fault onset
 
@@ -110,7 +110,27 @@ def _faults(case: FaultCase) -> DeviceFaults:
     return DeviceFaults(amplifier=per_joint)
 
 
-def _outcome(result: DeviceRunResult, counted: dict[str, int]) -> str:
+class RunOutcome(Protocol):
+    """How a run ended: the Pantograph's SimulationResult or a device's DeviceRunResult."""
+
+    @property
+    def stopped_early(self) -> bool:
+        """Whether the run ended before its duration."""
+        ...
+
+    @property
+    def stop_cause(self) -> str | None:
+        """Why it ended early."""
+        ...
+
+    @property
+    def latched(self) -> str | None:
+        """The fault the watchdog is latched on at the end."""
+        ...
+
+
+def fault_outcome(result: RunOutcome, counted: dict[str, int]) -> str:
+    """What the safety layer did in one fault case, for the campaign tables (one phrase)."""
     if result.stopped_early:
         return f"run ended: {result.stop_cause} (log kept)"
     if result.latched is not None:
@@ -150,7 +170,7 @@ def run_case(base: DeviceRun, case: FaultCase) -> dict[str, object]:
         "current_within_limit": bool(np.abs(measured).max() <= limit + tolerance),
         "no_reversed_force": not reversed_force,
         "log_rows": log.rows,
-        "outcome": _outcome(result, counted),
+        "outcome": fault_outcome(result, counted),
     }
 
 

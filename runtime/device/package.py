@@ -23,14 +23,15 @@ import numpy as np
 
 from haptic_codegen.runtime.core.errors import ConfigurationError, DomainError
 
-__all__ = ["DevicePackage", "JointDrive", "PackageLayout", "load_device"]
+__all__ = ["TASK_AXES", "DevicePackage", "JointDrive", "PackageLayout", "load_device"]
 
 #: The functions the runtime calls, beside the DOBC ticks.
 _REQUIRED = ("task_position", "plant_step_repeat", "closed_loop_tick_scan", "jacobian",
              "forward_kinematics")
 #: Workspace bound of a task axis the description leaves open [m] (finite for the layouts).
 OPEN_BOUND_M = 1e3
-_AXES = ("x", "y", "z", "rx", "ry", "rz")
+#: Every task axis a device may have, in the order of the geometric Jacobian's rows.
+TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
 #: Radius at which the hand's mass and springs act on a rotational task axis [m]: a
 #: fingertip grip on a 10 cm knob (inertia m r^2, torsion stiffness k r^2).
 HAND_RADIUS_M = 0.05
@@ -183,6 +184,11 @@ class DevicePackage:
         """R_ref (3, 3): the tip orientation at the reference pose, zero orientation error."""
         return np.asarray(self.native.forward_kinematics(self.reference_q))[:3, :3]
 
+    def task_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The geometric Jacobian's rows on the task axes at q (n,), (m, n)."""
+        rows = [TASK_AXES.index(axis) for axis in self.task_axes]
+        return np.asarray(self.native.jacobian(q))[rows]
+
     def task_position(self, q: np.ndarray) -> np.ndarray:
         """Task coordinates (m,) [m or rad] at the joint coordinates q (n,).
 
@@ -247,14 +253,13 @@ class DevicePackage:
 
     def _newton(self, seed: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
         """Damped Newton (steps of at most 0.2) from ``seed``; (q, the residual [m])."""
-        rows = [_AXES.index(axis) for axis in self.task_axes]
         q = seed.copy()
         error = np.full(self.m, np.inf)
         for _ in range(100):
             error = target - self.task_position(q)
             if float(np.max(np.abs(error))) < 1e-12:
                 break
-            jacobian = self.native.jacobian(q)[rows]
+            jacobian = self.task_jacobian(q)
             damping = 1e-6 if float(np.max(np.abs(error))) < 1e-4 else 1e-3
             step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T
                                                 + damping**2 * np.eye(self.m), error)

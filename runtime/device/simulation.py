@@ -47,8 +47,6 @@ from haptic_codegen.runtime.device.hardware.safety import SafetyConfig, Watchdog
 from haptic_codegen.runtime.device.package import HAND_RADIUS_M, DevicePackage
 from haptic_codegen.runtime.device.stiffness import stable_substeps
 
-TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
-
 __all__ = ["DeviceFaults", "DeviceRun", "DeviceRunResult", "simulate", "simulate_scan"]
 
 #: F_ref(time [s], measured tip (m,) [m] or None) -> (m,) [N] on the task axes.
@@ -210,8 +208,7 @@ class DeviceRun:
         hand, hand_velocity = trajectory.position(0.0), trajectory.velocity(0.0)
         qdot = np.zeros(package.n)
         if self.hand_trajectory is not None:
-            rows = [TASK_AXES.index(axis) for axis in package.task_axes]
-            jacobian = package.native.jacobian(q)[rows]
+            jacobian = package.task_jacobian(q)
             qdot = np.linalg.lstsq(jacobian, hand_velocity, rcond=None)[0]
         return package.layouts["plant_state"].pack(
             q=q, qdot=qdot, hand_position=hand, hand_velocity=hand_velocity)

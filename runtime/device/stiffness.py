@@ -15,8 +15,6 @@ from haptic_codegen.runtime.device.package import DevicePackage
 
 __all__ = ["stable_substeps"]
 
-TASK_AXES = ("x", "y", "z", "rx", "ry", "rz")
-
 
 def stable_substeps(package: DevicePackage, environment_vector: np.ndarray,
                     start: np.ndarray, hand_engaged: bool, period_s: float) -> int:
@@ -39,8 +37,7 @@ def stable_substeps(package: DevicePackage, environment_vector: np.ndarray,
     environment = package.layouts["plant_environment"]
     values = {name: environment_vector[part] for name, part in environment.slices().items()}
     q = package.joint_coordinates(start)
-    rows = [TASK_AXES.index(axis) for axis in package.task_axes]
-    jacobian = np.asarray(package.native.jacobian(q))[rows]
+    jacobian = package.task_jacobian(q)
     engaged = float(values["hand_engaged"][0]) if hand_engaged else 0.0
     rigid = float(values["hand_rigid"][0])
     stiffness = (engaged * ((1 - rigid) * values["grasp_stiffness"]

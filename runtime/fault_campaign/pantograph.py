@@ -17,13 +17,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from haptic_codegen.runtime.core.faults import Fault, FaultKind, FaultSchedule
+from haptic_codegen.runtime.device.faults import fault_outcome
 from haptic_codegen.runtime.device.hardware.hand import Sinusoid
 from haptic_codegen.runtime.device.hardware.safety import SafetyConfig
 from haptic_codegen.runtime.pantograph.controller import ControllerConfig
 from haptic_codegen.runtime.pantograph.simulation import (
     DeviceFaults,
     SimulationConfig,
-    SimulationResult,
     simulate,
 )
 
@@ -106,18 +106,6 @@ def _faults(case: FaultCase) -> DeviceFaults:
     return DeviceFaults(**{case.device: FaultSchedule([fault])})
 
 
-def _outcome(result: SimulationResult, counted: dict[str, int]) -> str:
-    if result.stopped_early:
-        return f"run ended: {result.stop_cause} (log kept)"
-    if result.latched is not None:
-        return f"safe, latched: {result.latched}"
-    if "workspace" in counted:
-        return "braked outside the workspace"
-    if counted.get("encoder_glitch"):
-        return "sample rejected"
-    return "tolerated" if counted else "no effect"
-
-
 def run_case(case: FaultCase) -> dict[str, object]:
     """Run one case; return its row of the campaign table (SI units in the keys)."""
     config = _config(case)
@@ -146,5 +134,5 @@ def run_case(case: FaultCase) -> dict[str, object]:
         "current_within_limit": bool(np.abs(measured).max() <= limit + tolerance),
         "no_reversed_force": not reversed_force,
         "log_rows": log.rows,
-        "outcome": _outcome(result, counted),
+        "outcome": fault_outcome(result, counted),
     }
